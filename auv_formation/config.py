@@ -1,0 +1,419 @@
+"""Scenario configuration: one YAML file -> frozen dataclasses, validated at load time.
+
+Every rule of the scheme that a value must satisfy is checked here, so a bad value fails with
+one line naming the key, the value and the rule (:class:`ConfigError`), never deep in a step.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+
+from auv_formation.config_loader import ConfigError, load_dataclass
+from plant_sim.model import THETA_LIMIT, AUVParams
+
+__all__ = [
+    "ConfigError",
+    "ControllerConfig",
+    "DisturbanceConfig",
+    "FollowerConfig",
+    "LeaderConfig",
+    "MetricsConfig",
+    "ObserverConfig",
+    "RosConfig",
+    "ScenarioConfig",
+    "SimulationConfig",
+    "TransportConfig",
+    "TriggerConfig",
+    "apply_overrides",
+    "load_config",
+    "parse_config",
+]
+
+Vec5 = tuple[float, float, float, float, float]
+Vec3 = tuple[float, float, float]
+PerChannel = float | Vec5
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """dt: step of the observer/controller/trigger loop (s); duration: horizon T (s);
+    plant_substeps: RK4 sub-steps per dt (-)."""
+
+    dt: float = 0.01  # s
+    duration: float = 300.0  # s
+    plant_substeps: int = 1
+
+    @property
+    def steps(self) -> int:
+        """Number of control steps K = T / dt."""
+        return round(self.duration / self.dt)
+
+    @property
+    def dt_ns(self) -> int:
+        """dt in integer nanoseconds (stamps are k * dt_ns, exact)."""
+        return round(self.dt * 1e9)
+
+
+@dataclass(frozen=True)
+class DisturbanceConfig:
+    """kind: ``paper`` (Section 4) or ``none``; scale multiplies it (-)."""
+
+    kind: Literal["paper", "none"] = "paper"
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class LeaderConfig:
+    """Virtual leader path. helix/circle: radius (m), omega (rad/s), climb_rate (m/s);
+    line: speed (m/s), heading (rad), climb_rate (m/s), start (m)."""
+
+    kind: Literal["helix", "circle", "line"] = "helix"
+    radius: float = 20.0  # m
+    omega: float = 0.02  # rad/s
+    climb_rate: float = 0.05  # m/s
+    speed: float = 0.4  # m/s
+    heading: float = 0.0  # rad
+    start: Vec3 = (0.0, 0.0, 0.0)  # m
+
+
+@dataclass(frozen=True)
+class ObserverConfig:
+    """Observer choice and gains. RSDASO (11): a_bar, b_bar, mu, eps, gamma, switch.
+    Baselines (spec §6): L (bound on the disturbance rate), fdo_lambda, ftdo_k, ftdo_h."""
+
+    kind: Literal["rsdaso", "fdo", "ftdo"] = "rsdaso"
+    a_bar: float = 0.8
+    b_bar: float = 1.2
+    mu: Vec3 = (11.0, 26.0, 16.0)
+    eps: Vec3 = (11.0, 26.0, 16.0)
+    gamma: float = 5.0
+    switch: Literal["sgn", "tanh"] = "sgn"
+    switch_width: float = 1e-3  # m
+    L: float = 5.0
+    fdo_lambda: Vec3 = (1.1, 1.5, 2.0)
+    ftdo_k: Vec3 = (2.0, 2.12, 1.1)
+    ftdo_h: float = 1.0
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains of (19) and (23) (1/s), exponents 0 < alpha < 1 < beta, and what to do when a
+    barrier is crossed: ``stop`` the run, or ``saturate`` the error at (1 - margin) kappa."""
+
+    alpha: float = 0.8
+    beta: float = 1.2
+    b1: float = 1.0
+    c1: float = 1.0
+    b2: float = 1.0
+    c2: float = 2.0
+    vd_dot: Literal["analytic", "backward"] = "analytic"
+    on_violation: Literal["stop", "saturate"] = "stop"
+    saturation_margin: float = 1e-3
+
+
+@dataclass(frozen=True)
+class TriggerConfig:
+    """Trigger mode and constants of (20)-(22); per-channel values may be a number or a list
+    of five. delta (-), ell in (0, 1), s1, s2, chi (m/s^2, rad/s^2)."""
+
+    mode: Literal["switching", "relative", "fixed", "synchronous", "time"] = "switching"
+    delta: PerChannel = 0.1
+    ell: PerChannel = (0.01, 0.02, 0.05, 0.03, 0.10)
+    chi: PerChannel = 0.1
+    s1: PerChannel = 0.01
+    s2: PerChannel = 0.01
+
+
+@dataclass(frozen=True)
+class TransportConfig:
+    """What a trigger sends and how the link behaves.
+
+    mode: ``wrench`` (one WrenchStamped with all five channels per event, plant holds the
+    body wrench) or ``channels`` (one message per fired channel, plant holds u_eq).
+    drop_probability: seeded loss on the controller->plant link (-); delay_steps: delivery
+    delay (steps); seed: RNG seed of the loss.
+    """
+
+    mode: Literal["wrench", "channels"] = "wrench"
+    drop_probability: float = 0.0
+    delay_steps: int = 0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class FollowerConfig:
+    """One follower: name (a ROS name), formation offset P_i (m, rad), bounds kappa1 (m, rad)
+    and kappa2 (m/s, rad/s), initial pose error e1(0) (m, rad) and body velocity sigma(0)."""
+
+    name: str
+    offset: Vec5
+    kappa1: PerChannel
+    kappa2: PerChannel
+    initial_error: Vec5
+    initial_velocity: Vec5 = (0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    """Bands for settling times: pose error (m, rad) and velocity error (m/s, rad/s)."""
+
+    observer_band_x: float = 1e-3
+    observer_band_v: float = 2e-2
+    tail_fraction: float = 0.5
+
+
+@dataclass(frozen=True)
+class RosConfig:
+    """ROS run settings: step_timeout (s) a lockstep wait may last; discovery_timeout (s);
+    publish_truth: also publish the true state (for evaluation only)."""
+
+    step_timeout: float = 10.0  # s
+    discovery_timeout: float = 30.0  # s
+    publish_truth: bool = True
+
+
+@dataclass(frozen=True)
+class ScenarioConfig:
+    """A whole scenario (spec §7 for ``config/paper.yaml``)."""
+
+    followers: tuple[FollowerConfig, ...]
+    name: str = "scenario"
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    model: AUVParams = field(default_factory=AUVParams)
+    disturbance: DisturbanceConfig = field(default_factory=DisturbanceConfig)
+    leader: LeaderConfig = field(default_factory=LeaderConfig)
+    observer: ObserverConfig = field(default_factory=ObserverConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    trigger: TriggerConfig = field(default_factory=TriggerConfig)
+    transport: TransportConfig = field(default_factory=TransportConfig)
+    metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    ros: RosConfig = field(default_factory=RosConfig)
+
+
+# ----------------------------------------------------------------------------- rules
+
+_ROS_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+def _per_channel(value: float | tuple[float, ...]) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    return arr if arr.ndim else np.broadcast_to(arr, (5,))
+
+
+def _require(cond: bool, key: str, value: object, rule: str) -> None:
+    if not cond:
+        raise ConfigError(key, value, rule)
+
+
+def _check_each(key: str, value: PerChannel, ok: Any, rule: str) -> None:
+    arr = _per_channel(value)
+    for j, v in enumerate(arr):
+        if not ok(v):
+            shown_key = f"{key}[{j}]" if isinstance(value, tuple) else key
+            raise ConfigError(shown_key, float(v), rule)
+
+
+def _is_hurwitz(g: tuple[float, float, float]) -> bool:
+    from auv_formation.observers.rsdaso import hurwitz_matrix
+
+    return bool(np.all(np.linalg.eigvals(hurwitz_matrix(*g)).real < 0))
+
+
+def validate(cfg: ScenarioConfig) -> ScenarioConfig:
+    """Check every rule of spec §§1-7 that a value must satisfy; return ``cfg`` unchanged."""
+    s = cfg.simulation
+    _require(s.dt > 0, "simulation.dt", s.dt, "must be > 0 (s)")
+    _require(s.duration > 0, "simulation.duration", s.duration, "must be > 0 (s)")
+    ratio = s.duration / s.dt
+    _require(abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio), "simulation.duration",
+             s.duration, f"T/dt must be an integer (got {ratio:.6g} with dt = {s.dt!r})")
+    _require(abs(s.dt * 1e9 - round(s.dt * 1e9)) < 1e-6, "simulation.dt", s.dt,
+             "must be a whole number of nanoseconds")
+    _require(s.plant_substeps >= 1, "simulation.plant_substeps", s.plant_substeps, "must be >= 1")
+
+    for name in ("m", "I_y", "I_z"):
+        _require(getattr(cfg.model, name) > 0, f"model.{name}", getattr(cfg.model, name),
+                 "must be > 0")
+    _require(bool(np.all(cfg.model.mass_diag > 0)), "model", "mass matrix",
+             "M = diag(m - X_udot, ...) must be positive definite")
+
+    o = cfg.observer
+    from auv_formation.observers.rsdaso import exponents
+
+    a, b = exponents(o.a_bar, o.b_bar)
+    for i, ai in enumerate(a, 1):
+        _require(0 < ai < 1, "observer.a_bar", o.a_bar,
+                 f"a_{i} = {i}*a_bar - {i - 1} = {ai:.6g} must be in (0, 1)")
+    for i, bi in enumerate(b, 1):
+        _require(bi > 1, "observer.b_bar", o.b_bar,
+                 f"b_{i} = {i}*b_bar - {i - 1} = {bi:.6g} must be > 1")
+    _require(_is_hurwitz(o.mu), "observer.mu", o.mu,
+             "N1 = [[-mu1,1,0],[-mu2,0,1],[-mu3,0,0]] must be Hurwitz")
+    _require(_is_hurwitz(o.eps), "observer.eps", o.eps,
+             "N2 = [[-eps1,1,0],[-eps2,0,1],[-eps3,0,0]] must be Hurwitz")
+    _require(o.gamma > 0, "observer.gamma", o.gamma, "must be > 0")
+    _require(o.switch_width > 0, "observer.switch_width", o.switch_width, "must be > 0")
+    _require(o.L > 0, "observer.L", o.L, "must be > 0")
+    for k in ("fdo_lambda", "ftdo_k"):
+        _check_each(f"observer.{k}", getattr(o, k), lambda v: v > 0, "must be > 0")
+    _require(o.ftdo_h >= 0, "observer.ftdo_h", o.ftdo_h, "must be >= 0")
+
+    c = cfg.controller
+    _require(0 < c.alpha < 1, "controller.alpha", c.alpha, "must be in (0, 1)")
+    _require(c.beta > 1, "controller.beta", c.beta, "must be > 1")
+    for k in ("b1", "c1", "b2", "c2"):
+        _require(getattr(c, k) > 0, f"controller.{k}", getattr(c, k), "must be > 0")
+    _require(0 < c.saturation_margin < 1, "controller.saturation_margin", c.saturation_margin,
+             "must be in (0, 1)")
+
+    t = cfg.trigger
+    _check_each("trigger.ell", t.ell, lambda v: 0 < v < 1, "must be in (0, 1)")
+    for k in ("delta", "chi", "s1", "s2"):
+        _check_each(f"trigger.{k}", getattr(t, k), lambda v: v > 0, "must be > 0")
+
+    tr = cfg.transport
+    _require(0 <= tr.drop_probability < 1, "transport.drop_probability", tr.drop_probability,
+             "must be in [0, 1)")
+    _require(tr.delay_steps >= 0, "transport.delay_steps", tr.delay_steps, "must be >= 0")
+
+    m = cfg.metrics
+    for k in ("observer_band_x", "observer_band_v"):
+        _require(getattr(m, k) > 0, f"metrics.{k}", getattr(m, k), "must be > 0")
+    _require(0 < m.tail_fraction <= 1, "metrics.tail_fraction", m.tail_fraction,
+             "must be in (0, 1]")
+    _require(cfg.ros.step_timeout > 0, "ros.step_timeout", cfg.ros.step_timeout, "must be > 0 (s)")
+    _require(cfg.ros.discovery_timeout > 0, "ros.discovery_timeout", cfg.ros.discovery_timeout,
+             "must be > 0 (s)")
+
+    _require(len(cfg.followers) >= 1, "followers", [], "at least one follower is required")
+    seen: set[str] = set()
+    for i, f in enumerate(cfg.followers):
+        key = f"followers[{i}]"
+        _require(bool(_ROS_NAME.match(f.name)), f"{key}.name", f.name,
+                 "must be a ROS name: a letter, then letters, digits or _")
+        _require(f.name not in seen, f"{key}.name", f.name, "follower names must be unique")
+        seen.add(f.name)
+        _check_each(f"{key}.kappa1", f.kappa1, lambda v: v > 0, "must be > 0")
+        _check_each(f"{key}.kappa2", f.kappa2, lambda v: v > 0, "must be > 0")
+    _check_initial_state(cfg)
+    return cfg
+
+
+def _check_initial_state(cfg: ScenarioConfig) -> None:
+    """|e1(0)| < kappa1, |e2(0)| < kappa2 (with v_hat(0) = 0) and theta(0) away from +-pi/2."""
+    from auv_formation.scenario import build_scenario
+
+    sc = build_scenario(cfg, validate_config=False)
+    ref = sc.leader(0.0)
+    for i, f in enumerate(cfg.followers):
+        key = f"followers[{i}]"
+        k1 = _per_channel(f.kappa1)
+        e1 = np.asarray(f.initial_error)
+        for j in range(5):
+            _require(abs(e1[j]) < k1[j], f"{key}.initial_error[{j}]", float(e1[j]),
+                     f"|e1(0)| must be < kappa1 = {k1[j]:g} (barrier, Eq. (24))")
+        theta0 = sc.eta0[i, 3]
+        _require(abs(theta0) < THETA_LIMIT, f"{key}.initial_error[3]", float(e1[3]),
+                 f"theta(0) = {theta0:.4g} rad is within {math.pi / 2 - THETA_LIMIT:.3g} rad "
+                 "of +-pi/2, where R(eta) is singular")
+    from auv_formation.controller import virtual_control
+
+    v_d0 = virtual_control(sc.eta0 - ref.x0 + sc.offsets, ref.x0_dot, sc.gains)
+    e20 = -v_d0  # v_hat(0) = 0
+    for i, f in enumerate(cfg.followers):
+        k2 = sc.gains.kappa2[i]
+        for j in range(5):
+            _require(abs(e20[i, j]) < k2[j], f"followers[{i}].initial_error[{j}]",
+                     float(f.initial_error[j]),
+                     f"gives |e2(0)| = {abs(e20[i, j]):.4g} >= kappa2 = {k2[j]:g} "
+                     "(with v_hat(0) = 0; barrier, Eq. (24))")
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+def parse_config(data: Any, source: str = "config") -> ScenarioConfig:
+    """Mapping (parsed YAML) -> validated :class:`ScenarioConfig`."""
+    if not isinstance(data, dict):
+        raise ConfigError(source, type(data).__name__, "the top level must be a mapping")
+    cfg = load_dataclass(ScenarioConfig, data)
+    return validate(cfg)
+
+
+def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
+    parts = re.split(r"\.(?![^\[]*\])", dotted)
+    node: Any = data
+    for n, part in enumerate(parts):
+        m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?", part)
+        if not m:
+            raise ConfigError(dotted, value, "override keys look like section.key or "
+                              "followers[0].key")
+        name, index = m.group(1), m.group(2)
+        last = n == len(parts) - 1
+        if index is None:
+            if last:
+                node[name] = value
+            else:
+                node = node.setdefault(name, {})
+                if not isinstance(node, dict):
+                    raise ConfigError(dotted, value, f"{name} is not a section")
+        else:
+            seq = node.get(name)
+            if not isinstance(seq, list) or int(index) >= len(seq):
+                raise ConfigError(dotted, value, f"{name}[{index}] does not exist")
+            if last:
+                seq[int(index)] = value
+            else:
+                node = seq[int(index)]
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
+    """Apply ``key=value`` overrides (value parsed as YAML) to a raw config mapping."""
+    for item in overrides:
+        if "=" not in item:
+            raise ConfigError(item, None, "an override must look like key=value")
+        key, raw = item.split("=", 1)
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            raise ConfigError(key, raw, f"not valid YAML ({exc.__class__.__name__})") from None
+        _set_dotted(data, key.strip(), value)
+    return data
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping; problems become :class:`ConfigError`."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ConfigError(str(path), None, f"cannot read the file ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark else ""
+        raise ConfigError(str(path), None, f"not valid YAML{where}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(str(path), type(data).__name__, "the top level must be a mapping")
+    return data
+
+
+def load_config(path: str | Path, overrides: list[str] | None = None) -> ScenarioConfig:
+    """Load, override and validate a scenario YAML file."""
+    data = apply_overrides(read_yaml(path), overrides or [])
+    return parse_config(data, str(path))
+
+
+def with_changes(cfg: ScenarioConfig, **sections: Any) -> ScenarioConfig:
+    """A copy of ``cfg`` with whole sections replaced, validated again."""
+    return validate(replace(cfg, **sections))

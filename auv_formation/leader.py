@@ -1,0 +1,94 @@
+"""Virtual-leader references ``x_0(t)`` with analytic ``x0_dot`` and ``x0_ddot``.
+
+The paper does not publish its leader path (spec §7 [choice]); the default is the spec's helix.
+All references are 5-DOF ``[x, y, z, theta, psi]`` in the earth (NED) frame, SI units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+__all__ = ["Circle", "Helix", "LeaderReference", "Reference", "StraightLine", "make_leader"]
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Leader reference at one or many times: each array has shape ``(..., 5)``."""
+
+    x0: np.ndarray  # m, rad
+    x0_dot: np.ndarray  # m/s, rad/s
+    x0_ddot: np.ndarray  # m/s^2, rad/s^2
+
+
+class LeaderReference(Protocol):
+    """A path ``t -> (x0, x0_dot, x0_ddot)``; ``t`` may be a scalar or an array (s)."""
+
+    def __call__(self, t: float | np.ndarray) -> Reference: ...
+
+
+def _stack(*cols: np.ndarray | float, like: np.ndarray) -> np.ndarray:
+    return np.stack([np.broadcast_to(np.asarray(c, dtype=float), like.shape) for c in cols], -1)
+
+
+@dataclass(frozen=True)
+class Helix:
+    """``x0 = [r sin(wt), r (1 - cos(wt)), c t, 0, w t]`` (spec §7): yaw along the tangent.
+
+    radius: m; omega: rad/s; climb_rate: m/s (positive = deeper in NED).
+    """
+
+    radius: float = 20.0  # m
+    omega: float = 0.02  # rad/s
+    climb_rate: float = 0.05  # m/s
+
+    def __call__(self, t: float | np.ndarray) -> Reference:
+        t = np.asarray(t, dtype=float)
+        r, w, c = self.radius, self.omega, self.climb_rate
+        s, co = np.sin(w * t), np.cos(w * t)
+        z = np.zeros_like(t)
+        return Reference(
+            x0=_stack(r * s, r * (1.0 - co), c * t, z, w * t, like=t),
+            x0_dot=_stack(r * w * co, r * w * s, c + z, z, w + z, like=t),
+            x0_ddot=_stack(-r * w * w * s, r * w * w * co, z, z, z, like=t),
+        )
+
+
+@dataclass(frozen=True)
+class Circle(Helix):
+    """A horizontal circle: the helix with no climb."""
+
+    climb_rate: float = 0.0  # m/s
+
+
+@dataclass(frozen=True)
+class StraightLine:
+    """Constant-velocity line from ``start`` with horizontal ``speed`` along ``heading``.
+
+    speed: m/s; heading: rad (yaw of the path); climb_rate: m/s; start: m (x, y, z).
+    """
+
+    speed: float = 0.4  # m/s
+    heading: float = 0.0  # rad
+    climb_rate: float = 0.0  # m/s
+    start: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m
+
+    def __call__(self, t: float | np.ndarray) -> Reference:
+        t = np.asarray(t, dtype=float)
+        vx, vy = self.speed * np.cos(self.heading), self.speed * np.sin(self.heading)
+        x0, y0, z0 = self.start
+        z = np.zeros_like(t)
+        return Reference(
+            x0=_stack(x0 + vx * t, y0 + vy * t, z0 + self.climb_rate * t, z, self.heading + z,
+                      like=t),
+            x0_dot=_stack(vx + z, vy + z, self.climb_rate + z, z, z, like=t),
+            x0_ddot=_stack(z, z, z, z, z, like=t),
+        )
+
+
+def make_leader(kind: str, **params: float | tuple[float, ...]) -> LeaderReference:
+    """Build a leader path by name: ``helix``, ``circle`` or ``line``."""
+    table: dict[str, type] = {"helix": Helix, "circle": Circle, "line": StraightLine}
+    return table[kind](**params)

@@ -1,0 +1,156 @@
+"""A validated configuration turned into the arrays and objects the step functions use.
+
+One :class:`Scenario` serves the in-process engine (all followers, vectorised) and every ROS
+node (a row subset via :meth:`Scenario.rows`), so both paths run the same numbers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from auv_formation.config import ScenarioConfig
+from auv_formation.controller import BarrierGains
+from auv_formation.leader import LeaderReference, Reference, make_leader
+from auv_formation.observers import FDO, FTDO, RSDASO, Observer
+from auv_formation.triggers import TriggerParams
+from plant_sim.disturbance import paper_disturbance, zero_disturbance
+from plant_sim.model import AUVParams
+
+__all__ = ["Scenario", "build_observer", "build_scenario"]
+
+
+@dataclass(frozen=True)
+class ScaledDisturbance:
+    """``scale * psi_d(t)`` for a named disturbance (body frame, N and N m)."""
+
+    kind: str = "paper"
+    scale: float = 1.0
+
+    def __call__(self, t: float) -> np.ndarray:
+        base = paper_disturbance(t) if self.kind == "paper" else zero_disturbance(t)
+        return base if self.scale == 1.0 else self.scale * base
+
+
+def build_observer(cfg: ScenarioConfig) -> Observer:
+    """The observer named by ``observer.kind`` with its configured gains."""
+    o = cfg.observer
+    if o.kind == "rsdaso":
+        return RSDASO(a_bar=o.a_bar, b_bar=o.b_bar, mu=o.mu, eps=o.eps, gamma=o.gamma,
+                      switch=o.switch, switch_width=o.switch_width)
+    if o.kind == "fdo":
+        return FDO(L=o.L, lam=o.fdo_lambda)
+    return FTDO(L=o.L, k=o.ftdo_k, h=o.ftdo_h)
+
+
+def _rows(values: Sequence[float | tuple[float, ...]]) -> np.ndarray:
+    return np.stack([np.broadcast_to(np.asarray(v, dtype=float), (5,)) for v in values])
+
+
+def _channels(value: float | tuple[float, ...], n: int) -> np.ndarray:
+    return np.broadcast_to(np.asarray(value, dtype=float), (n, 5)).copy()
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a run needs, as arrays with one row per follower."""
+
+    config: ScenarioConfig
+    names: tuple[str, ...]
+    params: AUVParams
+    leader: LeaderReference
+    disturbance: Callable[[float], np.ndarray]
+    observer: Observer
+    gains: BarrierGains
+    trigger: TriggerParams
+    offsets: np.ndarray  # (N, 5) m, rad
+    eta0: np.ndarray  # (N, 5) m, rad
+    sigma0: np.ndarray  # (N, 5) m/s, rad/s
+
+    @property
+    def n(self) -> int:
+        return len(self.names)
+
+    @property
+    def dt(self) -> float:
+        return self.config.simulation.dt
+
+    @property
+    def steps(self) -> int:
+        return self.config.simulation.steps
+
+    @property
+    def transport(self) -> str:
+        return self.config.transport.mode
+
+    def time_grid(self) -> np.ndarray:
+        """``t_k = k dt`` for k = 0..K (s); every path evaluates references on this grid."""
+        return np.arange(self.steps + 1) * self.dt
+
+    def references(self) -> Reference:
+        """Leader reference on :meth:`time_grid`, each ``(K + 1, 5)``."""
+        return self.leader(self.time_grid())
+
+    def rows(self, index: int | Sequence[int]) -> Scenario:
+        """The same scenario restricted to some followers (a node's view)."""
+        idx = [index] if isinstance(index, int) else list(index)
+        g, tp = self.gains, self.trigger
+        return replace(
+            self,
+            names=tuple(self.names[i] for i in idx),
+            gains=replace(g, kappa1=g.kappa1[idx], kappa2=g.kappa2[idx], b1=g.b1[idx],
+                          c1=g.c1[idx], b2=g.b2[idx], c2=g.c2[idx]),
+            trigger=replace(tp, delta=tp.delta[idx], ell=tp.ell[idx], s1=tp.s1[idx],
+                            s2=tp.s2[idx], chi=tp.chi[idx]),
+            offsets=self.offsets[idx],
+            eta0=self.eta0[idx],
+            sigma0=self.sigma0[idx],
+        )
+
+
+def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenario:
+    """Arrays and objects for ``cfg`` (validated first unless told otherwise)."""
+    if validate_config:
+        from auv_formation.config import validate
+
+        validate(cfg)
+    fs = cfg.followers
+    n = len(fs)
+    L = cfg.leader
+    if L.kind == "line":
+        leader = make_leader("line", speed=L.speed, heading=L.heading, climb_rate=L.climb_rate,
+                             start=L.start)
+    elif L.kind == "circle":
+        leader = make_leader("circle", radius=L.radius, omega=L.omega)
+    else:
+        leader = make_leader("helix", radius=L.radius, omega=L.omega, climb_rate=L.climb_rate)
+    c, t = cfg.controller, cfg.trigger
+    ones = np.ones((n, 5))
+    gains = BarrierGains(
+        kappa1=_rows([f.kappa1 for f in fs]),
+        kappa2=_rows([f.kappa2 for f in fs]),
+        b1=c.b1 * ones, c1=c.c1 * ones, b2=c.b2 * ones, c2=c.c2 * ones,
+        alpha=c.alpha, beta=c.beta, margin=c.saturation_margin,
+    )
+    trig = TriggerParams(
+        mode=t.mode, delta=_channels(t.delta, n), ell=_channels(t.ell, n),
+        s1=_channels(t.s1, n), s2=_channels(t.s2, n), chi=_channels(t.chi, n),
+    )
+    offsets = _rows([f.offset for f in fs])
+    x00 = leader(0.0).x0
+    eta0 = x00 - offsets + _rows([f.initial_error for f in fs])
+    return Scenario(
+        config=cfg,
+        names=tuple(f.name for f in fs),
+        params=cfg.model,
+        leader=leader,
+        disturbance=ScaledDisturbance(cfg.disturbance.kind, cfg.disturbance.scale),
+        observer=build_observer(cfg),
+        gains=gains,
+        trigger=trig,
+        offsets=offsets,
+        eta0=eta0,
+        sigma0=_rows([f.initial_velocity for f in fs]),
+    )
