@@ -30,7 +30,7 @@ def _config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, help="run only this many steps (sets duration)")
 
 
-def load_from_args(args: argparse.Namespace):  # noqa: ANN201
+def load_from_args(args: argparse.Namespace):
     """The validated config named on the command line, with every override applied."""
     from auv_formation.config import load_config
 

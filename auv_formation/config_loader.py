@@ -115,5 +115,6 @@ def load_dataclass(cls: type, data: dict[str, Any], prefix: str = "") -> Any:
         if name in data:
             kwargs[name] = _convert(hints[name], data[name], key)
         elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-            raise ConfigError(key, None, f"missing; a value is required ({_type_name(hints[name])})")
+            rule = f"missing; a value is required ({_type_name(hints[name])})"
+            raise ConfigError(key, None, rule)
     return cls(**kwargs)

@@ -86,7 +86,8 @@ def barrier_term_derivative(
     ``gain |e|^(p-1) (k^2 - e^2)^(-(p+1)/2) [p (k^2 - e^2) + (p - 1) e^2]``, |e| floored."""
     D = kappa * kappa - e * e
     ae = np.maximum(np.abs(e), E_FLOOR)
-    return gain * np.power(ae, p - 1.0) * np.power(D, -0.5 * (p + 1.0)) * (p * D + (p - 1.0) * e * e)
+    shape = p * D + (p - 1.0) * e * e
+    return gain * np.power(ae, p - 1.0) * np.power(D, -0.5 * (p + 1.0)) * shape
 
 
 def virtual_control(
@@ -94,7 +95,8 @@ def virtual_control(
 ) -> np.ndarray:
     """Virtual velocity law (19)::
 
-    v_d = x0_dot - b1 sig^beta(e1)/(k1^2-e1^2)^((beta-1)/2) - c1 sig^alpha(e1)/(k1^2-e1^2)^((alpha-1)/2)
+    v_d = x0_dot - b1 sig^beta(e1) / (k1^2 - e1^2)^((beta-1)/2)
+                 - c1 sig^alpha(e1) / (k1^2 - e1^2)^((alpha-1)/2)
     """
     return (
         x0_dot

@@ -25,7 +25,7 @@ from plant_sim.plant import Plant
 __all__ = ["simulate"]
 
 
-def _progress(total: int, enabled: bool | None, desc: str):  # noqa: ANN202
+def _progress(total: int, enabled: bool | None, desc: str):
     if enabled is None:
         enabled = sys.stderr.isatty() and total >= 5000
     if not enabled:
@@ -119,7 +119,7 @@ def simulate(
     return result
 
 
-def _deliver(plant: Plant, cs) -> None:  # noqa: ANN001
+def _deliver(plant: Plant, cs) -> None:
     """Hand what the controllers sent at this step to the plant (through its link)."""
     if plant.transport == "wrench":
         for i in np.flatnonzero(cs.send):
@@ -129,7 +129,7 @@ def _deliver(plant: Plant, cs) -> None:  # noqa: ANN001
             plant.offer_channel(int(i), int(j), cs.applied[i, j])
 
 
-def _pick(name: str, out, cs) -> np.ndarray:  # noqa: ANN001
+def _pick(name: str, out, cs) -> np.ndarray:
     c = cs.control
     table = {
         "x_hat": lambda: out.state.x_hat,
