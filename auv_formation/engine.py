@@ -89,7 +89,8 @@ def simulate(
         for k in range(K):
             eta = plant.eta
             out = obs.output(state, eta)
-            cs = control_step(sc, hold, eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], out)
+            cs = control_step(sc, hold, eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+                              out.state.v_hat, out.drift)
             ctl, dec = cs.control, cs.decision
             fired[k], relative[k], sent[k] = dec.fired, dec.relative, cs.send
             for name, arr in rec.items():

@@ -14,7 +14,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from auv_formation.controller import ControlOutput, nominal_control
-from auv_formation.observers import ObserverOutput
 from auv_formation.scenario import Scenario
 from auv_formation.triggers import TriggerDecision, decide
 from plant_sim.model import kinematics, kinematics_inverse
@@ -74,15 +73,17 @@ def control_step(
     x0: np.ndarray,
     x0_dot: np.ndarray,
     x0_ddot: np.ndarray,
-    obs: ObserverOutput,
+    v_hat: np.ndarray,
+    drift: np.ndarray,
 ) -> ControlStep:
     """One control decision at step ``hold.step`` for every row of ``sc``.
 
     ``x`` is the measured pose (N, 5); ``x0``, ``x0_dot``, ``x0_ddot`` the leader reference
-    (5,) or (N, 5); ``obs`` the observer's output at this step.
+    (5,) or (N, 5); ``v_hat`` and ``drift`` (= v_hat_dot - u_eq) the observer's estimate at
+    this step (N, 5).
     """
     backward_dt = sc.dt if sc.config.controller.vd_dot == "backward" else None
-    ctl = nominal_control(x, x0, x0_dot, x0_ddot, sc.offsets, obs.state.v_hat, obs.drift,
+    ctl = nominal_control(x, x0, x0_dot, x0_ddot, sc.offsets, v_hat, drift,
                           sc.gains, hold.v_d_prev, backward_dt)
     held = applied_input(sc, hold, x)
     dec = decide(held, ctl.u_bar, ctl.e2, sc.trigger, first=hold.step == 0)

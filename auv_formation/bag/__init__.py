@@ -1,0 +1,54 @@
+"""rosbag2-compatible MCAP bags: write, read, and salvage recordings.
+
+Pure Python on top of the ``mcap`` library; rclpy is imported only by :func:`decode`. A bag is
+a directory ``NAME/`` with ``NAME_0.mcap`` and ``metadata.yaml`` as rosbag2 (Jazzy) writes
+them, readable by rosbag2, ``rosbags``, ``mcap-ros2-support``, Foxglove and PlotJuggler.
+"""
+
+from __future__ import annotations
+
+from .metadata import METADATA_VERSION, ROS_DISTRO, bag_metadata_yaml
+from .qos import INFINITE, offered_qos_yaml, qos_profile
+from .reader import (
+    Bag,
+    BagError,
+    BagMessage,
+    TopicStats,
+    decode,
+    iter_messages,
+    message_class,
+    open_bag,
+    read_metadata_records,
+    topic_stats,
+)
+from .recover import RecoverReport, is_complete, recover
+from .schema import DefinitionNotFoundError, message_definition, type_hash
+from .writer import LIBRARY, BagWriter, TopicInfo
+
+__all__ = [
+    "INFINITE",
+    "LIBRARY",
+    "METADATA_VERSION",
+    "ROS_DISTRO",
+    "Bag",
+    "BagError",
+    "BagMessage",
+    "BagWriter",
+    "DefinitionNotFoundError",
+    "RecoverReport",
+    "TopicInfo",
+    "TopicStats",
+    "bag_metadata_yaml",
+    "decode",
+    "is_complete",
+    "iter_messages",
+    "message_class",
+    "message_definition",
+    "offered_qos_yaml",
+    "open_bag",
+    "qos_profile",
+    "read_metadata_records",
+    "recover",
+    "topic_stats",
+    "type_hash",
+]

@@ -1,0 +1,309 @@
+"""Read MCAP bags: rosbag2 bag directories (with or without ``metadata.yaml``) or bare files.
+
+Built on the ``mcap`` library's reader; reads bags written by :class:`BagWriter` and by
+rosbag2. Payloads stay CDR bytes; :func:`decode` turns one into an rclpy message (rclpy is
+imported only there).
+"""
+
+from __future__ import annotations
+
+import heapq
+import importlib
+import os
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import SeekingReader
+from mcap.summary import Summary
+
+__all__ = [
+    "Bag",
+    "BagError",
+    "BagMessage",
+    "TopicStats",
+    "decode",
+    "iter_messages",
+    "message_class",
+    "open_bag",
+    "read_metadata_records",
+    "topic_stats",
+]
+
+
+class BagError(RuntimeError):
+    """A bag cannot be opened or read (missing files, unfinished MCAP, ...)."""
+
+
+@dataclass(frozen=True, slots=True)
+class BagMessage:
+    """One recorded message.
+
+    Attributes
+    ----------
+    topic, type_name : str
+        Topic and ``pkg/msg/Type``.
+    log_time_ns, publish_time_ns : int
+        MCAP log and publish times (nanoseconds).
+    data : bytes
+        The CDR payload.
+    sequence : int
+        MCAP sequence number (0 if the writer set none).
+    """
+
+    topic: str
+    type_name: str
+    log_time_ns: int
+    publish_time_ns: int
+    data: bytes
+    sequence: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class TopicStats:
+    """Per-topic totals.
+
+    Attributes
+    ----------
+    type : str
+        ``pkg/msg/Type``.
+    count : int
+        Number of messages.
+    bytes : int
+        Total payload size.
+    """
+
+    type: str
+    count: int
+    bytes: int
+
+
+@dataclass(frozen=True)
+class Bag:
+    """An opened bag: where its files are and what ``metadata.yaml`` says.
+
+    Attributes
+    ----------
+    path : pathlib.Path
+        What was opened (directory or file).
+    files : tuple of pathlib.Path
+        The MCAP files, in order.
+    metadata : dict or None
+        ``rosbag2_bagfile_information`` from ``metadata.yaml``, if there is one.
+    """
+
+    path: Path
+    files: tuple[Path, ...]
+    metadata: dict[str, Any] | None = field(default=None, compare=False)
+
+
+BagLike = str | os.PathLike[str] | Bag
+
+
+def open_bag(path: BagLike) -> Bag:
+    """Locate the MCAP file(s) of a bag.
+
+    Parameters
+    ----------
+    path : str, os.PathLike or Bag
+        A bag directory (its ``metadata.yaml`` lists the files; without one, the directory
+        must hold exactly one ``*.mcap``) or a plain ``.mcap`` file.
+
+    Returns
+    -------
+    Bag
+        The files to read.
+
+    Raises
+    ------
+    BagError
+        If the path is missing or the files cannot be determined.
+    """
+    if isinstance(path, Bag):
+        return path
+    p = Path(path)
+    if p.is_file():
+        return Bag(p, (p,), None)
+    if not p.is_dir():
+        raise BagError(f"no bag at {p}")
+    meta_path = p / "metadata.yaml"
+    if meta_path.is_file():
+        try:
+            doc = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            info = doc["rosbag2_bagfile_information"]
+            names = [Path(str(x)).name for x in info["relative_file_paths"]]
+        except (yaml.YAMLError, KeyError, TypeError) as exc:
+            raise BagError(f"unreadable {meta_path}: {exc}") from exc
+        if info.get("storage_identifier", "mcap") != "mcap":
+            raise BagError(f"{p}: storage {info.get('storage_identifier')!r} is not mcap")
+        files = tuple(p / n for n in names)
+        missing = [str(f) for f in files if not f.is_file()]
+        if missing:
+            raise BagError(f"{p}: files listed in metadata.yaml are missing: {missing}")
+        return Bag(p, files, info)
+    found = sorted(p.glob("*.mcap"))
+    if len(found) != 1:
+        raise BagError(f"{p} has no metadata.yaml and {len(found)} .mcap files (need exactly 1)")
+    return Bag(p, (found[0],), None)
+
+
+def _summary(reader: SeekingReader, path: Path) -> Summary:
+    try:
+        summary = reader.get_summary()
+    except (McapError, ValueError, OSError, EOFError) as exc:
+        raise BagError(
+            f"{path} is not a finished MCAP file ({exc}); salvage it with auv_formation.bag.recover"
+        ) from exc
+    if summary is None:
+        raise BagError(f"{path} has no summary section; salvage it with auv_formation.bag.recover")
+    return summary
+
+
+def _file_messages(path: Path, topics: list[str] | None) -> Iterator[BagMessage]:
+    with open(path, "rb") as fh:
+        reader = SeekingReader(fh)
+        _summary(reader, path)
+        for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=True):
+            yield BagMessage(
+                channel.topic,
+                schema.name if schema is not None else "",
+                message.log_time,
+                message.publish_time,
+                message.data,
+                message.sequence,
+            )
+
+
+def iter_messages(path: BagLike, topics: Iterable[str] | None = None) -> Iterator[BagMessage]:
+    """Iterate over a bag's messages in log-time order.
+
+    Parameters
+    ----------
+    path : str, os.PathLike or Bag
+        See :func:`open_bag`.
+    topics : iterable of str, optional
+        Only these topics (default: all).
+
+    Yields
+    ------
+    BagMessage
+        Messages ordered by log time (stable across files of a multi-file bag).
+
+    Raises
+    ------
+    BagError
+        If a file is not a finished MCAP file.
+    """
+    bag = open_bag(path)
+    wanted = None if topics is None else list(topics)
+    streams = [_file_messages(f, wanted) for f in bag.files]
+    if len(streams) == 1:
+        yield from streams[0]
+    else:
+        yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
+
+
+def topic_stats(path: BagLike) -> dict[str, TopicStats]:
+    """Message count and payload bytes per topic, including topics without messages.
+
+    Parameters
+    ----------
+    path : str, os.PathLike or Bag
+        See :func:`open_bag`.
+
+    Returns
+    -------
+    dict of str to TopicStats
+        Keyed by topic, in channel order.
+    """
+    bag = open_bag(path)
+    types: dict[str, str] = {}
+    counts: dict[str, int] = {}
+    sizes: dict[str, int] = {}
+    for f in bag.files:
+        with open(f, "rb") as fh:
+            reader = SeekingReader(fh)
+            summary = _summary(reader, f)
+            for channel in summary.channels.values():
+                schema = summary.schemas.get(channel.schema_id)
+                types.setdefault(channel.topic, schema.name if schema is not None else "")
+                counts.setdefault(channel.topic, 0)
+                sizes.setdefault(channel.topic, 0)
+            for _schema, channel, message in reader.iter_messages(log_time_order=False):
+                counts[channel.topic] += 1
+                sizes[channel.topic] += len(message.data)
+    return {t: TopicStats(types[t], counts[t], sizes[t]) for t in types}
+
+
+def read_metadata_records(path: BagLike) -> dict[str, dict[str, str]]:
+    """The MCAP metadata records of a bag, by name.
+
+    Parameters
+    ----------
+    path : str, os.PathLike or Bag
+        See :func:`open_bag`.
+
+    Returns
+    -------
+    dict of str to dict of str to str
+        Record name to its key-value map (a later record of the same name wins). Bags
+        written by rosbag2 or :class:`BagWriter` have a ``"rosbag2"`` record.
+    """
+    out: dict[str, dict[str, str]] = {}
+    for f in open_bag(path).files:
+        with open(f, "rb") as fh:
+            reader = SeekingReader(fh)
+            _summary(reader, f)
+            for record in reader.iter_metadata():
+                out[record.name] = dict(record.metadata)
+    return out
+
+
+@lru_cache(maxsize=128)
+def message_class(type_name: str) -> type:
+    """The rclpy message class of ``pkg/msg/Type`` (imports the package lazily).
+
+    Parameters
+    ----------
+    type_name : str
+        E.g. ``"geometry_msgs/msg/WrenchStamped"``.
+
+    Returns
+    -------
+    type
+        E.g. ``geometry_msgs.msg.WrenchStamped``.
+    """
+    parts = type_name.split("/")
+    if len(parts) == 2:
+        parts.insert(1, "msg")
+    if len(parts) != 3 or not all(parts):
+        raise ValueError(f"not a ROS 2 type name: {type_name!r}")
+    package, namespace, name = parts
+    try:
+        return getattr(importlib.import_module(f"{package}.{namespace}"), name)
+    except (ImportError, AttributeError) as exc:
+        raise LookupError(f"message type {type_name} is not installed: {exc}") from exc
+
+
+def decode(type_name: str, data: bytes) -> Any:
+    """Deserialise a CDR payload with rclpy.
+
+    Parameters
+    ----------
+    type_name : str
+        ``pkg/msg/Type``.
+    data : bytes
+        The CDR payload.
+
+    Returns
+    -------
+    object
+        The rclpy message.
+    """
+    from rclpy.serialization import deserialize_message
+
+    return deserialize_message(bytes(data), message_class(type_name))

@@ -1,0 +1,130 @@
+"""Figures of merit on small hand-made arrays with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from auv_formation.metrics import follower_metrics, inter_event_intervals, settling_time
+
+DT = 0.01
+
+
+def test_inter_event_intervals() -> None:
+    fired = np.zeros((10, 5), dtype=bool)
+    fired[[0, 3, 4, 9], 0] = True  # gaps 3, 1, 5 steps
+    fired[:, 1] = True  # every step
+    fired[5, 2] = True  # a single event: no interval
+    # channel 3: never; channel 4: first and last
+    fired[[0, 9], 4] = True
+    iv = inter_event_intervals(fired, DT)
+    assert len(iv) == 5
+    np.testing.assert_allclose(iv[0], [0.03, 0.01, 0.05], rtol=1e-12)
+    np.testing.assert_allclose(iv[1], np.full(9, 0.01), rtol=1e-12)
+    assert iv[2].size == 0 and iv[3].size == 0
+    np.testing.assert_allclose(iv[4], [0.09], rtol=1e-12)
+
+
+def test_settling_time_known_answers() -> None:
+    t = np.arange(6) * 0.5  # 0, 0.5, ..., 2.5
+    err = np.array(
+        [
+            #  always in, leaves & returns, never settles, exactly on band, negative side
+            [0.0, 0.5, 0.5, 0.1, -0.9],
+            [0.01, 0.01, 0.5, 0.1, -0.05],
+            [-0.05, 0.2, 0.01, 0.1, 0.0],
+            [0.05, 0.0, 0.01, 0.1, 0.01],
+            [0.0, 0.0, 0.01, 0.1, -0.2],
+            [0.0, 0.0, 0.5, 0.05, 0.0],
+        ]
+    )
+    ts = settling_time(err, t, band=0.1)
+    # column 3: |err| == band counts as outside (strict "<"), so it settles at the last sample
+    assert ts == [0.0, 1.5, None, 2.5, 2.5]
+
+
+def test_settling_time_all_outside_is_none() -> None:
+    err = np.ones((4, 5))
+    assert settling_time(err, np.arange(4.0), band=0.5) == [None] * 5
+
+
+def test_settling_time_uses_given_time_axis() -> None:
+    err = np.zeros((3, 5))
+    err[0] = 1.0
+    assert settling_time(err, np.array([10.0, 10.2, 10.4]), band=0.5) == [10.2] * 5
+
+
+def _synthetic() -> dict[str, np.ndarray]:
+    K = 10
+    fired = np.zeros((K, 5), dtype=bool)
+    fired[0] = True  # first step: all fire
+    fired[[2, 5], 0] = True
+    fired[[2, 7], 1] = True  # step 2 shared with channel 0
+    fired[9, 3] = True
+    # channel 2 and 4 only at step 0; steps with any event: 0, 2, 5, 7, 9 -> 5 messages
+    kappa1 = np.array([2.0, 2.0, 1.0, 1.0, 1.0])
+    kappa2 = np.array([2.0, 2.0, 1.0, 1.0, 1.0])
+    e1 = np.zeros((K, 5))
+    e1[:, 0] = 0.1
+    e1[5:, 1] = [1.0, -1.0, 2.0, -2.0, 0.0]  # tail (last 5 samples); +-2 == kappa1: violations
+    e1[3, 2] = 1.0  # == kappa1: a violation
+    e1[4, 3] = -1.5  # a violation
+    e2 = np.zeros((K, 5))
+    e2[6, 4] = 1.0  # == kappa2: a violation
+    e2[1, 0] = -0.5
+    return dict(fired=fired, e1=e1, e2=e2, kappa1=kappa1, kappa2=kappa2)
+
+
+def test_follower_metrics_counts() -> None:
+    s = _synthetic()
+    m = follower_metrics("auv1", DT, **s)
+    assert m.name == "auv1" and m.steps == 10
+    assert m.channel_updates == [3, 3, 1, 2, 1]
+    np.testing.assert_allclose(m.reduction_pct, [70.0, 70.0, 90.0, 80.0, 90.0], rtol=1e-12)
+    assert m.wrench_messages == 5
+    assert m.wrench_reduction_pct == pytest.approx(50.0)
+    # |e1| >= kappa1 at (3, 2), (4, 3), (7, 1), (8, 1); |e2| >= kappa2 at (6, 4)
+    assert m.constraint_violations == 5
+    np.testing.assert_allclose(m.max_abs_e1_over_kappa, [0.05, 1.0, 1.0, 1.5, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(m.max_abs_e2_over_kappa, [0.25, 0.0, 0.0, 0.0, 1.0], rtol=1e-12)
+    np.testing.assert_allclose(m.min_margin_e1, [1.9, 0.0, 0.0, -0.5, 1.0], rtol=1e-12)
+    np.testing.assert_allclose(m.min_margin_e2, [1.5, 2.0, 1.0, 1.0, 0.0], rtol=1e-12)
+
+
+def test_follower_metrics_tail_rms() -> None:
+    s = _synthetic()
+    m = follower_metrics("auv1", DT, **s, tail_fraction=0.5)
+    # tail = samples 5..9; channel 1: [1, -1, 2, -2, 0] -> sqrt(10/5)
+    np.testing.assert_allclose(m.tail_rms_e1, [0.1, np.sqrt(2.0), 0.0, 0.0, 0.0], rtol=1e-12)
+    m3 = follower_metrics("auv1", DT, **s, tail_fraction=0.3)  # samples 7..9: [2, -2, 0]
+    np.testing.assert_allclose(m3.tail_rms_e1[1], np.sqrt(8.0 / 3.0), rtol=1e-12)
+
+
+def test_follower_metrics_inter_event_and_observer() -> None:
+    s = _synthetic()
+    x_err = np.zeros((10, 5))
+    x_err[:4] = 1.0  # outside until sample 3, settles at t[4]
+    x_err[9, 2] = 1.0  # channel 2 never settles
+    v_err = np.full((10, 5), 0.01)
+    v_err[:, 1] = [0.5, 0.5, 0, 0, 0, 0, 0, 0, 0, 0]
+    m = follower_metrics("f", DT, **s, x_err=x_err, v_err=v_err, band_x=0.5, band_v=0.02)
+    # channel 0 events at 0, 2, 5 -> gaps 0.02, 0.03; channel 1 at 0, 2, 7 -> 0.02, 0.05;
+    # channel 3 at 0, 9 -> 0.09; channels 2 and 4 a single event -> None
+    np.testing.assert_allclose(m.min_inter_event_s[0], 0.02, rtol=1e-12)
+    np.testing.assert_allclose(m.median_inter_event_s[0], 0.025, rtol=1e-12)
+    np.testing.assert_allclose(m.min_inter_event_s[1], 0.02, rtol=1e-12)
+    np.testing.assert_allclose(m.median_inter_event_s[1], 0.035, rtol=1e-12)
+    np.testing.assert_allclose(m.min_inter_event_s[3], 0.09, rtol=1e-12)
+    assert m.min_inter_event_s[2] is None and m.min_inter_event_s[4] is None
+    assert m.median_inter_event_s[2] is None
+    assert m.observer_settling_x_s[0] == pytest.approx(0.04)
+    assert m.observer_settling_x_s[2] is None
+    assert m.observer_settling_v_s == [0.0, pytest.approx(0.02), 0.0, 0.0, 0.0]
+    np.testing.assert_allclose(m.observer_tail_rms_v, [0.01, 0.0, 0.01, 0.01, 0.01], rtol=1e-12)
+
+
+def test_follower_metrics_without_observer_errors() -> None:
+    m = follower_metrics("f", DT, **_synthetic())
+    assert m.observer_settling_x_s == [None] * 5
+    assert m.observer_settling_v_s == [None] * 5
+    assert m.observer_tail_rms_v == [0.0] * 5
