@@ -1,0 +1,215 @@
+"""What every node of the graph shares: the ready/done protocol, counters, diagnostics and
+the watchdog that makes sure no node waits forever.
+
+Protocol (spec ros-graph "Lockstep"): a node publishes its name on ``/lockstep/ready`` once all
+its topics are matched; the plant starts when every node is ready; the plant publishes
+``/lockstep/done`` when the run ends; each node then publishes its final counters on
+``/diagnostics`` and stops. Every wait has a timeout that names what is missing.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections import Counter
+from collections.abc import Callable
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.duration import Duration
+from rclpy.node import Node
+from rclpy.task import Future
+from std_msgs.msg import String
+
+from auv_formation.config import ScenarioConfig
+from auv_formation.ros.qos import LATCHED, LOCKSTEP
+from auv_formation.ros.topics import DIAGNOSTICS, DONE, READY, Graph, NodeSpec
+from msgs_adapters import BadMessageError
+
+__all__ = ["GraphNode", "RunOutcome"]
+
+
+class RunOutcome:
+    """How a node's part of the run ended."""
+
+    def __init__(self, ok: bool, reason: str | None, steps: int) -> None:
+        self.ok, self.reason, self.steps = ok, reason, steps
+
+    def __repr__(self) -> str:
+        return f"RunOutcome(ok={self.ok}, steps={self.steps}, reason={self.reason!r})"
+
+
+class GraphNode(Node):
+    """Base of every node: knows its place in the graph (``spec``) and the scenario."""
+
+    #: how long after the last progress a node gives up on its own (s), beyond step_timeout
+    ABANDON_EXTRA = 5.0
+
+    def __init__(self, spec: NodeSpec, cfg: ScenarioConfig, graph: Graph, **kwargs: Any) -> None:
+        super().__init__(spec.name, namespace=spec.namespace, **kwargs)
+        self.spec, self.cfg, self.graph = spec, cfg, graph
+        self.dt_ns = cfg.simulation.dt_ns
+        self.published: Counter[str] = Counter()
+        self.received: Counter[str] = Counter()
+        self.rejected: Counter[tuple[str, str]] = Counter()
+        self.outcome: Future = Future()
+        self.step = 0  # next step this node will produce
+        self._expected: list[tuple[Any, str, int]] = []  # (endpoint, kind, peers)
+        self._ready_sent = False
+        self._stalled_at: int | None = None
+        self._created = time.monotonic()
+        self._last_progress = time.monotonic()
+        self._ready_pub = self.create_publisher(String, READY, LATCHED)
+        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, LATCHED)
+        self.create_subscription(String, DONE, self._on_done, LATCHED)
+        self._ready_timer = self.create_timer(0.02, self._check_ready)
+        self._watchdog = self.create_timer(0.5, self._check_progress)
+
+    # ------------------------------------------------------------------ endpoints
+
+    def lockstep_publisher(self, msg_type: type, topic: str) -> Any:
+        """A RELIABLE/KEEP_ALL publisher; ready waits for all subscribers of the graph."""
+        pub = self.create_publisher(msg_type, topic, LOCKSTEP)
+        self._expected.append((pub, "pub", len(self.graph.topic(topic).subscribers)))
+        return pub
+
+    def lockstep_subscription(self, msg_type: type, topic: str, callback: Callable[[Any], None],
+                              raw: bool = False) -> Any:
+        """A RELIABLE/KEEP_ALL subscription whose callback counts and rejects bad messages."""
+
+        def guarded(msg: Any) -> None:
+            self.received[topic] += 1
+            try:
+                callback(msg)
+            except BadMessageError as exc:
+                self.reject(topic, exc.reason)
+
+        sub = self.create_subscription(msg_type, topic, guarded, LOCKSTEP, raw=raw)
+        self._expected.append((sub, "sub", len(self.graph.topic(topic).publishers)))
+        return sub
+
+    def publish(self, pub: Any, msg: Any) -> None:
+        pub.publish(msg)
+        self.published[pub.topic_name] += 1
+
+    def reject(self, topic: str, reason: str) -> None:
+        """Count a refused message; its value is never used."""
+        self.rejected[(topic, reason)] += 1
+        if sum(self.rejected.values()) <= 20:
+            self.get_logger().warning(f"rejected a message on {topic}: {reason}")
+
+    def progressed(self) -> None:
+        self._last_progress = time.monotonic()
+        self._stalled_at = None
+
+    # ------------------------------------------------------------------ ready / done
+
+    def _missing_peers(self) -> list[str]:
+        out = []
+        for ep, kind, peers in self._expected:
+            if kind == "pub":
+                have = ep.get_subscription_count()
+                what = "subscriber"
+            else:
+                have = self.count_publishers(ep.topic_name)
+                what = "publisher"
+            if have < peers:
+                out.append(f"{ep.topic_name} ({have}/{peers} {what}s)")
+        return out
+
+    def _check_ready(self) -> None:
+        if self._ready_sent:
+            return
+        missing = self._missing_peers()
+        if not missing:
+            self._ready_sent = True
+            self._ready_timer.cancel()
+            self._ready_pub.publish(String(data=self.spec.fqn))
+            self.on_ready()
+            return
+        if time.monotonic() - self._created > self.cfg.ros.discovery_timeout:
+            self.finish(False, f"{self.spec.fqn}: discovery timed out after "
+                        f"{self.cfg.ros.discovery_timeout:g} s; not matched: "
+                        + ", ".join(missing))
+
+    def on_ready(self) -> None:
+        """Called once this node's topics are all matched (override)."""
+
+    def _on_done(self, msg: String) -> None:
+        try:
+            doc = json.loads(msg.data)
+        except json.JSONDecodeError:
+            self.reject(DONE, "not JSON")
+            return
+        self.on_done(doc)
+
+    def on_done(self, doc: dict[str, Any]) -> None:
+        """The plant ended the run (override to do more before finishing)."""
+        self.finish(bool(doc.get("ok")), doc.get("reason"))
+
+    # ------------------------------------------------------------------ watchdog
+
+    def waiting_for(self) -> str:
+        """What this node is waiting for right now (override)."""
+        return "nothing"
+
+    def _check_progress(self) -> None:
+        if self.outcome.done() or not self._ready_sent:
+            return
+        idle = time.monotonic() - self._last_progress
+        timeout = self.cfg.ros.step_timeout
+        if idle > 0.5 * timeout and self._stalled_at != self.step:
+            self._stalled_at = self.step
+            self.send_diagnostics(final=False, level=DiagnosticStatus.WARN,
+                                  message=f"stalled at step {self.step}: waiting for "
+                                          f"{self.waiting_for()}")
+        if idle > timeout + self.ABANDON_EXTRA and self.role_gives_up():
+            self.finish(False, f"{self.spec.fqn}: no progress for {idle:.1f} s at step "
+                        f"{self.step}; waiting for {self.waiting_for()} (did the plant stop?)")
+
+    def role_gives_up(self) -> bool:
+        """Whether this node ends itself when starved (the plant ends runs instead)."""
+        return True
+
+    # ------------------------------------------------------------------ diagnostics / end
+
+    def extra_diagnostics(self) -> dict[str, str]:
+        """Role-specific counters (override)."""
+        return {}
+
+    def send_diagnostics(self, final: bool, level: int = DiagnosticStatus.OK,
+                         message: str = "") -> None:
+        values = {"final": str(final).lower(), "step": str(self.step),
+                  **{f"published:{t}": str(n) for t, n in sorted(self.published.items())},
+                  **{f"received:{t}": str(n) for t, n in sorted(self.received.items())},
+                  **{f"rejected:{t}:{r}": str(n) for (t, r), n in sorted(self.rejected.items())},
+                  **self.extra_diagnostics()}
+        arr = DiagnosticArray()
+        arr.header.stamp.sec, arr.header.stamp.nanosec = divmod(self.step * self.dt_ns,
+                                                                1_000_000_000)
+        arr.status = [DiagnosticStatus(
+            level=level, name=self.spec.fqn, message=message, hardware_id=self.spec.role,
+            values=[KeyValue(key=k, value=v) for k, v in values.items()])]
+        self._diag_pub.publish(arr)
+
+    def finish(self, ok: bool, reason: str | None) -> None:
+        """End this node's part: final diagnostics, flush, resolve :attr:`outcome`."""
+        if self.outcome.done():
+            return
+        level = DiagnosticStatus.OK if ok else DiagnosticStatus.ERROR
+        self.send_diagnostics(final=True, level=level, message=reason or "ok")
+        self.flush_publishers()
+        self.outcome.set_result(RunOutcome(ok, reason, self.step))
+
+    def flush_publishers(self, timeout_s: float = 3.0) -> None:
+        """Wait (bounded) until every reliable publisher's samples are acknowledged."""
+        deadline = time.monotonic() + timeout_s
+        pubs = [ep for ep, kind, _ in self._expected if kind == "pub"]
+        for pub in [*pubs, self._diag_pub, self._ready_pub]:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            try:
+                pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
+            except Exception:
+                break

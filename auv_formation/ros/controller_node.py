@@ -1,0 +1,116 @@
+"""Controller node of one follower: law (23) + event trigger; the wrench is published only
+at steps where the trigger fires, then a per-step acknowledgement."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from geometry_msgs.msg import AccelStamped, WrenchStamped
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from auv_formation.event_controller import control_step, initial_hold
+from auv_formation.ros.base import GraphNode
+from auv_formation.ros.inbox import StepInbox
+from auv_formation.ros.topics import REFERENCE, NodeSpec, channel_topic, controller_fqn
+from auv_formation.scenario import build_scenario
+from msgs_adapters import (
+    Ack,
+    ack_to_msg,
+    channel_to_msg,
+    msg_to_estimate,
+    msg_to_pose,
+    msg_to_reference,
+    wrench_to_msg,
+)
+from msgs_adapters.ack import FLAG_VIOLATION, mask_of
+
+__all__ = ["ControllerNode"]
+
+
+class ControllerNode(GraphNode):
+    """Runs :func:`~auv_formation.event_controller.control_step` for one follower."""
+
+    def __init__(self, cfg: Any, graph: Any, follower: str, **kwargs: Any) -> None:
+        super().__init__(NodeSpec(controller_fqn(follower), "controller", follower), cfg,
+                         graph, **kwargs)
+        sc = build_scenario(cfg, validate_config=False)
+        self.row = sc.rows(sc.names.index(follower))
+        self.follower = follower
+        self.hold = initial_hold(1)
+        self.sent = 0  # wrench (or channel) messages sent
+        self.updates = np.zeros(5, dtype=np.int64)  # trigger events per channel
+        self.violations = 0
+        self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
+        self.estimates: StepInbox[tuple[np.ndarray, np.ndarray]] = StepInbox(
+            f"/{follower}/estimate")
+        self.refs: StepInbox[tuple[np.ndarray, ...]] = StepInbox(REFERENCE)
+        if cfg.transport.mode == "wrench":
+            self.wrench_pub = self.lockstep_publisher(WrenchStamped, f"/{follower}/wrench")
+        else:
+            self.channel_pubs = [self.lockstep_publisher(AccelStamped, channel_topic(follower, j))
+                                 for j in range(5)]
+        self.ack_pub = self.lockstep_publisher(Float64MultiArray, f"/{follower}/ack")
+        self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
+        self.lockstep_subscription(JointTrajectory, f"/{follower}/estimate", self.on_estimate)
+        self.lockstep_subscription(JointTrajectory, REFERENCE, self.on_reference)
+
+    def on_pose(self, msg: JointTrajectory) -> None:
+        k, eta = msg_to_pose(msg, self.dt_ns)
+        self.poses.put(k, eta)
+        self._advance()
+
+    def on_estimate(self, msg: JointTrajectory) -> None:
+        k, _x_hat, v_hat, drift, _d_hat = msg_to_estimate(msg, self.dt_ns)
+        self.estimates.put(k, (v_hat, drift))
+        self._advance()
+
+    def on_reference(self, msg: JointTrajectory) -> None:
+        k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns)
+        self.refs.put(k, (x0, x0_dot, x0_ddot))
+        self._advance()
+
+    def _advance(self) -> None:
+        k = self.step
+        while self.poses.has(k) and self.estimates.has(k) and self.refs.has(k):
+            eta = self.poses.take(k)[None, :]
+            v_hat, drift = self.estimates.take(k)
+            x0, x0_dot, x0_ddot = self.refs.take(k)
+            cs = control_step(self.row, self.hold, eta, x0, x0_dot, x0_ddot, v_hat[None, :],
+                              drift[None, :])
+            fired = cs.decision.fired[0]
+            if self.cfg.transport.mode == "wrench":
+                if cs.send[0]:
+                    self.publish(self.wrench_pub, wrench_to_msg(k, self.dt_ns, self.follower,
+                                                                cs.tau[0]))
+                    self.sent += 1
+            else:
+                for j in np.flatnonzero(fired):
+                    self.publish(self.channel_pubs[j],
+                                 channel_to_msg(k, self.dt_ns, int(j), cs.applied[0, j]))
+                    self.sent += 1
+            self.updates += fired
+            ctl = cs.control
+            violated = bool(ctl.violated1.any() or ctl.violated2.any())
+            self.violations += int(ctl.violated1.sum() + ctl.violated2.sum())
+            ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
+                      cs.applied[0], ctl.u_bar[0], ctl.e1[0], ctl.e2[0], ctl.v_d[0],
+                      cs.decision.varpi[0])
+            self.publish(self.ack_pub, ack_to_msg(ack))
+            self.hold = cs.state
+            k = self.step = k + 1
+            self.progressed()
+
+    def waiting_for(self) -> str:
+        k = self.step
+        need = [name for name, box in (("pose from /plant", self.poses),
+                                       (f"estimate from /{self.follower}/observer",
+                                        self.estimates),
+                                       ("reference from /leader", self.refs)) if not box.has(k)]
+        return f"step {k}: " + (", ".join(need) or "nothing")
+
+    def extra_diagnostics(self) -> dict[str, str]:
+        return {"messages_sent": str(self.sent),
+                "channel_updates": ",".join(str(int(u)) for u in self.updates),
+                "constraint_violations": str(self.violations)}

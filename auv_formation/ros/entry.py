@@ -1,0 +1,170 @@
+"""Console-script entry points of the nodes (``auv-plant``, ``auv-leader``, ``auv-observer``,
+``auv-controller``, ``auv-recorder``) and the in-process runner used by ``--composed``.
+
+Each takes ``--config PATH`` (a scenario YAML) and, where it applies, ``--follower NAME`` and
+``--bag DIR``; everything after ``--ros-args`` is handed to rclpy as usual (remaps, params, log
+levels). ``-p config:=PATH`` / ``-p follower:=NAME`` are accepted as alternatives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from auv_formation.config import ScenarioConfig, load_config
+from auv_formation.config_loader import ConfigError
+
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "make_executor", "run_nodes"]
+
+EXIT_FAILED = 1
+EXIT_INTERRUPTED = 130
+
+
+def _split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    argv = list(argv)
+    if "--ros-args" in argv:
+        i = argv.index("--ros-args")
+        return argv[:i], argv[i:]
+    return argv, []
+
+
+def _ros_param(ros_args: list[str], name: str) -> str | None:
+    for a, b in itertools.pairwise(ros_args):
+        if a in ("-p", "--param") and b.startswith(f"{name}:="):
+            return b.split(":=", 1)[1]
+    return None
+
+
+def make_executor(kind: str, context: Any = None) -> Any:
+    """``events`` (rclpy.experimental.EventsExecutor) or ``single`` (SingleThreadedExecutor)."""
+    import rclpy.executors
+
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor(context=context)
+    return rclpy.executors.SingleThreadedExecutor(context=context)
+
+
+def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] | None = None,
+              ) -> int:
+    """Spin ``nodes`` on one executor until each has resolved its outcome (or a signal)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from rclpy.task import Future
+
+    executor = make_executor(executor_kind)
+    for n in nodes:
+        executor.add_node(n)
+    everything = Future()
+
+    def check(_: Any = None) -> None:
+        if all(n.outcome.done() for n in nodes) and not everything.done():
+            everything.set_result(True)
+
+    for n in nodes:
+        n.outcome.add_done_callback(check)
+    code = 0
+    try:
+        executor.spin_until_future_complete(everything)
+        outcomes = [n.outcome.result() for n in nodes]
+        code = 0 if all(o.ok for o in outcomes) else EXIT_FAILED
+    except (KeyboardInterrupt, ExternalShutdownException):
+        code = EXIT_INTERRUPTED
+    finally:
+        if on_exit is not None:
+            on_exit()
+        for n in nodes:
+            try:
+                n.destroy_node()
+            except Exception:
+                pass
+        rclpy.try_shutdown()
+    return code
+
+
+def _main(role: str, argv: Sequence[str] | None = None) -> int:
+    import rclpy
+
+    argv = list(sys.argv if argv is None else argv)
+    ours, ros_args = _split_ros_args(argv[1:])
+    p = argparse.ArgumentParser(prog=f"auv-{role}", description=f"the {role} node")
+    p.add_argument("--config", help="scenario YAML (or -p config:=PATH)")
+    if role in ("observer", "controller"):
+        p.add_argument("--follower", help="follower name (or -p follower:=NAME)")
+    if role == "recorder":
+        p.add_argument("--bag", required=True, help="bag directory to create")
+    p.add_argument("--executor", choices=("single", "events"), default="single")
+    args = p.parse_args(ours)
+    config = args.config or _ros_param(ros_args, "config")
+    if not config:
+        p.error("--config is required")
+    try:
+        cfg: ScenarioConfig = load_config(config)
+    except ConfigError as exc:
+        print(f"config error: {exc}", file=sys.stderr)
+        return 2
+    follower = None
+    if role in ("observer", "controller"):
+        follower = args.follower or _ros_param(ros_args, "follower")
+        names = [f.name for f in cfg.followers]
+        if follower not in names:
+            print(f"config error: --follower = {follower!r}: must be one of {names}",
+                  file=sys.stderr)
+            return 2
+    rclpy.init(args=[argv[0], *ros_args])
+    node = build_node(role, cfg, follower=follower, bag=getattr(args, "bag", None))
+    on_exit = node.close_bag if role == "recorder" else None
+    return run_nodes([node], args.executor, on_exit)
+
+
+def build_node(role: str, cfg: ScenarioConfig, follower: str | None = None,
+               bag: str | None = None, **kwargs: Any) -> Any:
+    """Create one node of the graph by role."""
+    from auv_formation.ros.topics import graph
+
+    g = graph(cfg)
+    if role == "plant":
+        from plant_sim.node import PlantNode
+
+        return PlantNode(cfg, g, **kwargs)
+    if role == "leader":
+        from auv_formation.ros.leader_node import LeaderNode
+
+        return LeaderNode(cfg, g, **kwargs)
+    if role == "observer":
+        from auv_formation.ros.observer_node import ObserverNode
+
+        return ObserverNode(cfg, g, follower, **kwargs)
+    if role == "controller":
+        from auv_formation.ros.controller_node import ControllerNode
+
+        return ControllerNode(cfg, g, follower, **kwargs)
+    if role == "recorder":
+        from auv_formation.ros.recorder_node import RecorderNode
+
+        return RecorderNode(cfg, g, bag, **kwargs)
+    raise ValueError(role)
+
+
+def plant_main() -> int:
+    return _main("plant")
+
+
+def leader_main() -> int:
+    return _main("leader")
+
+
+def observer_main() -> int:
+    return _main("observer")
+
+
+def controller_main() -> int:
+    return _main("controller")
+
+
+def recorder_main() -> int:
+    return _main("recorder")

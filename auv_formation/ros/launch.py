@@ -1,0 +1,201 @@
+"""``auv-formation launch``: start every node (separate processes, or ``--composed`` in one
+process on one executor), run the scenario, shut everything down, report.
+
+There is no ``ros2 launch`` here (PyPI wheels): this module is the launcher. Children inherit
+the environment (the ROS wheels' bootstrap needs it). Ctrl-C or SIGTERM stops every node and
+still leaves a finished bag; the exit status says how the run ended.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from auv_formation.config import ScenarioConfig
+from auv_formation.config_dump import config_to_yaml
+from auv_formation.config_loader import ConfigError
+from auv_formation.ros.topics import graph
+
+__all__ = ["LaunchResult", "launch"]
+
+EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
+#: after the plant exits, how long the others may take to finish (s)
+GRACE_S = 30.0
+#: after a signal, how long nodes get before SIGKILL (s)
+KILL_AFTER_S = 8.0
+
+
+@dataclass
+class LaunchResult:
+    """Exit status and what each process returned (``None``: killed by the launcher)."""
+
+    code: int
+    returncodes: dict[str, int | None]
+    wall_s: float
+    message: str
+
+
+def _select(cfg: ScenarioConfig, only: list[str] | None) -> list[tuple[str, str | None]]:
+    """(role, follower) of every node to start here; ``only`` picks a subset:
+    ``plant``, ``leader``, ``recorder``, ``follower:NAME`` (observer and controller),
+    ``observer:NAME``, ``controller:NAME``."""
+    every: list[tuple[str, str | None]] = [("plant", None), ("leader", None)]
+    for f in cfg.followers:
+        every += [("observer", f.name), ("controller", f.name)]
+    every.append(("recorder", None))
+    if not only:
+        return every
+    names = {f.name for f in cfg.followers}
+    picked: list[tuple[str, str | None]] = []
+    for item in only:
+        role, _, who = item.partition(":")
+        if role in ("plant", "leader", "recorder") and not who:
+            picked.append((role, None))
+        elif role == "follower" and who in names:
+            picked += [("observer", who), ("controller", who)]
+        elif role in ("observer", "controller") and who in names:
+            picked.append((role, who))
+        else:
+            raise ConfigError("--only", item, "must be plant, leader, recorder, "
+                              f"follower:NAME, observer:NAME or controller:NAME with NAME in "
+                              f"{sorted(names)}")
+    return [x for x in every if x in picked]
+
+
+def _script(role: str) -> list[str]:
+    exe = Path(sys.executable).parent / f"auv-{role}"
+    if exe.exists():
+        return [str(exe)]
+    return [sys.executable, "-c", f"import sys; from auv_formation.ros.entry import "
+            f"{role}_main as m; sys.exit(m())"]
+
+
+def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
+           only: list[str] | None = None, executor: str | None = None,
+           quiet: bool = False) -> LaunchResult:
+    """Run the graph of ``cfg``; the recorder (if started here) writes ``bag``."""
+    nodes = _select(cfg, only)
+    if any(r == "recorder" for r, _ in nodes):
+        if not bag:
+            raise ConfigError("--bag", bag, "a bag directory is required when the recorder "
+                              "runs here")
+        if Path(bag).exists():
+            raise ConfigError("--bag", bag, "already exists; choose a new directory")
+    graph(cfg)  # validates the graph can be built
+    if composed:
+        return _launch_composed(cfg, nodes, bag, executor or "events")
+    return _launch_processes(cfg, nodes, bag, executor or "single", quiet)
+
+
+def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
+                     bag: str | None, executor: str) -> LaunchResult:
+    import rclpy
+
+    from auv_formation.ros.entry import build_node, run_nodes
+
+    t0 = time.monotonic()
+    rclpy.init()
+    built = [build_node(r, cfg, follower=f, bag=bag) for r, f in nodes]
+    recorders = [n for (r, _), n in zip(nodes, built, strict=True) if r == "recorder"]
+
+    def close() -> None:
+        for rec in recorders:
+            rec.close_bag("interrupted")
+
+    code = run_nodes(built, executor, close)
+    msgs = [f"{n.spec.fqn}: {n.outcome.result().reason}" for n in built
+            if n.outcome.done() and not n.outcome.result().ok]
+    rcs: dict[str, int | None] = {
+        n.spec.fqn: (0 if n.outcome.done() and n.outcome.result().ok else
+                     EXIT_INTERRUPTED if code == EXIT_INTERRUPTED else EXIT_FAILED)
+        for n in built}
+    message = "interrupted" if code == EXIT_INTERRUPTED else ("; ".join(msgs) or "ok")
+    return LaunchResult(code, rcs, time.monotonic() - t0, message)
+
+
+def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
+                      bag: str | None, executor: str, quiet: bool) -> LaunchResult:
+    t0 = time.monotonic()
+    tmp = tempfile.mkdtemp(prefix="auv-formation-")
+    cfg_path = Path(tmp) / "config.yaml"
+    cfg_path.write_text(config_to_yaml(cfg))
+    procs: dict[str, subprocess.Popen[bytes]] = {}
+    env = dict(os.environ)
+    out = subprocess.DEVNULL if quiet else None
+    for role, follower in nodes:
+        cmd = [*_script(role), "--config", str(cfg_path), "--executor", executor]
+        label = f"{role}" if follower is None else f"{role}:{follower}"
+        if follower is not None:
+            cmd += ["--follower", follower]
+        if role == "recorder":
+            cmd += ["--bag", str(bag)]
+        procs[label] = subprocess.Popen(cmd, env=env, stdout=out, stderr=None,
+                                        start_new_session=True)
+    interrupted: list[int] = []
+
+    def on_signal(signum: int, _frame: object) -> None:
+        interrupted.append(signum)
+
+    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    plant_exit: float | None = None
+    message = "ok"
+    try:
+        while True:
+            if interrupted:
+                message = f"interrupted by {signal.Signals(interrupted[0]).name}"
+                _stop_all(procs)
+                break
+            alive = [k for k, p in procs.items() if p.poll() is None]
+            if not alive:
+                break
+            if "plant" in procs and procs["plant"].poll() is not None:
+                plant_exit = plant_exit or time.monotonic()
+                if time.monotonic() - plant_exit > GRACE_S:
+                    message = f"still running {GRACE_S:g} s after the plant ended: " + \
+                        ", ".join(alive)
+                    _stop_all(procs)
+                    break
+            time.sleep(0.05)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        _stop_all(procs)
+    rcs = {k: p.returncode for k, p in procs.items()}
+    failed = {k: rc for k, rc in rcs.items() if rc != 0}
+    if interrupted:
+        code = EXIT_INTERRUPTED
+    elif failed:
+        code = EXIT_FAILED
+        if message == "ok":
+            message = "failed: " + ", ".join(
+                f"{k} ({'killed by ' + signal.Signals(-rc).name if rc and rc < 0 else rc})"
+                for k, rc in failed.items())
+    else:
+        code = EXIT_OK
+    return LaunchResult(code, rcs, time.monotonic() - t0, message)
+
+
+def _stop_all(procs: dict[str, subprocess.Popen[bytes]]) -> None:
+    """SIGINT every live child, then SIGKILL whatever is left after KILL_AFTER_S."""
+    live = [p for p in procs.values() if p.poll() is None]
+    for p in live:
+        try:
+            os.killpg(p.pid, signal.SIGINT)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + KILL_AFTER_S
+    for p in live:
+        try:
+            p.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait()

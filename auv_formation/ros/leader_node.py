@@ -1,0 +1,40 @@
+"""Virtual leader node: answers each tick k with the reference x0(t_k), x0_dot, x0_ddot."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import JointTrajectory
+
+from auv_formation.ros.base import GraphNode
+from auv_formation.ros.topics import LEADER, REFERENCE, TICK, NodeSpec
+from auv_formation.scenario import build_scenario
+from msgs_adapters import BadMessageError, ns_to_step, reference_to_msg, stamp_ns
+
+__all__ = ["LeaderNode"]
+
+
+class LeaderNode(GraphNode):
+    """Publishes the reference on the same time grid the engine uses (one copy of the path)."""
+
+    def __init__(self, cfg: Any, graph: Any, **kwargs: Any) -> None:
+        super().__init__(NodeSpec(LEADER, "leader"), cfg, graph, **kwargs)
+        self.ref = build_scenario(cfg, validate_config=False).references()
+        self.pub = self.lockstep_publisher(JointTrajectory, REFERENCE)
+        self.lockstep_subscription(Clock, TICK, self.on_tick)
+
+    def on_tick(self, msg: Clock) -> None:
+        k = ns_to_step(stamp_ns(msg.clock), self.dt_ns, "tick")
+        if k != self.step:
+            raise BadMessageError("tick", f"stamp of step {k}, expected step {self.step}")
+        if k >= len(self.ref.x0):
+            raise BadMessageError("tick", f"step {k} beyond the horizon")
+        r = self.ref
+        self.publish(self.pub, reference_to_msg(k, self.dt_ns, r.x0[k], r.x0_dot[k],
+                                                r.x0_ddot[k]))
+        self.step = k + 1
+        self.progressed()
+
+    def waiting_for(self) -> str:
+        return f"tick {self.step} from /plant"

@@ -1,0 +1,74 @@
+"""Observer node of one follower: pose (and the applied input) in, estimate out.
+
+Step k needs the measured pose of step k and, for k > 0, the controller's acknowledgement of
+step k-1 (which carries the input applied from t_{k-1}: what the Euler step integrates).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import JointTrajectory
+
+from auv_formation.ros.base import GraphNode
+from auv_formation.ros.inbox import StepInbox
+from auv_formation.ros.topics import NodeSpec, observer_fqn
+from auv_formation.scenario import build_scenario
+from msgs_adapters import estimate_to_msg, msg_to_ack, msg_to_pose
+
+__all__ = ["ObserverNode"]
+
+
+class ObserverNode(GraphNode):
+    """Runs the configured observer (RSDASO, FDO or FTDO) for one follower."""
+
+    def __init__(self, cfg: Any, graph: Any, follower: str, **kwargs: Any) -> None:
+        super().__init__(NodeSpec(observer_fqn(follower), "observer", follower), cfg, graph,
+                         **kwargs)
+        sc = build_scenario(cfg, validate_config=False)
+        self.row = sc.rows(sc.names.index(follower))
+        self.obs = self.row.observer
+        self.follower = follower
+        self.state = None
+        self.prev_out = None
+        self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
+        self.acks: StepInbox[np.ndarray] = StepInbox(f"/{follower}/ack")
+        self.pub = self.lockstep_publisher(JointTrajectory, f"/{follower}/estimate")
+        self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
+        self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack)
+
+    def on_pose(self, msg: JointTrajectory) -> None:
+        k, eta = msg_to_pose(msg, self.dt_ns)
+        self.poses.put(k, eta)
+        self._advance()
+
+    def on_ack(self, msg: Float64MultiArray) -> None:
+        ack = msg_to_ack(msg)
+        self.acks.put(ack.step, ack.u_eq)
+        self._advance()
+
+    def _advance(self) -> None:
+        k = self.step
+        while self.poses.has(k) and (k == 0 or self.acks.has(k - 1)):
+            eta = self.poses.take(k)[None, :]
+            if k == 0:
+                self.state = self.obs.initial_state(eta)
+            else:
+                u_eq = self.acks.take(k - 1)[None, :]
+                self.state = self.obs.advance(self.prev_out, u_eq, self.row.dt)
+            out = self.obs.output(self.state, eta)
+            s = out.state
+            self.publish(self.pub, estimate_to_msg(k, self.dt_ns, s.x_hat[0], s.v_hat[0],
+                                                   out.drift[0], s.d_hat[0]))
+            self.prev_out = out
+            k = self.step = k + 1
+            self.progressed()
+
+    def waiting_for(self) -> str:
+        k = self.step
+        need = [] if self.poses.has(k) else [f"pose {k} from /plant"]
+        if k > 0 and not self.acks.has(k - 1):
+            need.append(f"ack {k - 1} from /{self.follower}/controller")
+        return ", ".join(need) or "nothing"

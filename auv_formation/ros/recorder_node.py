@@ -1,0 +1,149 @@
+"""Recorder node: every topic of the graph into a rosbag2-layout MCAP bag, losing nothing.
+
+Messages are taken raw (CDR bytes, never deserialised except to read a stamp where the type
+has no header) and written with simulated time as log and publish time. When the plant ends
+the run, the recorder waits (bounded) for every node's final counters and for every message
+those counters announce, then finishes the bag; a run interrupted by a signal still finishes
+it (``close`` runs in the entry point's ``finally``).
+"""
+
+from __future__ import annotations
+
+import json
+import struct
+import time
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import deserialize_message
+from std_msgs.msg import Float64MultiArray
+
+from auv_formation.bag import BagWriter, message_class, offered_qos_yaml
+from auv_formation.config_dump import config_to_yaml
+from auv_formation.ros.base import GraphNode
+from auv_formation.ros.qos import profile
+from auv_formation.ros.topics import CONTROL_TOPICS, DIAGNOSTICS, RECORDER, NodeSpec
+
+__all__ = ["RecorderNode"]
+
+_STAMP = struct.Struct("<iI")
+_HEADER_FIRST = {"trajectory_msgs/msg/JointTrajectory", "geometry_msgs/msg/WrenchStamped",
+                 "geometry_msgs/msg/AccelStamped", "rosgraph_msgs/msg/Clock",
+                 "diagnostic_msgs/msg/DiagnosticArray"}
+
+
+class RecorderNode(GraphNode):
+    """Subscribes to every topic of :func:`~auv_formation.ros.topics.graph`."""
+
+    #: how long to wait at the end for announced messages (s)
+    DRAIN_TIMEOUT = 15.0
+
+    def __init__(self, cfg: Any, graph: Any, bag_dir: str, **kwargs: Any) -> None:
+        super().__init__(NodeSpec(RECORDER, "recorder"), cfg, graph, **kwargs)
+        self.writer = BagWriter(bag_dir)
+        self.writer.add_metadata("auv_formation", {"config": config_to_yaml(cfg),
+                                                   "dt_ns": str(self.dt_ns)})
+        self.last_ns = 0
+        self.final: dict[str, dict[str, str]] = {}
+        self.done_doc: dict[str, Any] | None = None
+        self._drain_started = 0.0
+        self._drain_timer = None
+        for t in graph.topics:
+            qos = profile(t.qos)
+            self.writer.add_topic(t.name, t.type, offered_qos_yaml(
+                "reliable", "transient_local" if t.qos == "latched" else "volatile",
+                "keep_last" if t.qos == "latched" else "keep_all",
+                qos.depth if t.qos == "latched" else 0))
+            cb = self._make_callback(t.name, t.type)
+            if t.name in CONTROL_TOPICS:
+                self.create_subscription(message_class(t.type), t.name, cb, qos, raw=True)
+            else:
+                self.lockstep_subscription(message_class(t.type), t.name, cb, raw=True)
+
+    def _make_callback(self, topic: str, type_name: str):
+        write = self.writer.write
+        if type_name in _HEADER_FIRST:
+            def cb(data: bytes) -> None:
+                sec, nsec = _STAMP.unpack_from(data, 4)
+                ns = sec * 1_000_000_000 + nsec
+                self.last_ns = max(self.last_ns, ns)
+                write(topic, data, ns)
+                if topic == DIAGNOSTICS:
+                    self._on_diagnostics(data)
+        elif type_name == "std_msgs/msg/Float64MultiArray":
+            def cb(data: bytes) -> None:
+                msg = deserialize_message(data, Float64MultiArray)
+                ns = int(msg.data[0]) * self.dt_ns if len(msg.data) else self.last_ns
+                write(topic, data, ns)
+        else:
+            def cb(data: bytes) -> None:
+                write(topic, data, self.last_ns)
+        if topic in CONTROL_TOPICS:
+            return cb
+
+        def counted(data: bytes) -> None:
+            cb(data)
+            self.progressed()
+
+        return counted
+
+    def _on_diagnostics(self, data: bytes) -> None:
+        arr = deserialize_message(data, DiagnosticArray)
+        for st in arr.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if values.get("final") == "true":
+                self.final[st.name] = values
+
+    # ------------------------------------------------------------------ end of run
+
+    def on_done(self, doc: dict[str, Any]) -> None:
+        self.done_doc = doc
+        self._drain_started = time.monotonic()
+        self._drain_timer = self.create_timer(0.05, self._drain)
+
+    def announced(self) -> dict[str, int]:
+        """Messages per topic that the nodes' final counters say they published."""
+        out: dict[str, int] = {}
+        for values in self.final.values():
+            for key, value in values.items():
+                if key.startswith("published:"):
+                    topic = key.split(":", 1)[1]
+                    out[topic] = out.get(topic, 0) + int(value)
+        return out
+
+    def missing(self) -> list[str]:
+        nodes = {n.fqn for n in self.graph.nodes if n.fqn != RECORDER}
+        out = [f"final counters of {n}" for n in sorted(nodes - set(self.final))]
+        counts = self.writer.message_counts
+        for topic, n in sorted(self.announced().items()):
+            if counts.get(topic, 0) < n:
+                out.append(f"{topic}: recorded {counts.get(topic, 0)} of {n}")
+        return out
+
+    def _drain(self) -> None:
+        missing = self.missing()
+        waited = time.monotonic() - self._drain_started
+        if missing and waited < self.DRAIN_TIMEOUT:
+            return
+        self._drain_timer.cancel()
+        ok = bool(self.done_doc and self.done_doc.get("ok")) and not missing
+        reason = None if not missing else "recording incomplete: " + "; ".join(missing)
+        if self.done_doc and not self.done_doc.get("ok"):
+            reason = self.done_doc.get("reason")
+        self.close_bag(reason)
+        self.finish(ok, reason)
+
+    def close_bag(self, reason: str | None = None) -> None:
+        """Finish the bag (idempotent): summary record, metadata.yaml."""
+        if self.writer.closed:
+            return
+        summary = {"run": self.done_doc, "final_counters": self.final,
+                   "announced": self.announced(), "recorded": self.writer.message_counts,
+                   "incomplete": self.missing() if self.done_doc else ["interrupted"],
+                   "note": reason}
+        self.writer.add_metadata("auv_formation_recording",
+                                 {"summary": json.dumps(summary, sort_keys=True)})
+        self.writer.close()
+
+    def waiting_for(self) -> str:
+        return "messages (recording)"

@@ -1,0 +1,160 @@
+"""The node graph as data: every topic, its type, QoS, publisher and subscribers.
+
+Used by the nodes (what to create and how many peers to wait for), by the recorder (what to
+record), by the count tool, and to write ``docs/topics.md``. Pure Python: no rclpy import.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from auv_formation.config import ScenarioConfig
+from plant_sim.model import DOF_NAMES
+
+__all__ = [
+    "CONTROL_TOPICS",
+    "NodeSpec",
+    "TopicSpec",
+    "channel_topic",
+    "controller_fqn",
+    "graph",
+    "observer_fqn",
+]
+
+PLANT, LEADER, RECORDER = "/plant", "/leader", "/recorder"
+TICK, CLOCK, REFERENCE = "/lockstep/tick", "/clock", "/leader/reference"
+READY, DONE, DIAGNOSTICS = "/lockstep/ready", "/lockstep/done", "/diagnostics"
+#: Topics with many publishers that carry run control, not data.
+CONTROL_TOPICS: tuple[str, ...] = (READY, DONE, DIAGNOSTICS)
+
+
+def observer_fqn(follower: str) -> str:
+    return f"/{follower}/observer"
+
+
+def controller_fqn(follower: str) -> str:
+    return f"/{follower}/controller"
+
+
+def channel_topic(follower: str, channel: int) -> str:
+    """Per-channel input topic of a follower (channels transport)."""
+    return f"/{follower}/u_eq/{DOF_NAMES[channel]}"
+
+
+@dataclass(frozen=True)
+class TopicSpec:
+    """One topic: QoS is ``lockstep`` (RELIABLE, KEEP_ALL, VOLATILE) or ``latched``
+    (RELIABLE, KEEP_LAST 1000, TRANSIENT_LOCAL)."""
+
+    name: str
+    type: str
+    qos: str
+    publishers: tuple[str, ...]
+    subscribers: tuple[str, ...]
+    when: str
+    frame: str
+    units: str
+    follower: str | None = None
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """A node of the graph: fully qualified name, role, follower (if any)."""
+
+    fqn: str
+    role: str
+    follower: str | None = None
+
+    @property
+    def namespace(self) -> str:
+        return self.fqn.rsplit("/", 1)[0] or "/"
+
+    @property
+    def name(self) -> str:
+        return self.fqn.rsplit("/", 1)[1]
+
+
+@dataclass(frozen=True)
+class Graph:
+    nodes: tuple[NodeSpec, ...]
+    topics: tuple[TopicSpec, ...]
+
+    def published_by(self, fqn: str) -> list[TopicSpec]:
+        return [t for t in self.topics if fqn in t.publishers and t.name not in CONTROL_TOPICS]
+
+    def subscribed_by(self, fqn: str) -> list[TopicSpec]:
+        return [t for t in self.topics if fqn in t.subscribers and t.name not in CONTROL_TOPICS]
+
+    def topic(self, name: str) -> TopicSpec:
+        for t in self.topics:
+            if t.name == name:
+                return t
+        raise KeyError(name)
+
+
+def graph(cfg: ScenarioConfig) -> Graph:
+    """Nodes and topics of a scenario's ROS graph."""
+    names = [f.name for f in cfg.followers]
+    obs = [observer_fqn(n) for n in names]
+    ctl = [controller_fqn(n) for n in names]
+    nodes = [NodeSpec(PLANT, "plant"), NodeSpec(LEADER, "leader")]
+    for n in names:
+        nodes += [NodeSpec(observer_fqn(n), "observer", n),
+                  NodeSpec(controller_fqn(n), "controller", n)]
+    nodes.append(NodeSpec(RECORDER, "recorder"))
+    everyone = tuple(x.fqn for x in nodes)
+    traj = "trajectory_msgs/msg/JointTrajectory"
+    topics = [
+        TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (RECORDER,),
+                  "every step, first", "-", "s (simulated time)"),
+        TopicSpec(TICK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (LEADER, RECORDER),
+                  "every step: asks the leader for the reference of t_k", "-", "s"),
+        TopicSpec(REFERENCE, traj, "lockstep", (LEADER,), (*ctl, RECORDER),
+                  "every step, in answer to the tick", "world_ned",
+                  "positions x0 (m, rad), velocities x0_dot (m/s, rad/s), accelerations "
+                  "x0_ddot (m/s^2, rad/s^2)"),
+    ]
+    for n, o, c in zip(names, obs, ctl, strict=True):
+        topics.append(TopicSpec(f"/{n}/pose", traj, "lockstep", (PLANT,), (o, c, RECORDER),
+                                "every step", "world_ned",
+                                "positions eta (m, rad); velocities empty: unmeasured", n))
+        if cfg.ros.publish_truth:
+            topics.append(TopicSpec(f"/{n}/truth", traj, "lockstep", (PLANT,), (RECORDER,),
+                                    "every step (evaluation only; no controller reads it)",
+                                    "world_ned",
+                                    "positions eta (m, rad), velocities R(eta) sigma (m/s, "
+                                    "rad/s)", n))
+        topics.append(TopicSpec(f"/{n}/estimate", traj, "lockstep", (o,), (c, RECORDER),
+                                "every step, once the pose (and the previous ack) is in",
+                                "world_ned",
+                                "positions x_hat (m, rad), velocities v_hat (m/s, rad/s), "
+                                "accelerations drift v_hat_dot - u_eq, effort d_hat "
+                                "(m/s^2, rad/s^2)", n))
+        if cfg.transport.mode == "wrench":
+            topics.append(TopicSpec(f"/{n}/wrench", "geometry_msgs/msg/WrenchStamped",
+                                    "lockstep", (c,), (PLANT, RECORDER),
+                                    "only at steps where a trigger fired (any channel)",
+                                    f"{n}/base_link_fsd",
+                                    "force X, Y, Z (N); torque K = 0, M, N (N m)", n))
+        else:
+            for j in range(5):
+                topics.append(TopicSpec(channel_topic(n, j), "geometry_msgs/msg/AccelStamped",
+                                        "lockstep", (c,), (PLANT, RECORDER),
+                                        f"only at steps where channel {DOF_NAMES[j]} fired",
+                                        "world_ned", "u_eq,j (m/s^2 or rad/s^2) in its slot",
+                                        n))
+        topics.append(TopicSpec(f"/{n}/ack", "std_msgs/msg/Float64MultiArray", "lockstep",
+                                (c,), (PLANT, o, RECORDER),
+                                "every step, after the wrench (if any)", "-",
+                                "step, fired mask, wrench seq, flags, then u_eq, u_bar, e1, "
+                                "e2, v_d, varpi (SI)", n))
+    topics += [
+        TopicSpec(READY, "std_msgs/msg/String", "latched", everyone, (PLANT, RECORDER),
+                  "once per node, when all its topics are matched", "-", "node name"),
+        TopicSpec(DONE, "std_msgs/msg/String", "latched", (PLANT,), everyone,
+                  "once, when the run ends", "-", "JSON {steps_done, ok, reason}"),
+        TopicSpec(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", "latched", everyone,
+                  (PLANT, RECORDER), "on a stall and once at the end (counters)", "-",
+                  "counts"),
+    ]
+    return Graph(nodes=tuple(nodes), topics=tuple(topics))

@@ -1,0 +1,271 @@
+"""Plant simulator node: owns simulated time and every vehicle's dynamics.
+
+At step k it publishes ``/lockstep/tick``, ``/clock`` and every vehicle's measured pose (and
+true state); it then waits for every controller's acknowledgement of step k and, where the
+acknowledgement says a wrench (or channel value) was sent, for that message, matched by stamp.
+Then it integrates to k+1 with the inputs it holds (zero-order hold). A wait longer than
+``ros.step_timeout`` ends the run with a message naming who did not answer.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped, WrenchStamped
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import Float64MultiArray, String
+from trajectory_msgs.msg import JointTrajectory
+
+from auv_formation.ros.base import GraphNode
+from auv_formation.ros.inbox import StepInbox
+from auv_formation.ros.qos import LATCHED
+from auv_formation.ros.topics import (
+    CLOCK,
+    DIAGNOSTICS,
+    DONE,
+    PLANT,
+    READY,
+    TICK,
+    NodeSpec,
+    channel_topic,
+    controller_fqn,
+)
+from auv_formation.scenario import build_scenario
+from msgs_adapters import (
+    Ack,
+    msg_to_ack,
+    msg_to_channel,
+    msg_to_wrench,
+    pose_to_msg,
+    step_stamp,
+    truth_to_msg,
+)
+from msgs_adapters.ack import FLAG_VIOLATION
+from plant_sim.link import Link
+from plant_sim.model import SingularAttitudeError, kinematics
+from plant_sim.plant import Plant
+
+__all__ = ["PlantNode"]
+
+
+class PlantNode(GraphNode):
+    """The plant simulator of every follower (one :class:`~plant_sim.plant.Plant`)."""
+
+    def __init__(self, cfg: Any, graph: Any, **kwargs: Any) -> None:
+        super().__init__(NodeSpec(PLANT, "plant"), cfg, graph, **kwargs)
+        sc = build_scenario(cfg, validate_config=False)
+        self.sc = sc
+        tr = cfg.transport
+        self.plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
+                           cfg.simulation.plant_substeps, sc.transport,
+                           Link(tr.drop_probability, tr.delay_steps, tr.seed))
+        self.names = sc.names
+        self.K = sc.steps
+        self.clock_pub = self.lockstep_publisher(Clock, CLOCK)
+        self.tick_pub = self.lockstep_publisher(Clock, TICK)
+        self.pose_pubs = [self.lockstep_publisher(JointTrajectory, f"/{n}/pose")
+                          for n in self.names]
+        self.truth_pubs = ([self.lockstep_publisher(JointTrajectory, f"/{n}/truth")
+                            for n in self.names] if cfg.ros.publish_truth else None)
+        self.acks: list[StepInbox[Ack]] = [StepInbox(f"/{n}/ack") for n in self.names]
+        self.inputs: list[StepInbox[Any]] = [StepInbox(f"/{n}/input", window=2)
+                                             for n in self.names]
+        self.channel_inputs: list[dict[int, dict[int, float]]] = [{} for _ in self.names]
+        self.last_seq = np.zeros(len(self.names), dtype=np.int64)
+        self.wrenches_received = np.zeros(len(self.names), dtype=np.int64)
+        for i, n in enumerate(self.names):
+            self.lockstep_subscription(Float64MultiArray, f"/{n}/ack",
+                                       lambda m, i=i: self.on_ack(i, m))
+            if sc.transport == "wrench":
+                self.lockstep_subscription(WrenchStamped, f"/{n}/wrench",
+                                           lambda m, i=i: self.on_wrench(i, m))
+            else:
+                for j in range(5):
+                    self.lockstep_subscription(AccelStamped, channel_topic(n, j),
+                                               lambda m, i=i, j=j: self.on_channel(i, j, m))
+        self.expected_ready = {x.fqn for x in graph.nodes if x.fqn != PLANT}
+        self.ready: set[str] = set()
+        self.stalls: dict[str, str] = {}
+        self.create_subscription(String, READY, self.on_ready_msg, LATCHED)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, LATCHED)
+        self.done_pub = self.create_publisher(String, DONE, LATCHED)
+        self.started = False
+        self.self_ready = False
+        self.step_started = time.monotonic()
+        self.created = time.monotonic()
+        self.wall_start = 0.0
+        self.step_timer = self.create_timer(0.2, self.check_step_timeout)
+
+    # ------------------------------------------------------------------ start
+
+    def on_ready(self) -> None:
+        self.self_ready = True
+        self.maybe_start()
+
+    def on_ready_msg(self, msg: String) -> None:
+        self.ready.add(msg.data)
+        self.maybe_start()
+
+    def maybe_start(self) -> None:
+        if self.started or not self.self_ready or not self.expected_ready <= self.ready:
+            return
+        self.started = True
+        self.wall_start = time.monotonic()
+        self.get_logger().info(f"all {len(self.expected_ready)} nodes ready: running "
+                               f"{self.K} steps")
+        self.publish_step()
+
+    def on_diagnostics(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            if st.message.startswith("stalled"):
+                self.stalls[st.name] = st.message
+
+    # ------------------------------------------------------------------ step
+
+    def publish_step(self) -> None:
+        k = self.step
+        stamp = step_stamp(k, self.dt_ns)
+        self.publish(self.clock_pub, Clock(clock=stamp))
+        self.publish(self.tick_pub, Clock(clock=stamp))
+        eta, sigma = self.plant.eta, self.plant.sigma
+        for i, pub in enumerate(self.pose_pubs):
+            self.publish(pub, pose_to_msg(k, self.dt_ns, eta[i]))
+        if self.truth_pubs is not None:
+            rate = kinematics(eta, sigma)
+            for i, pub in enumerate(self.truth_pubs):
+                self.publish(pub, truth_to_msg(k, self.dt_ns, eta[i], rate[i]))
+        self.step_started = time.monotonic()
+
+    def on_ack(self, i: int, msg: Float64MultiArray) -> None:
+        ack = msg_to_ack(msg)
+        self.acks[i].put(ack.step, ack)
+        self.try_advance()
+
+    def on_wrench(self, i: int, msg: WrenchStamped) -> None:
+        k, tau = msg_to_wrench(msg, self.dt_ns)
+        self.inputs[i].put(k, tau)
+        self.wrenches_received[i] += 1
+        self.try_advance()
+
+    def on_channel(self, i: int, j: int, msg: AccelStamped) -> None:
+        k, value = msg_to_channel(msg, self.dt_ns, j)
+        box = self.channel_inputs[i].setdefault(k, {})
+        if k < self.step or k > self.step + 2 or j in box:
+            from msgs_adapters import BadMessageError
+
+            raise BadMessageError(channel_topic(self.names[i], j),
+                                  f"stamp of step {k} not expected at step {self.step}")
+        box[j] = value
+        self.wrenches_received[i] += 1
+        self.try_advance()
+
+    def _inputs_complete(self, i: int, ack: Ack) -> bool:
+        new = ack.wrench_seq - int(self.last_seq[i])
+        if new <= 0:
+            return True
+        if self.sc.transport == "wrench":
+            return self.inputs[i].has(ack.step)
+        got = self.channel_inputs[i].get(ack.step, {})
+        return set(np.flatnonzero(ack.fired).tolist()) <= set(got)
+
+    def try_advance(self) -> None:
+        if not self.started or self.outcome.done():
+            return
+        k = self.step
+        acks = [box.peek(k) for box in self.acks]
+        if any(a is None for a in acks) or not all(
+                self._inputs_complete(i, a) for i, a in enumerate(acks)):
+            return
+        stop = None
+        for i, a in enumerate(acks):
+            self.acks[i].take(k)
+            if a.wrench_seq > self.last_seq[i]:
+                if self.sc.transport == "wrench":
+                    self.plant.offer_wrench(i, self.inputs[i].take(k))
+                else:
+                    for j, value in sorted(self.channel_inputs[i].pop(k).items()):
+                        self.plant.offer_channel(i, j, value)
+                self.last_seq[i] = a.wrench_seq
+            self.inputs[i].skip_to(k + 1)
+            if a.flags & FLAG_VIOLATION and stop is None:
+                j = int(np.flatnonzero(
+                    (np.abs(a.e1) >= self.sc.gains.kappa1[i])
+                    | (np.abs(a.e2) >= self.sc.gains.kappa2[i]))[0])
+                stop = (f"barrier crossed: follower {self.names[i]} channel {j + 1} at "
+                        f"t = {k * self.sc.dt:.2f} s (step {k})")
+        self.progressed()
+        if stop is not None and self.cfg.controller.on_violation == "stop":
+            self.end_run(False, stop)
+            return
+        try:
+            self.plant.step()
+        except SingularAttitudeError as exc:
+            self.end_run(False, f"step {k}: {exc}")
+            return
+        self.step = k + 1
+        if self.step >= self.K:
+            self.end_run(True, None)
+        else:
+            self.publish_step()
+
+    # ------------------------------------------------------------------ timeouts / end
+
+    def check_step_timeout(self) -> None:
+        if self.outcome.done():
+            return
+        now = time.monotonic()
+        if not self.started:
+            if now - self.created > self.cfg.ros.discovery_timeout:
+                missing = sorted(self.expected_ready - self.ready)
+                if not self.self_ready:
+                    missing.append(f"{PLANT} itself ({', '.join(self._missing_peers())})")
+                self.end_run(False, f"start-up timed out after "
+                             f"{self.cfg.ros.discovery_timeout:g} s: not ready: "
+                             + ", ".join(missing))
+            return
+        if now - self.step_started <= self.cfg.ros.step_timeout:
+            return
+        k = self.step
+        silent = []
+        for i, n in enumerate(self.names):
+            a = self.acks[i].peek(k)
+            who = controller_fqn(n)
+            if a is None:
+                note = self.stalls.get(who)
+                silent.append(f"no acknowledgement of step {k} from {who}"
+                              + (f" ({who} reports: {note})" if note else ""))
+            elif not self._inputs_complete(i, a):
+                silent.append(f"{who} acknowledged step {k} with a message that never arrived")
+        self.end_run(False, f"lockstep timed out after {self.cfg.ros.step_timeout:g} s at "
+                     f"step {k}: " + "; ".join(silent))
+
+    def end_run(self, ok: bool, reason: str | None) -> None:
+        if self.outcome.done():
+            return
+        wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
+        if reason:
+            self.get_logger().error(reason)
+        doc = {"steps_done": self.step, "ok": ok, "reason": reason, "wall_s": wall}
+        self.done_pub.publish(String(data=json.dumps(doc)))
+        self.finish(ok, reason)
+
+    def on_done(self, doc: dict[str, Any]) -> None:
+        """The plant publishes ``done`` itself; nothing to do on receiving it."""
+
+    def role_gives_up(self) -> bool:
+        return False
+
+    def waiting_for(self) -> str:
+        return "acknowledgements" if self.started else "nodes to be ready"
+
+    def extra_diagnostics(self) -> dict[str, str]:
+        out = {"steps": str(self.step), "link_offered": str(self.plant.link.offered),
+               "link_dropped": str(self.plant.link.dropped)}
+        for i, n in enumerate(self.names):
+            out[f"messages_received:{n}"] = str(int(self.wrenches_received[i]))
+            out[f"messages_applied:{n}"] = str(int(self.plant.delivered[i]))
+        return out
