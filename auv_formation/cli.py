@@ -75,6 +75,50 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _print_count(bag: str, baseline: str | None, json_path: str | None) -> int:
+    from auv_formation.counting import count_bag, table1_text, topics_text
+
+    report = count_bag(bag, baseline)
+    print(topics_text(report))
+    if report.followers:
+        print()
+        print(table1_text(report))
+    if json_path:
+        _write_json(json_path, report.to_json())
+    return 1 if report.problems else 0
+
+
+def cmd_launch(args: argparse.Namespace) -> int:
+    """Run the scenario on ROS 2 (processes or composed), record, count."""
+    from auv_formation.ros.launch import launch
+
+    cfg = load_from_args(args)
+    mode = "composed (one process)" if args.composed else "separate processes"
+    print(f"{cfg.name}: {cfg.simulation.steps} steps, {len(cfg.followers)} followers, "
+          f"trigger {cfg.trigger.mode}, transport {cfg.transport.mode}; {mode}",
+          file=sys.stderr)
+    result = launch(cfg, args.bag, composed=args.composed, only=args.only,
+                    executor=args.executor)
+    print(f"launch: {result.message}; wall {result.wall_s:.2f} s; exit codes "
+          + ", ".join(f"{k}={v}" for k, v in result.returncodes.items()), file=sys.stderr)
+    code = result.code
+    if args.bag and Path(args.bag, "metadata.yaml").exists() and not args.no_count:
+        counted = _print_count(args.bag, None, args.count_json)
+        code = code or counted
+    return code
+
+
+def cmd_count(args: argparse.Namespace) -> int:
+    """Messages per topic, updates per channel, three-way agreement, Table 1."""
+    from auv_formation.bag.reader import BagError
+
+    try:
+        return _print_count(args.bag, args.baseline, args.json)
+    except BagError as exc:
+        print(f"count: {exc}", file=sys.stderr)
+        return 2
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auv-formation",
@@ -86,12 +130,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--summary-json", metavar="PATH", help="write the run summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("launch", help="run a scenario as ROS 2 nodes, record a bag, count")
+    _config_args(p)
+    p.add_argument("--bag", help="bag directory to create (required if the recorder runs here)")
+    p.add_argument("--composed", action="store_true",
+                   help="all nodes in one process on one executor (faster)")
+    p.add_argument("--only", action="append", metavar="NODES",
+                   help="start only some nodes here: plant, leader, recorder, follower:NAME, "
+                        "observer:NAME, controller:NAME (repeatable, or comma-separated)")
+    p.add_argument("--executor", choices=("single", "events"),
+                   help="rclpy executor (default: single; events is experimental)")
+    p.add_argument("--count-json", metavar="PATH", help="write the count report as JSON")
+    p.add_argument("--no-count", action="store_true", help="do not count the bag afterwards")
+    p.set_defaults(func=cmd_launch)
+
+    p = sub.add_parser("count", help="count messages and updates in a bag")
+    p.add_argument("bag", help="bag directory (or .mcap file)")
+    p.add_argument("--baseline", metavar="DIR", help="a time-triggered bag to compare with")
+    p.add_argument("--json", metavar="PATH", help="write the report as JSON")
+    p.set_defaults(func=cmd_count)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "only", None):
+        args.only = [x for item in args.only for x in item.split(",") if x]
     func: Callable[[argparse.Namespace], int] = args.func
     try:
         return func(args)

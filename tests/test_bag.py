@@ -37,11 +37,15 @@ from auv_formation.bag import (
 )
 from auv_formation.bag.schema import SEPARATOR, clear_cache
 
-FIXTURE = Path("/work/shared/fixtures/rosbag2/talker.mcap")
+FIXTURE = Path(__file__).resolve().parent / "fixtures" / "rosbag2" / "talker.mcap"
 ROOT = Path(__file__).resolve().parents[1]
 QOS = offered_qos_yaml("reliable", "volatile", "keep_all", 0)
 
-needs_fixture = pytest.mark.skipif(not FIXTURE.is_file(), reason="talker.mcap fixture missing")
+assert FIXTURE.is_file(), f"the rosbag2 fixture is part of the repository: {FIXTURE}"
+
+
+def needs_fixture(func):
+    return func
 
 
 def _fixture_schemas() -> dict[str, str]:

@@ -157,7 +157,8 @@ class GraphNode(Node):
         if self.outcome.done() or not self._ready_sent:
             return
         idle = time.monotonic() - self._last_progress
-        timeout = self.cfg.ros.step_timeout
+        # before the first step the whole graph may still be discovering itself
+        timeout = self.cfg.ros.step_timeout if self.step > 0 else self.cfg.ros.discovery_timeout
         if idle > 0.5 * timeout and self._stalled_at != self.step:
             self._stalled_at = self.step
             self.send_diagnostics(final=False, level=DiagnosticStatus.WARN,
