@@ -10,6 +10,7 @@ Then it integrates to k+1 with the inputs it holds (zero-order hold). A wait lon
 from __future__ import annotations
 
 import json
+import sys
 import time
 from typing import Any
 
@@ -99,6 +100,7 @@ class PlantNode(GraphNode):
         self.created = time.monotonic()
         self.wall_start = 0.0
         self.step_timer = self.create_timer(0.2, self.check_step_timeout)
+        self.bar = None
 
     # ------------------------------------------------------------------ start
 
@@ -117,6 +119,11 @@ class PlantNode(GraphNode):
         self.wall_start = time.monotonic()
         self.get_logger().info(f"all {len(self.expected_ready)} nodes ready: running "
                                f"{self.K} steps")
+        if sys.stderr.isatty() and self.K >= 5000:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.K, desc="lockstep", unit="step", unit_scale=True,
+                            leave=False, mininterval=0.5)
         self.publish_step()
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
@@ -207,6 +214,8 @@ class PlantNode(GraphNode):
             self.end_run(False, f"step {k}: {exc}")
             return
         self.step = k + 1
+        if self.bar is not None and self.step % 500 == 0:
+            self.bar.update(500)
         if self.step >= self.K:
             self.end_run(True, None)
         else:
@@ -246,6 +255,8 @@ class PlantNode(GraphNode):
     def end_run(self, ok: bool, reason: str | None) -> None:
         if self.outcome.done():
             return
+        if self.bar is not None:
+            self.bar.close()
         wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
         if reason:
             self.get_logger().error(reason)

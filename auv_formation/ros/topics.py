@@ -158,3 +158,66 @@ def graph(cfg: ScenarioConfig) -> Graph:
                   "counts"),
     ]
     return Graph(nodes=tuple(nodes), topics=tuple(topics))
+
+
+def topics_markdown(cfg: ScenarioConfig) -> str:
+    """``docs/topics.md``: every topic of the graph with type, QoS, endpoints, units."""
+    g = graph(cfg)
+    qos = {"lockstep": "RELIABLE, KEEP_ALL, VOLATILE",
+           "latched": "RELIABLE, KEEP_LAST 1000, TRANSIENT_LOCAL"}
+    lines = [
+        "# Topics of the ROS 2 graph",
+        "",
+        "Generated from `auv_formation/ros/topics.py` for `config/paper.yaml` (followers "
+        "`auv1`, `auv2`, `wrench` transport); `tests/test_docs.py` checks it is current. "
+        "Stamps are simulated time: step k is stamped `k * dt` exactly (integer nanoseconds), "
+        "and the recorder writes that time as both log and publish time. Frames follow the "
+        "marine convention: earth `world_ned` (north-east-down), body `<vehicle>/base_link_fsd` "
+        "(forward-starboard-down). 5-DOF vectors are ordered `x, y, z, theta, psi` "
+        "(`joint_names`).",
+        "",
+        "With `transport.mode: channels` the `/<f>/wrench` topic is replaced by five topics "
+        "`/<f>/u_eq/<channel>` (`geometry_msgs/msg/AccelStamped`, frame `world_ned`, the "
+        "channel's held input `u_eq,j` in its natural slot: x, y, z -> `linear.x/y/z`, "
+        "theta -> `angular.y`, psi -> `angular.z`), each published only when that channel "
+        "fires.",
+        "",
+        "| topic | type | QoS | publisher | subscribers | published | frame | content, units |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for t in g.topics:
+        pubs = ", ".join(t.publishers) if len(t.publishers) < 4 else "every node"
+        subs = ", ".join(t.subscribers) if len(t.subscribers) < 6 else "every node"
+        lines.append(f"| `{t.name}` | `{t.type}` | {qos[t.qos]} | {pubs} | {subs} | {t.when} "
+                     f"| {t.frame} | {t.units} |")
+    lines += [
+        "",
+        "## The acknowledgement `/<f>/ack`",
+        "",
+        "`std_msgs/msg/Float64MultiArray`; `layout.dim[0].label` names the fields of `data`:",
+        "",
+        "| index | field | meaning |",
+        "|---|---|---|",
+        "| 0 | step | k |",
+        "| 1 | fired_mask | bit j set when channel j fired at step k |",
+        "| 2 | wrench_seq | input messages sent by this controller so far (this step's "
+        "included): the plant waits for the message when it grows |",
+        "| 3 | flags | 1 = a barrier was crossed at this step |",
+        "| 4-8 | u_eq | input applied from t_k on (m/s^2, rad/s^2): the observer integrates it |",
+        "| 9-13 | u_bar | nominal law (23) |",
+        "| 14-18 | e1 | pose error (18) (m, rad) |",
+        "| 19-23 | e2 | velocity error (18) (m/s, rad/s) |",
+        "| 24-28 | v_d | virtual law (19) (m/s, rad/s) |",
+        "| 29-33 | varpi | trigger candidate (21) (m/s^2, rad/s^2) |",
+        "",
+        "## Reading the bags",
+        "",
+        "Bags are rosbag2 directories (`metadata.yaml` version 9 and `<name>_0.mcap`, profile "
+        "`ros2`, `ros2msg` schemas, `cdr`). `rosbags` reads the directory and checks the type "
+        "hashes; `mcap-ros2-support`, Foxglove and PlotJuggler decode every message. One "
+        "known limit: Fast CDR aligns an *empty* `float64[]` to 8 bytes and `rosbags` 0.11 does "
+        "not, so `rosbags` refuses to deserialise `/<f>/pose` (its `velocities` are empty on "
+        "purpose: velocity is not measured) and `/leader/reference` (empty `effort`); it "
+        "counts them correctly and decodes every other topic.",
+    ]
+    return "\n".join(lines) + "\n"
