@@ -140,7 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="start only some nodes here: plant, leader, recorder, follower:NAME, "
                         "observer:NAME, controller:NAME (repeatable, or comma-separated)")
     p.add_argument("--executor", choices=("single", "events"),
-                   help="rclpy executor (default: single; events is experimental)")
+                   help="rclpy executor (default: events, rclpy.experimental.EventsExecutor)")
     p.add_argument("--count-json", metavar="PATH", help="write the count report as JSON")
     p.add_argument("--no-count", action="store_true", help="do not count the bag afterwards")
     p.set_defaults(func=cmd_launch)

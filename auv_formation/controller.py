@@ -14,14 +14,17 @@ that no NaN can appear, and the caller decides (stop, or continue saturated: con
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from auv_formation.sig import sig
+from auv_formation.sig import TINY
 
 __all__ = [
     "BarrierGains",
     "ControlOutput",
+    "barrier_slope",
+    "barrier_sum",
     "barrier_term",
     "barrier_term_derivative",
     "nominal_control",
@@ -51,6 +54,14 @@ class BarrierGains:
     beta: float = 1.2
     margin: float = 1e-3
 
+    @cached_property
+    def kappa1_sq(self) -> np.ndarray:
+        return self.kappa1 * self.kappa1
+
+    @cached_property
+    def kappa2_sq(self) -> np.ndarray:
+        return self.kappa2 * self.kappa2
+
 
 @dataclass(frozen=True)
 class ControlOutput:
@@ -74,9 +85,38 @@ def _inside(e: np.ndarray, kappa: np.ndarray, margin: float) -> tuple[np.ndarray
     return np.where(bad, np.sign(e) * (1.0 - margin) * kappa, e), bad
 
 
+def barrier_sum(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, ...],
+                ps: tuple[float, ...]) -> np.ndarray:
+    """``sum_i gain_i sig^{p_i}(e) / (kappa^2 - e^2)^((p_i - 1)/2)``: the barrier terms of (19)
+    and (23), evaluated with one log per base and one batched exp."""
+    le = np.log(np.abs(e) + TINY)
+    ld = np.log(kappa_sq - e * e)
+    pe = np.array(ps).reshape(-1, 1, 1) if e.ndim == 2 else np.array(ps).reshape(-1, 1)
+    powers = np.exp(pe * le + (0.5 * (1.0 - pe)) * ld)
+    total = gains[0] * powers[0]
+    for i in range(1, len(ps)):
+        total = total + gains[i] * powers[i]
+    return np.sign(e) * total
+
+
+def barrier_slope(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, ...],
+                  ps: tuple[float, ...]) -> np.ndarray:
+    """d/de of :func:`barrier_sum`: ``sum_i gain_i |e|^(p_i-1) (k^2-e^2)^(-(p_i+1)/2)
+    [p_i (k^2-e^2) + (p_i-1) e^2]``, with ``|e| >= E_FLOOR`` inside ``|e|^(p-1)``."""
+    D = kappa_sq - e * e
+    e2 = e * e
+    le = np.log(np.maximum(np.abs(e), E_FLOOR))
+    ld = np.log(D)
+    total = None
+    for g, p in zip(gains, ps, strict=True):
+        term = g * np.exp((p - 1.0) * le - (0.5 * (p + 1.0)) * ld) * (p * D + (p - 1.0) * e2)
+        total = term if total is None else total + term
+    return total
+
+
 def barrier_term(e: np.ndarray, kappa: np.ndarray, gain: np.ndarray, p: float) -> np.ndarray:
     """``gain sig^p(e) / (kappa^2 - e^2)^((p - 1)/2)`` (the shape shared by (19) and (23))."""
-    return gain * sig(e, p) * np.power(kappa * kappa - e * e, 0.5 * (1.0 - p))
+    return barrier_sum(e, kappa * kappa, (gain,), (p,))
 
 
 def barrier_term_derivative(
@@ -84,10 +124,7 @@ def barrier_term_derivative(
 ) -> np.ndarray:
     """d/de of :func:`barrier_term`:
     ``gain |e|^(p-1) (k^2 - e^2)^(-(p+1)/2) [p (k^2 - e^2) + (p - 1) e^2]``, |e| floored."""
-    D = kappa * kappa - e * e
-    ae = np.maximum(np.abs(e), E_FLOOR)
-    shape = p * D + (p - 1.0) * e * e
-    return gain * np.power(ae, p - 1.0) * np.power(D, -0.5 * (p + 1.0)) * shape
+    return barrier_slope(e, kappa * kappa, (gain,), (p,))
 
 
 def virtual_control(
@@ -98,11 +135,7 @@ def virtual_control(
     v_d = x0_dot - b1 sig^beta(e1) / (k1^2 - e1^2)^((beta-1)/2)
                  - c1 sig^alpha(e1) / (k1^2 - e1^2)^((alpha-1)/2)
     """
-    return (
-        x0_dot
-        - barrier_term(e1, g.kappa1, g.b1, g.beta)
-        - barrier_term(e1, g.kappa1, g.c1, g.alpha)
-    )
+    return x0_dot - barrier_sum(e1, g.kappa1_sq, (g.b1, g.c1), (g.beta, g.alpha))
 
 
 def nominal_control(
@@ -136,22 +169,15 @@ def nominal_control(
     e2_raw = v_hat - v_d
     e2, bad2 = _inside(e2_raw, g.kappa2, g.margin)
     if dt is None:
-        slope = barrier_term_derivative(e1, g.kappa1, g.b1, g.beta) + barrier_term_derivative(
-            e1, g.kappa1, g.c1, g.alpha
-        )
+        slope = barrier_slope(e1, g.kappa1_sq, (g.b1, g.c1), (g.beta, g.alpha))
         v_d_dot = x0_ddot - slope * (v_hat - x0_dot)
     elif v_d_prev is None:
         v_d_dot = np.broadcast_to(x0_ddot, v_d.shape).copy()
     else:
         v_d_dot = (v_d - v_d_prev) / dt
-    e_bar = e1 * (g.kappa2 * g.kappa2 - e2 * e2) / (g.kappa1 * g.kappa1 - e1 * e1)
-    u_bar = (
-        -drift
-        + v_d_dot
-        - e_bar
-        - barrier_term(e2, g.kappa2, g.b2, g.beta)
-        - barrier_term(e2, g.kappa2, g.c2, g.alpha)
-    )
+    e_bar = e1 * (g.kappa2_sq - e2 * e2) / (g.kappa1_sq - e1 * e1)
+    u_bar = v_d_dot - drift - e_bar - barrier_sum(e2, g.kappa2_sq, (g.b2, g.c2),
+                                                  (g.beta, g.alpha))
     return ControlOutput(
         e1=e1_raw, e2=e2_raw, v_d=v_d, v_d_dot=v_d_dot, e_bar=e_bar, u_bar=u_bar,
         violated1=bad1, violated2=bad2,

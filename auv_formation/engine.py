@@ -22,7 +22,7 @@ from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError
 from plant_sim.plant import Plant
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "simulate_batch"]
 
 
 def _progress(total: int, enabled: bool | None, desc: str):
@@ -82,6 +82,7 @@ def simulate(
         transport=sc.transport,
     )
     stop_on_violation = cfg.controller.on_violation == "stop"
+    rec_items = list(rec.items())
     bar = _progress(K, progress, cfg.name)
     t_start = time.perf_counter()
     k = 0
@@ -92,9 +93,12 @@ def simulate(
             cs = control_step(sc, hold, eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
                               out.state.v_hat, out.drift)
             ctl, dec = cs.control, cs.decision
+            sources = {"x_hat": out.state, "v_hat": out.state, "d_hat": out.state,
+                       "x_tilde": out, "e1": ctl, "e2": ctl, "v_d": ctl, "u_bar": ctl,
+                       "varpi": dec, "u_eq": cs, "tau": cs} if rec_items else {}
             fired[k], relative[k], sent[k] = dec.fired, dec.relative, cs.send
-            for name, arr in rec.items():
-                arr[k] = _pick(name, out, cs)
+            for name, arr in rec_items:
+                arr[k] = getattr(sources[name], name)
             if ctl.violated1.any() or ctl.violated2.any():
                 result.violations.extend(
                     _violations(sc, k, ctl.e1, ctl.e2, ctl.violated1, ctl.violated2))
@@ -123,26 +127,25 @@ def simulate(
 def _deliver(plant: Plant, cs) -> None:
     """Hand what the controllers sent at this step to the plant (through its link)."""
     if plant.transport == "wrench":
-        for i in np.flatnonzero(cs.send):
-            plant.offer_wrench(int(i), cs.tau[i])
+        if cs.send.any():
+            plant.offer_wrenches(cs.send, cs.tau)
     else:
-        for i, j in zip(*np.nonzero(cs.decision.fired), strict=True):
-            plant.offer_channel(int(i), int(j), cs.applied[i, j])
+        plant.offer_channels(cs.decision.fired, cs.applied)
 
 
-def _pick(name: str, out, cs) -> np.ndarray:
-    c = cs.control
-    table = {
-        "x_hat": lambda: out.state.x_hat,
-        "v_hat": lambda: out.state.v_hat,
-        "d_hat": lambda: out.state.d_hat,
-        "x_tilde": lambda: out.x_tilde,
-        "e1": lambda: c.e1,
-        "e2": lambda: c.e2,
-        "v_d": lambda: c.v_d,
-        "u_bar": lambda: c.u_bar,
-        "varpi": lambda: cs.decision.varpi,
-        "u_eq": lambda: cs.applied,
-        "tau": lambda: cs.tau,
-    }
-    return table[name]()
+def simulate_batch(
+    configs: list[ScenarioConfig],
+    progress: bool | None = None,
+    signals: tuple[str, ...] = ("e1", "e2"),
+) -> tuple[SimResult, list[slice]]:
+    """Run many scenarios at once as the rows of one vectorised run (sweeps, Monte Carlo).
+
+    The scenarios may differ in trigger (mode and constants), gains, bounds, offsets and
+    initial state, and must share the rest (:data:`~auv_formation.scenario.SHARED_SECTIONS`).
+    Returns the joint result and the row slice of each scenario; a barrier crossing stops
+    the whole batch only if ``controller.on_violation`` is ``stop``.
+    """
+    from auv_formation.scenario import stack_scenarios
+
+    stacked, slices = stack_scenarios([build_scenario(c) for c in configs])
+    return simulate(stacked, progress=progress, signals=signals), slices

@@ -43,6 +43,11 @@ class ControlStep:
     control: ControlOutput
     decision: TriggerDecision
     applied: np.ndarray  # (N, 5) input applied from t_k on (what the observer integrates)
+
+    @property
+    def u_eq(self) -> np.ndarray:
+        """The applied input (alias of :attr:`applied`, the name the records use)."""
+        return self.applied
     tau: np.ndarray  # (N, 5) body wrench held from t_k on
     send: np.ndarray  # (N,) bool: a wrench message at this step (any channel fired)
     state: HoldState

@@ -19,7 +19,8 @@ from auv_formation.triggers import TriggerParams
 from plant_sim.disturbance import paper_disturbance, zero_disturbance
 from plant_sim.model import AUVParams
 
-__all__ = ["Scenario", "build_observer", "build_scenario"]
+__all__ = ["SHARED_SECTIONS", "Scenario", "build_observer", "build_scenario",
+           "stack_scenarios"]
 
 
 @dataclass(frozen=True)
@@ -154,3 +155,45 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
         eta0=eta0,
         sigma0=_rows([f.initial_velocity for f in fs]),
     )
+
+
+#: Configuration sections that every scenario of a batch must share.
+SHARED_SECTIONS = ("simulation", "model", "disturbance", "leader", "observer", "transport")
+
+
+def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice]]:
+    """Many scenarios as the rows of one (batch run): followers are concatenated; trigger
+    constants, gains, offsets and initial states stay per row. Everything in
+    :data:`SHARED_SECTIONS`, the controller's exponents and options must be equal.
+    Returns the stacked scenario and, per input, the slice of its rows."""
+    first = scenarios[0]
+    c0 = first.config
+    for i, sc in enumerate(scenarios[1:], 1):
+        for sec in SHARED_SECTIONS:
+            if getattr(sc.config, sec) != getattr(c0, sec):
+                raise ValueError(f"scenario {i} differs from scenario 0 in '{sec}'")
+        a, b = sc.config.controller, c0.controller
+        if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin) != (
+                b.alpha, b.beta, b.vd_dot, b.on_violation, b.saturation_margin):
+            raise ValueError(f"scenario {i} differs from scenario 0 in the controller options")
+    slices, start = [], 0
+    for sc in scenarios:
+        slices.append(slice(start, start + sc.n))
+        start += sc.n
+
+    def cat(get: Callable[[Scenario], np.ndarray]) -> np.ndarray:
+        return np.concatenate([get(sc) for sc in scenarios])
+
+    g0, t0 = first.gains, first.trigger
+    modes = tuple(m for sc in scenarios for m in [sc.trigger.mode] * sc.n)
+    gains = replace(g0, **{k: cat(lambda sc, k=k: getattr(sc.gains, k))
+                           for k in ("kappa1", "kappa2", "b1", "c1", "b2", "c2")})
+    trig = replace(t0, **{k: cat(lambda sc, k=k: getattr(sc.trigger, k))
+                          for k in ("delta", "ell", "s1", "s2", "chi")},
+                   mode=modes[0] if len(set(modes)) == 1 else "mixed",
+                   row_modes=None if len(set(modes)) == 1 else modes)
+    names = tuple(f"{i}/{n}" for i, sc in enumerate(scenarios) for n in sc.names)
+    stacked = replace(first, names=names, gains=gains, trigger=trig,
+                      offsets=cat(lambda sc: sc.offsets), eta0=cat(lambda sc: sc.eta0),
+                      sigma0=cat(lambda sc: sc.sigma0))
+    return stacked, slices

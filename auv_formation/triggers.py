@@ -19,6 +19,7 @@ and ``time`` (time-triggered: every channel every step, with the nominal law ``u
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
@@ -44,6 +45,8 @@ class TriggerParams:
     s1: np.ndarray
     s2: np.ndarray
     chi: np.ndarray
+    #: per-row modes (batch runs mixing modes); ``mode`` is then ``"mixed"``
+    row_modes: tuple[str, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -80,6 +83,8 @@ def decide(
     to fire (t = t_0).
     """
     mode = p.mode
+    if mode == "mixed":
+        return _decide_mixed(held, u_bar, e2, p, first)
     if mode == "time":
         fired = np.ones(u_bar.shape, dtype=bool)
         return TriggerDecision(held=u_bar, fired=fired, varpi=u_bar, relative=~fired)
@@ -99,3 +104,32 @@ def decide(
     return TriggerDecision(
         held=np.where(fired, varpi, held), fired=fired, varpi=varpi, relative=relative
     )
+
+
+@lru_cache(maxsize=64)
+def _row_masks(row_modes: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """(N, 1) masks of the rows in each mode (computed once per batch)."""
+    return {m: np.array([r == m for r in row_modes])[:, None] for m in TRIGGER_MODES}
+
+
+def _decide_mixed(held: np.ndarray, u_bar: np.ndarray, e2: np.ndarray, p: TriggerParams,
+                  first: bool) -> TriggerDecision:
+    """:func:`decide` with a mode per row (batch runs of several scenarios)."""
+    assert p.row_modes is not None
+    masks = _row_masks(p.row_modes)
+    time_rows, rel_rows, fix_rows = masks["time"], masks["relative"], masks["fixed"]
+    sync_rows = masks["synchronous"]
+    relative = np.where(rel_rows, True, np.where(fix_rows, False, np.abs(held) <= p.chi))
+    relative = relative & ~time_rows
+    varpi = np.where(relative, varpi_relative(u_bar, e2, p), varpi_fixed(u_bar, e2))
+    varpi = np.where(time_rows, u_bar, varpi)
+    m = np.abs(varpi - held)
+    fired = np.where(relative, m >= p.ell * np.abs(held) + p.s1, m >= p.s2)
+    fired = fired | np.broadcast_to(time_rows, fired.shape)
+    if first:
+        fired = np.ones_like(fired)
+    else:
+        any_row = fired.any(axis=-1, keepdims=True)
+        fired = np.where(sync_rows, any_row, fired)
+    return TriggerDecision(held=np.where(fired, varpi, held), fired=fired, varpi=varpi,
+                           relative=relative)

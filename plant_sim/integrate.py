@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from plant_sim.model import AUVParams, body_acceleration, kinematics
+from plant_sim.model import AUVParams, derivatives
 
 __all__ = ["InputLaw", "rk4_step"]
 
@@ -46,13 +46,14 @@ def rk4_step(
         d1 = disturbance(t0 + h)
 
         def f(e: np.ndarray, sg: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-            u = law(e) if law is not None else tau
-            return kinematics(e, sg), body_acceleration(p, e, sg, u, d)
+            return derivatives(p, e, sg, law(e) if law is not None else tau, d)
 
+        hh = 0.5 * h
         k1e, k1s = f(eta, sigma, d0)
-        k2e, k2s = f(eta + 0.5 * h * k1e, sigma + 0.5 * h * k1s, dm)
-        k3e, k3s = f(eta + 0.5 * h * k2e, sigma + 0.5 * h * k2s, dm)
+        k2e, k2s = f(eta + hh * k1e, sigma + hh * k1s, dm)
+        k3e, k3s = f(eta + hh * k2e, sigma + hh * k2s, dm)
         k4e, k4s = f(eta + h * k3e, sigma + h * k3s, d1)
-        eta = eta + (h / 6.0) * (k1e + 2.0 * k2e + 2.0 * k3e + k4e)
-        sigma = sigma + (h / 6.0) * (k1s + 2.0 * k2s + 2.0 * k3s + k4s)
+        h6 = h / 6.0
+        eta = eta + h6 * (k1e + 2.0 * (k2e + k3e) + k4e)
+        sigma = sigma + h6 * (k1s + 2.0 * (k2s + k3s) + k4s)
     return eta, sigma

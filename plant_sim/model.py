@@ -13,6 +13,7 @@ mutates its arguments.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -24,6 +25,7 @@ __all__ = [
     "body_acceleration",
     "coriolis_times_velocity",
     "damping_times_velocity",
+    "derivatives",
     "kinematics",
     "kinematics_inverse",
     "restoring",
@@ -74,7 +76,7 @@ class AUVParams:
     buoyancy_ratio: float = 1.0  # B/W (-), neutral buoyancy [choice]
     BG: float = 0.02  # m, z_G - z_B [choice]
 
-    @property
+    @cached_property
     def mass_diag(self) -> np.ndarray:
         """Diagonal of M = diag(m - X_udot, m - Y_vdot, m - Z_wdot, I_y - M_qdot, I_z - N_rdot)."""
         return np.array(
@@ -87,12 +89,12 @@ class AUVParams:
             ]
         )
 
-    @property
+    @cached_property
     def linear_damping(self) -> np.ndarray:
         """Linear damping coefficients of D(sigma) (positive)."""
         return -np.array([self.X_u, self.Y_v, self.Z_w, self.M_q, self.N_r])
 
-    @property
+    @cached_property
     def quadratic_damping(self) -> np.ndarray:
         """Quadratic damping coefficients of D(sigma) (positive)."""
         return -np.array([self.X_uu, self.Y_vv, self.Z_ww, self.M_qq, self.N_rr])
@@ -102,12 +104,37 @@ class AUVParams:
         """W = m g (N)."""
         return self.m * GRAVITY
 
+    @cached_property
+    def inverse_mass(self) -> np.ndarray:
+        """Diagonal of M^-1 (1/kg, 1/(kg m^2)), computed once."""
+        return 1.0 / self.mass_diag
+
+    @cached_property
+    def coriolis_matrix(self) -> np.ndarray:
+        """``K`` (6, 5) with ``C(sigma) sigma = products(sigma) @ K``, products =
+        (w q, v r, u r, u q, u w, u v): the added-mass Coriolis terms of spec §1."""
+        m11, m22, m33 = self.mass_diag[:3]
+        K = np.zeros((6, 5))
+        K[0, 0], K[1, 0] = m33, -m22  # X: m33 w q - m22 v r
+        K[2, 1] = m11  # Y: m11 u r
+        K[3, 2] = -m11  # Z: -m11 u q
+        K[4, 3] = m11 - m33  # M: (m11 - m33) u w
+        K[5, 4] = m22 - m11  # N: (m22 - m11) u v
+        return K
+
+    @cached_property
+    def restoring_coefficients(self) -> tuple[float, float, float]:
+        """(W - B, W - B, BG W) of g(eta) (N, N, N m)."""
+        W = self.weight
+        WmB = W * (1.0 - self.buoyancy_ratio)
+        return WmB, WmB, self.BG * W
+
 
 def check_attitude(eta: np.ndarray) -> None:
     """Raise :class:`SingularAttitudeError` if any |theta| >= THETA_LIMIT."""
     theta = eta[..., THETA]
-    bad = ~(np.abs(theta) < THETA_LIMIT)
-    if np.any(bad):
+    bad = ~(np.abs(theta) < THETA_LIMIT)  # NaN counts as bad
+    if bad.any():
         idx = int(np.flatnonzero(bad.ravel())[0])
         raise SingularAttitudeError(
             f"pitch theta = {theta.ravel()[idx]:.6g} rad of vehicle {idx} is within "
@@ -172,6 +199,45 @@ def restoring(p: AUVParams, eta: np.ndarray) -> np.ndarray:
     out[..., Z] = -WmB * ct
     out[..., THETA] = p.BG * W * st
     return out
+
+
+_PAIR_A = np.array([2, 1, 0, 0, 0, 0])  # w, v, u, u, u, u
+_PAIR_B = np.array([3, 4, 4, 3, 2, 1])  # q, r, r, q, w, v
+
+
+def derivatives(
+    p: AUVParams,
+    eta: np.ndarray,
+    sigma: np.ndarray,
+    tau: np.ndarray,
+    disturbance: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(eta_dot, sigma_dot)`` of Eq. (10) in one pass, the trigonometry computed once.
+
+    The same equations as :func:`kinematics` and :func:`body_acceleration` (the tests hold
+    them equal); this form exists for speed, since the plant calls it four times a step.
+    ``R(eta) sigma`` is applied as a pitch rotation followed by a yaw rotation.
+    """
+    angles = eta[:, THETA:]
+    c, s = np.cos(angles), np.sin(angles)
+    ct, st, cp, sp = c[:, 0], s[:, 0], c[:, 1], s[:, 1]
+    u, v, w = sigma[:, U], sigma[:, V], sigma[:, W]
+    a = ct * u + st * w  # surge after the pitch rotation
+    eta_dot = np.empty_like(sigma)
+    eta_dot[:, X] = cp * a - sp * v
+    eta_dot[:, Y] = sp * a + cp * v
+    eta_dot[:, Z] = ct * w - st * u
+    eta_dot[:, THETA] = sigma[:, Q]
+    eta_dot[:, PSI] = sigma[:, R_] / ct
+    rhs = (tau + disturbance
+           - (sigma[:, _PAIR_A] * sigma[:, _PAIR_B]) @ p.coriolis_matrix
+           - (p.linear_damping + p.quadratic_damping * np.abs(sigma)) * sigma)
+    gx, gz, gm = p.restoring_coefficients
+    if gx != 0.0:
+        rhs[:, X] -= gx * st
+        rhs[:, Z] += gz * ct
+    rhs[:, THETA] -= gm * st
+    return eta_dot, rhs * p.inverse_mass
 
 
 def body_acceleration(

@@ -53,13 +53,42 @@ class Plant:
 
     def offer_wrench(self, row: int, tau: np.ndarray) -> None:
         """A wrench message for vehicle ``row`` sent at the current step (through the link)."""
+        if self.link.ideal:  # delivered now, i.e. before this step's integration
+            self.tau[row] = tau
+            self.delivered[row] += 1
+            return
         self.link.offer(self.k, ("w", row, np.asarray(tau, dtype=float)))
 
     def offer_channel(self, row: int, channel: int, value: float) -> None:
         """One channel's new ``u_eq,j`` for vehicle ``row`` (channels transport)."""
+        if self.link.ideal:
+            self.u_eq[row, channel] = value
+            self.delivered[row] += 1
+            return
         self.link.offer(self.k, ("c", row, channel, float(value)))
 
+    def offer_wrenches(self, rows: np.ndarray, tau: np.ndarray) -> None:
+        """Wrench messages of the vehicles where ``rows`` (N,) is True, ``tau`` (N, 5).
+        With an ideal link this is one vectorised assignment."""
+        if self.link.ideal:
+            self.tau[rows] = tau[rows]
+            self.delivered += rows
+            return
+        for i in np.flatnonzero(rows):
+            self.offer_wrench(int(i), tau[i])
+
+    def offer_channels(self, fired: np.ndarray, u_eq: np.ndarray) -> None:
+        """One message per fired channel (``fired`` (N, 5)) carrying ``u_eq`` (N, 5)."""
+        if self.link.ideal:
+            self.u_eq[fired] = u_eq[fired]
+            self.delivered += fired.sum(axis=1)
+            return
+        for i, j in zip(*np.nonzero(fired), strict=True):
+            self.offer_channel(int(i), int(j), u_eq[i, j])
+
     def _apply_due(self) -> None:
+        if self.link.ideal:
+            return
         for msg in self.link.deliver(self.k):
             if msg[0] == "w":
                 _, row, tau = msg

@@ -146,3 +146,28 @@ def test_summary_json_has_the_promised_shape(tmp_path: Path) -> None:
         assert isinstance(f["wrench_messages"], int)
         assert isinstance(f["constraint_violations"], int)
         assert all(isinstance(v, float) for v in f["tail_rms_e1"])
+
+
+def test_batch_rows_equal_individual_runs_across_trigger_modes() -> None:
+    """A batch (scenarios stacked as rows, one mode per row) gives each scenario's own run."""
+    from auv_formation.engine import simulate_batch
+
+    modes = ("switching", "relative", "fixed", "synchronous", "time")
+    cfgs = [paper_config("simulation.duration=4.0", f"trigger.mode={m}", "trigger.s1=0.02")
+            for m in modes]
+    batch, slices = simulate_batch(cfgs, progress=False)
+    assert batch.trigger == "mixed" and batch.fired.shape == (400, 10, 5)
+    for cfg, sl in zip(cfgs, slices, strict=True):
+        alone = simulate(cfg, progress=False)
+        np.testing.assert_array_equal(batch.fired[:, sl], alone.fired)
+        np.testing.assert_allclose(batch.signals["e1"][:, sl], alone.signals["e1"],
+                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(batch.eta[:, sl], alone.eta, rtol=0, atol=1e-12)
+
+
+def test_batch_refuses_scenarios_that_cannot_share_a_run() -> None:
+    from auv_formation.engine import simulate_batch
+
+    with pytest.raises(ValueError, match="'observer'"):
+        simulate_batch([paper_config("simulation.duration=1.0"),
+                        paper_config("simulation.duration=1.0", "observer.kind=fdo")])

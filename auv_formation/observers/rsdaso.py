@@ -13,6 +13,7 @@ with ``x~ = x - x_hat``, ``a_i = i a_bar - (i - 1)`` and ``b_i = i b_bar - (i - 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -22,7 +23,7 @@ from auv_formation.observers.base import (
     euler_advance,
     start_from_pose,
 )
-from auv_formation.sig import sig
+from auv_formation.sig import sig_powers
 
 __all__ = ["RSDASO", "exponents", "hurwitz_matrix"]
 
@@ -57,13 +58,23 @@ class RSDASO:
     switch_width: float = 1e-3  # m (only for switch = "tanh")
     name: str = "rsdaso"
 
+    @cached_property
+    def _powers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exponents (a1, b1, a2, b2, a3, b3) and their gains (mu1, eps1, ...), as arrays."""
+        a, b = exponents(self.a_bar, self.b_bar)
+        p = np.array([a[0], b[0], a[1], b[1], a[2], b[2]])
+        g = np.array([self.mu[0], self.eps[0], self.mu[1], self.eps[1], self.mu[2],
+                      self.eps[2]])
+        return p, g
+
     def initial_state(self, x0: np.ndarray) -> ObserverState:
         return start_from_pose(x0)
 
     def output(self, state: ObserverState, x: np.ndarray) -> ObserverOutput:
-        a, b = exponents(self.a_bar, self.b_bar)
-        mu, ep = self.mu, self.eps
+        p, g = self._powers
         xt = x - state.x_hat
+        # terms[i] = g_i sig^{p_i}(x~): mu1 sig^a1, eps1 sig^b1, mu2 sig^a2, ... (Eq. (11))
+        terms = g.reshape(6, 1, 1) * sig_powers(xt, p)
         if self.switch == "sgn":
             robust = np.sign(xt)
         else:
@@ -71,9 +82,9 @@ class RSDASO:
         return ObserverOutput(
             state=state,
             x_tilde=xt,
-            x_hat_dot=state.v_hat + mu[0] * sig(xt, a[0]) + ep[0] * sig(xt, b[0]),
-            drift=state.d_hat + mu[1] * sig(xt, a[1]) + ep[1] * sig(xt, b[1]),
-            d_hat_dot=mu[2] * sig(xt, a[2]) + ep[2] * sig(xt, b[2]) + self.gamma * robust,
+            x_hat_dot=state.v_hat + terms[0] + terms[1],
+            drift=state.d_hat + terms[2] + terms[3],
+            d_hat_dot=terms[4] + terms[5] + self.gamma * robust,
         )
 
     def advance(self, out: ObserverOutput, u_eq: np.ndarray, dt: float) -> ObserverState:

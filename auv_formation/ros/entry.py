@@ -69,7 +69,10 @@ def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] 
         n.outcome.add_done_callback(check)
     code = 0
     try:
-        executor.spin_until_future_complete(everything)
+        # bounded spins: the EventsExecutor does not always wake up for a future completed
+        # inside a callback, so never wait on it unboundedly
+        while not everything.done():
+            executor.spin_until_future_complete(everything, timeout_sec=0.1)
         outcomes = [n.outcome.result() for n in nodes]
         code = 0 if all(o.ok for o in outcomes) else EXIT_FAILED
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -97,7 +100,7 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
         p.add_argument("--follower", help="follower name (or -p follower:=NAME)")
     if role == "recorder":
         p.add_argument("--bag", required=True, help="bag directory to create")
-    p.add_argument("--executor", choices=("single", "events"), default="single")
+    p.add_argument("--executor", choices=("single", "events"), default="events")
     args = p.parse_args(ours)
     config = args.config or _ros_param(ros_args, "config")
     if not config:

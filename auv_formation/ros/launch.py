@@ -89,8 +89,8 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
             raise ConfigError("--bag", bag, "already exists; choose a new directory")
     graph(cfg)  # validates the graph can be built
     if composed:
-        return _launch_composed(cfg, nodes, bag, executor or "single")
-    return _launch_processes(cfg, nodes, bag, executor or "single", quiet)
+        return _launch_composed(cfg, nodes, bag, executor or "events")
+    return _launch_processes(cfg, nodes, bag, executor or "events", quiet)
 
 
 def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],

@@ -61,7 +61,14 @@ class RecorderNode(GraphNode):
                 self.lockstep_subscription(message_class(t.type), t.name, cb, raw=True)
 
     def _make_callback(self, topic: str, type_name: str):
-        write = self.writer.write
+        writer = self.writer
+
+        def write(t: str, data: bytes, ns: int) -> None:
+            if writer.closed:  # late arrivals after the end (e.g. our own final diagnostics)
+                self.received[f"after close:{t}"] += 1
+                return
+            writer.write(t, data, ns)
+
         if type_name in _HEADER_FIRST:
             def cb(data: bytes) -> None:
                 sec, nsec = _STAMP.unpack_from(data, 4)
