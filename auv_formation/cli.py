@@ -119,6 +119,61 @@ def cmd_count(args: argparse.Namespace) -> int:
         return 2
 
 
+def cmd_report(args: argparse.Namespace) -> int:
+    """Figures and report.md from a bag (any recording of this project)."""
+    from auv_formation.bag.reader import BagError
+    from auv_formation.report import build_report
+
+    try:
+        out = build_report(args.bag, args.out, args.baseline, args.observer_runs,
+                           jobs=args.jobs)
+    except BagError as exc:
+        print(f"report: {exc}", file=sys.stderr)
+        return 2
+    print(f"report: {out.markdown} ({len(out.figures)} figures) in {out.wall_s:.1f} s")
+    return 0
+
+
+def _floats(text: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ConfigError("--grid", text, "must be comma-separated numbers") from None
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """Trigger modes x threshold factors: CSV and Pareto chart of messages against error."""
+    from auv_formation.sweep import DEFAULT_FACTORS, DEFAULT_MODES, summary_text, sweep
+
+    modes = [m for item in args.modes for m in item.split(",") if m] if args.modes else None
+    res = sweep(args.config, args.out, args.overrides, modes=modes or DEFAULT_MODES,
+                factors=_floats(args.grid) if args.grid else DEFAULT_FACTORS,
+                scale=[k for k in args.scale.split(",") if k], steps=args.steps,
+                jobs=args.jobs, progress=False if args.no_progress else None)
+    print(summary_text(res.rows, res.steps, res.dt))
+    print(f"sweep: wrote {res.csv}, {res.png}, {res.markdown} in {res.wall_s:.1f} s")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    """Speed of the engine and of the ROS stack against its bare-DDS floor."""
+    import os
+
+    from auv_formation.bench import run_bench
+
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    doc = run_bench(repeats=args.repeats, quick=args.quick, ros=not args.no_ros,
+                    log=lambda m: print(m, file=sys.stderr, flush=True))
+    if args.json:
+        _write_json(args.json, doc)
+    print(json.dumps({"engine": {k: doc["engine"][k] for k in (
+        "paper_wall_s", "steps_per_s", "batch_follower_steps_per_s")},
+        "ros": {m: {n: {k: v[k] for k in ("steps_per_s", "floor_steps_per_s")}
+                    for n, v in d.items()} for m, d in doc.get("ros", {}).items()}},
+        indent=2))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auv-formation",
@@ -145,11 +200,50 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-count", action="store_true", help="do not count the bag afterwards")
     p.set_defaults(func=cmd_launch)
 
+    p = sub.add_parser("bench", help="benchmark: engine and ROS stack against the DDS floor")
+    p.add_argument("--json", metavar="PATH", help="write every figure as JSON")
+    p.add_argument("--repeats", type=int, default=3, help="repeats per figure (default 3)")
+    p.add_argument("--quick", action="store_true", help="short horizons (CI smoke run)")
+    p.add_argument("--no-ros", action="store_true", help="engine only")
+    p.set_defaults(func=cmd_bench)
+
     p = sub.add_parser("count", help="count messages and updates in a bag")
     p.add_argument("bag", help="bag directory (or .mcap file)")
     p.add_argument("--baseline", metavar="DIR", help="a time-triggered bag to compare with")
     p.add_argument("--json", metavar="PATH", help="write the report as JSON")
     p.set_defaults(func=cmd_count)
+
+    p = sub.add_parser("report", help="figures and report.md from a bag")
+    p.add_argument("bag", help="bag directory recorded by this project")
+    p.add_argument("--out", metavar="REPORT_DIR",
+                   help="output directory (default: <bag>_report next to the bag)")
+    p.add_argument("--baseline", metavar="DIR",
+                   help="a time-triggered bag of the same scenario to count reductions against")
+    p.add_argument("--observer-runs", nargs=3, metavar="BAG",
+                   help="three bags differing only in observer.kind (rsdaso, ftdo, fdo) for "
+                        "Figs. 31-33 (default: in-process engine runs of the bag's config)")
+    p.add_argument("--jobs", type=int, default=2, help="processes for the engine runs")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("sweep", help="trigger modes x thresholds: messages against error")
+    p.add_argument("config", help="scenario YAML file (e.g. config/paper.yaml)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config value of every run (repeatable)")
+    p.add_argument("--steps", type=int, default=10_000,
+                   help="steps per run (default 10000 = 100 s; the paper's horizon is 30000)")
+    p.add_argument("--grid", metavar="FACTORS",
+                   help="comma-separated scale factors for the thresholds (default "
+                        "0.25,1,4,16,64; 1 = the config's own values)")
+    p.add_argument("--scale", default="s1,s2", metavar="KEYS",
+                   help="thresholds the factors multiply: comma-separated from s1, s2, chi, ell "
+                        "(default s1,s2)")
+    p.add_argument("--modes", action="append", metavar="MODES",
+                   help="trigger modes to sweep (default: switching, relative, fixed, "
+                        "synchronous and one time-triggered run)")
+    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
     return parser
 
 

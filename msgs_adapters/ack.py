@@ -8,6 +8,7 @@ float64 up to 2^53.
 
 from __future__ import annotations
 
+import array
 from dataclasses import dataclass
 
 import numpy as np
@@ -16,7 +17,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from msgs_adapters.errors import BadMessageError
 from msgs_adapters.vectors import to_seq
 
-__all__ = ["ACK_FIELDS", "Ack", "ack_to_msg", "msg_to_ack"]
+__all__ = ["ACK_FIELDS", "Ack", "ack_to_msg", "msg_to_ack", "new_ack_message"]
 
 _VEC = ("u_eq", "u_bar", "e1", "e2", "v_d", "varpi")
 #: Field layout of ``data``: 4 scalars, then six 5-vectors.
@@ -56,24 +57,34 @@ def mask_of(fired: np.ndarray) -> int:
     return int(np.dot(np.asarray(fired, dtype=np.int64), 1 << np.arange(5)))
 
 
-def ack_to_msg(ack: Ack) -> Float64MultiArray:
+def new_ack_message() -> Float64MultiArray:
+    """An acknowledgement message with its self-describing layout (reusable)."""
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label=_LABEL, size=N_FIELDS, stride=N_FIELDS)]
-    head = np.array([ack.step, ack.fired_mask, ack.wrench_seq, ack.flags], dtype=np.float64)
-    msg.data = to_seq(np.concatenate([head, ack.u_eq, ack.u_bar, ack.e1, ack.e2, ack.v_d,
-                                      ack.varpi]))
+    return msg
+
+
+def ack_to_msg(ack: Ack, out: Float64MultiArray | None = None) -> Float64MultiArray:
+    """The message of ``ack`` (``out``, from :func:`new_ack_message`, is filled in place)."""
+    msg = out if out is not None else new_ack_message()
+    buf = np.empty(N_FIELDS)
+    buf[:4] = (ack.step, ack.fired_mask, ack.wrench_seq, ack.flags)
+    buf[4:] = np.concatenate([ack.u_eq, ack.u_bar, ack.e1, ack.e2, ack.v_d, ack.varpi])
+    msg.data = to_seq(buf)
     return msg
 
 
 def msg_to_ack(msg: Float64MultiArray) -> Ack:
     """Decode and check an acknowledgement; :class:`BadMessageError` if malformed."""
-    d = np.frombuffer(msg.data, dtype=np.float64) if len(msg.data) else np.zeros(0)
-    if d.shape != (N_FIELDS,):
-        raise BadMessageError("ack", f"{d.size} values, expected {N_FIELDS}")
+    data = msg.data
+    if len(data) != N_FIELDS:
+        raise BadMessageError("ack", f"{len(data)} values, expected {N_FIELDS}")
+    d = np.frombuffer(data, dtype=np.float64) if isinstance(data, array.array) else \
+        np.asarray(data, dtype=np.float64)
     if not np.isfinite(d).all():
         raise BadMessageError("ack", "not finite")
-    head = d[:4]
-    if np.any(head != np.round(head)) or np.any(head < 0):
+    step, mask, seq, flags = (float(x) for x in d[:4])
+    if min(step, mask, seq, flags) < 0 or any(x != int(x) for x in (step, mask, seq, flags)):
         raise BadMessageError("ack", "step, mask, seq and flags must be non-negative integers")
     v = d[4:].reshape(6, 5).copy()
-    return Ack(int(head[0]), int(head[1]), int(head[2]), int(head[3]), *v)
+    return Ack(int(step), int(mask), int(seq), int(flags), v[0], v[1], v[2], v[3], v[4], v[5])

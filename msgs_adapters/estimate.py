@@ -14,8 +14,9 @@ __all__ = ["estimate_to_msg", "msg_to_estimate"]
 
 
 def estimate_to_msg(step: int, dt_ns: int, x_hat: np.ndarray, v_hat: np.ndarray,
-                    drift: np.ndarray, d_hat: np.ndarray) -> JointTrajectory:
-    return encode_point(step, dt_ns, x_hat, v_hat, drift, d_hat)
+                    drift: np.ndarray, d_hat: np.ndarray, out: JointTrajectory | None = None
+                    ) -> JointTrajectory:
+    return encode_point(step, dt_ns, x_hat, v_hat, drift, d_hat, out=out)
 
 
 def msg_to_estimate(msg: JointTrajectory, dt_ns: int

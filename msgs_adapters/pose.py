@@ -16,9 +16,10 @@ from msgs_adapters.trajectory import decode_point, encode_point
 __all__ = ["msg_to_pose", "msg_to_truth", "pose_to_msg", "truth_to_msg"]
 
 
-def pose_to_msg(step: int, dt_ns: int, eta: np.ndarray) -> JointTrajectory:
+def pose_to_msg(step: int, dt_ns: int, eta: np.ndarray,
+                out: JointTrajectory | None = None) -> JointTrajectory:
     """Measured pose at step ``step`` (velocities left empty: unmeasured)."""
-    return encode_point(step, dt_ns, eta)
+    return encode_point(step, dt_ns, eta, out=out)
 
 
 def msg_to_pose(msg: JointTrajectory, dt_ns: int) -> tuple[int, np.ndarray]:
@@ -27,9 +28,10 @@ def msg_to_pose(msg: JointTrajectory, dt_ns: int) -> tuple[int, np.ndarray]:
     return step, eta
 
 
-def truth_to_msg(step: int, dt_ns: int, eta: np.ndarray, eta_dot: np.ndarray) -> JointTrajectory:
+def truth_to_msg(step: int, dt_ns: int, eta: np.ndarray, eta_dot: np.ndarray,
+                 out: JointTrajectory | None = None) -> JointTrajectory:
     """True pose and earth-frame rate (evaluation only; controllers never read it)."""
-    return encode_point(step, dt_ns, eta, eta_dot)
+    return encode_point(step, dt_ns, eta, eta_dot, out=out)
 
 
 def msg_to_truth(msg: JointTrajectory, dt_ns: int) -> tuple[int, np.ndarray, np.ndarray]:

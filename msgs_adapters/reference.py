@@ -12,8 +12,9 @@ __all__ = ["msg_to_reference", "reference_to_msg"]
 
 
 def reference_to_msg(step: int, dt_ns: int, x0: np.ndarray, x0_dot: np.ndarray,
-                     x0_ddot: np.ndarray) -> JointTrajectory:
-    return encode_point(step, dt_ns, x0, x0_dot, x0_ddot)
+                     x0_ddot: np.ndarray, out: JointTrajectory | None = None
+                     ) -> JointTrajectory:
+    return encode_point(step, dt_ns, x0, x0_dot, x0_ddot, out=out)
 
 
 def msg_to_reference(msg: JointTrajectory, dt_ns: int

@@ -10,21 +10,32 @@ from msgs_adapters.frames import DOF, WORLD_FRAME
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
 from msgs_adapters.vectors import checked, to_seq
 
-__all__ = ["decode_point", "encode_point"]
+__all__ = ["decode_point", "encode_point", "new_point_message"]
 
 FIELDS = ("positions", "velocities", "accelerations", "effort")
 
 
-def encode_point(step: int, dt_ns: int, *vectors: np.ndarray) -> JointTrajectory:
-    """Up to four 5-vectors into positions, velocities, accelerations, effort."""
+def new_point_message() -> JointTrajectory:
+    """An empty one-point trajectory in ``world_ned`` with the 5-DOF joint names."""
     msg = JointTrajectory()
-    step_stamp(step, dt_ns, msg.header.stamp)
     msg.header.frame_id = WORLD_FRAME
     msg.joint_names = DOF
-    pt = JointTrajectoryPoint()
+    msg.points = [JointTrajectoryPoint()]
+    return msg
+
+
+def encode_point(step: int, dt_ns: int, *vectors: np.ndarray,
+                 out: JointTrajectory | None = None) -> JointTrajectory:
+    """Up to four 5-vectors into positions, velocities, accelerations, effort.
+
+    ``out`` (from :func:`new_point_message`) is filled in place and returned: a publisher may
+    reuse one message object, rclpy serialises it at ``publish``.
+    """
+    msg = out if out is not None else new_point_message()
+    step_stamp(step, dt_ns, msg.header.stamp)
+    pt = msg.points[0]
     for name, vec in zip(FIELDS, vectors, strict=False):
         setattr(pt, name, to_seq(vec))
-    msg.points = [pt]
     return msg
 
 

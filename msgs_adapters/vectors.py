@@ -20,7 +20,10 @@ def to_seq(values: np.ndarray) -> array.array:
 
 def checked(seq: object, n: int, kind: str, field: str) -> np.ndarray:
     """``seq`` as a float array of length ``n``, finite, else :class:`BadMessageError`."""
-    arr = np.array(seq, dtype=np.float64)
+    if isinstance(seq, array.array) and seq.typecode == "d":
+        arr = np.frombuffer(seq, dtype=np.float64).copy()
+    else:
+        arr = np.array(seq, dtype=np.float64).ravel()
     if arr.shape != (n,):
         raise BadMessageError(kind, f"{field} has {arr.size} values, expected {n}")
     if not np.isfinite(arr).all():

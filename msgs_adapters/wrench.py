@@ -27,8 +27,10 @@ CHANNEL_SLOTS: tuple[tuple[str, str], ...] = (
     ("linear", "x"), ("linear", "y"), ("linear", "z"), ("angular", "y"), ("angular", "z"))
 
 
-def wrench_to_msg(step: int, dt_ns: int, vehicle: str, tau: np.ndarray) -> WrenchStamped:
-    msg = WrenchStamped()
+def wrench_to_msg(step: int, dt_ns: int, vehicle: str, tau: np.ndarray,
+                  out: WrenchStamped | None = None) -> WrenchStamped:
+    """The body wrench of ``vehicle`` at step ``step`` (``out`` is filled in place if given)."""
+    msg = out if out is not None else WrenchStamped()
     step_stamp(step, dt_ns, msg.header.stamp)
     msg.header.frame_id = body_frame(vehicle)
     f, t = msg.wrench.force, msg.wrench.torque

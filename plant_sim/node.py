@@ -46,6 +46,7 @@ from msgs_adapters import (
     truth_to_msg,
 )
 from msgs_adapters.ack import FLAG_VIOLATION
+from msgs_adapters.trajectory import new_point_message
 from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError, kinematics
 from plant_sim.plant import Plant
@@ -101,6 +102,9 @@ class PlantNode(GraphNode):
         self.wall_start = 0.0
         self.step_timer = self.create_timer(0.2, self.check_step_timeout)
         self.bar = None
+        self.latency = np.zeros(self.K)  # s, from publishing step k to its last answer
+        self._pose_msgs = [new_point_message() for _ in self.names]  # reused every step
+        self._truth_msgs = [new_point_message() for _ in self.names]
 
     # ------------------------------------------------------------------ start
 
@@ -138,14 +142,24 @@ class PlantNode(GraphNode):
         stamp = step_stamp(k, self.dt_ns)
         self.publish(self.clock_pub, Clock(clock=stamp))
         self.publish(self.tick_pub, Clock(clock=stamp))
+        for pub, msg in self.state_messages(k):
+            self.publish(pub, msg)
+        self.step_started = time.monotonic()
+
+    def state_messages(self, k: int) -> list[tuple[Any, Any]]:
+        """Every vehicle's measured pose (and true state) at step k."""
         eta, sigma = self.plant.eta, self.plant.sigma
-        for i, pub in enumerate(self.pose_pubs):
-            self.publish(pub, pose_to_msg(k, self.dt_ns, eta[i]))
+        out = [(pub, pose_to_msg(k, self.dt_ns, eta[i], self._pose_msgs[i]))
+               for i, pub in enumerate(self.pose_pubs)]
         if self.truth_pubs is not None:
             rate = kinematics(eta, sigma)
-            for i, pub in enumerate(self.truth_pubs):
-                self.publish(pub, truth_to_msg(k, self.dt_ns, eta[i], rate[i]))
-        self.step_started = time.monotonic()
+            out += [(pub, truth_to_msg(k, self.dt_ns, eta[i], rate[i], self._truth_msgs[i]))
+                    for i, pub in enumerate(self.truth_pubs)]
+        return out
+
+    def integrate(self) -> None:
+        """RK4 from t_k to t_{k+1} with the held inputs."""
+        self.plant.step()
 
     def on_ack(self, i: int, msg: Float64MultiArray) -> None:
         ack = msg_to_ack(msg)
@@ -208,8 +222,10 @@ class PlantNode(GraphNode):
         if stop is not None and self.cfg.controller.on_violation == "stop":
             self.end_run(False, stop)
             return
+        if k < len(self.latency):
+            self.latency[k] = time.monotonic() - self.step_started
         try:
-            self.plant.step()
+            self.integrate()
         except SingularAttitudeError as exc:
             self.end_run(False, f"step {k}: {exc}")
             return
@@ -275,7 +291,13 @@ class PlantNode(GraphNode):
 
     def extra_diagnostics(self) -> dict[str, str]:
         out = {"steps": str(self.step), "link_offered": str(self.plant.link.offered),
-               "link_dropped": str(self.plant.link.dropped)}
+               "link_dropped": str(self.plant.link.dropped),
+               "wall_s": f"{time.monotonic() - self.wall_start:.6f}" if self.wall_start else "0"}
+        lat = self.latency[: self.step]
+        if lat.size:
+            for q in (50, 90, 99):
+                out[f"step_latency_p{q}_us"] = f"{np.percentile(lat, q) * 1e6:.1f}"
+            out["step_latency_max_us"] = f"{lat.max() * 1e6:.1f}"
         for i, n in enumerate(self.names):
             out[f"messages_received:{n}"] = str(int(self.wrenches_received[i]))
             out[f"messages_applied:{n}"] = str(int(self.plant.delivered[i]))

@@ -10,6 +10,7 @@ its topics are matched; the plant starts when every node is ready; the plant pub
 from __future__ import annotations
 
 import json
+import resource
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -184,6 +185,7 @@ class GraphNode(Node):
                   **{f"published:{t}": str(n) for t, n in sorted(self.published.items())},
                   **{f"received:{t}": str(n) for t, n in sorted(self.received.items())},
                   **{f"rejected:{t}:{r}": str(n) for (t, r), n in sorted(self.rejected.items())},
+                  "peak_rss_kb": str(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss),
                   **self.extra_diagnostics()}
         arr = DiagnosticArray()
         arr.header.stamp.sec, arr.header.stamp.nanosec = divmod(self.step * self.dt_ns,

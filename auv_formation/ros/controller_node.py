@@ -24,7 +24,7 @@ from msgs_adapters import (
     msg_to_reference,
     wrench_to_msg,
 )
-from msgs_adapters.ack import FLAG_VIOLATION, mask_of
+from msgs_adapters.ack import FLAG_VIOLATION, mask_of, new_ack_message
 
 __all__ = ["ControllerNode"]
 
@@ -52,6 +52,8 @@ class ControllerNode(GraphNode):
             self.channel_pubs = [self.lockstep_publisher(AccelStamped, channel_topic(follower, j))
                                  for j in range(5)]
         self.ack_pub = self.lockstep_publisher(Float64MultiArray, f"/{follower}/ack")
+        self._ack_msg = new_ack_message()  # reused every step: rclpy serialises at publish
+        self._wrench_msg = WrenchStamped()
         self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
         self.lockstep_subscription(JointTrajectory, f"/{follower}/estimate", self.on_estimate)
         self.lockstep_subscription(JointTrajectory, REFERENCE, self.on_reference)
@@ -74,33 +76,42 @@ class ControllerNode(GraphNode):
     def _advance(self) -> None:
         k = self.step
         while self.poses.has(k) and self.estimates.has(k) and self.refs.has(k):
-            eta = self.poses.take(k)[None, :]
+            eta = self.poses.take(k)
             v_hat, drift = self.estimates.take(k)
-            x0, x0_dot, x0_ddot = self.refs.take(k)
-            cs = control_step(self.row, self.hold, eta, x0, x0_dot, x0_ddot, v_hat[None, :],
-                              drift[None, :])
-            fired = cs.decision.fired[0]
-            if self.cfg.transport.mode == "wrench":
-                if cs.send[0]:
-                    self.publish(self.wrench_pub, wrench_to_msg(k, self.dt_ns, self.follower,
-                                                                cs.tau[0]))
-                    self.sent += 1
-            else:
-                for j in np.flatnonzero(fired):
-                    self.publish(self.channel_pubs[j],
-                                 channel_to_msg(k, self.dt_ns, int(j), cs.applied[0, j]))
-                    self.sent += 1
-            self.updates += fired
-            ctl = cs.control
-            violated = bool(ctl.violated1.any() or ctl.violated2.any())
-            self.violations += int(ctl.violated1.sum() + ctl.violated2.sum())
-            ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
-                      cs.applied[0], ctl.u_bar[0], ctl.e1[0], ctl.e2[0], ctl.v_d[0],
-                      cs.decision.varpi[0])
-            self.publish(self.ack_pub, ack_to_msg(ack))
-            self.hold = cs.state
+            ref = self.refs.take(k)
+            for pub, msg in self.compute(k, eta, v_hat, drift, ref):
+                self.publish(pub, msg)  # the wrench (if any) first, the ack last
             k = self.step = k + 1
             self.progressed()
+
+    def compute(self, k: int, eta: np.ndarray, v_hat: np.ndarray, drift: np.ndarray,
+                ref: tuple[np.ndarray, ...]) -> list[tuple[Any, Any]]:
+        """Law (23) and the trigger at step k: the messages to publish, in order."""
+        x0, x0_dot, x0_ddot = ref
+        cs = control_step(self.row, self.hold, eta[None, :], x0, x0_dot, x0_ddot,
+                          v_hat[None, :], drift[None, :])
+        fired = cs.decision.fired[0]
+        out: list[tuple[Any, Any]] = []
+        if self.cfg.transport.mode == "wrench":
+            if cs.send[0]:
+                out.append((self.wrench_pub, wrench_to_msg(k, self.dt_ns, self.follower,
+                                                           cs.tau[0], self._wrench_msg)))
+                self.sent += 1
+        else:
+            for j in np.flatnonzero(fired):
+                out.append((self.channel_pubs[j],
+                            channel_to_msg(k, self.dt_ns, int(j), cs.applied[0, j])))
+                self.sent += 1
+        self.updates += fired
+        ctl = cs.control
+        violated = bool(ctl.violated1.any() or ctl.violated2.any())
+        self.violations += int(ctl.violated1.sum() + ctl.violated2.sum())
+        ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
+                  cs.applied[0], ctl.u_bar[0], ctl.e1[0], ctl.e2[0], ctl.v_d[0],
+                  cs.decision.varpi[0])
+        out.append((self.ack_pub, ack_to_msg(ack, self._ack_msg)))
+        self.hold = cs.state
+        return out
 
     def waiting_for(self) -> str:
         k = self.step

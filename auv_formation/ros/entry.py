@@ -101,6 +101,8 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
     if role == "recorder":
         p.add_argument("--bag", required=True, help="bag directory to create")
     p.add_argument("--executor", choices=("single", "events"), default="events")
+    p.add_argument("--floor", action="store_true",
+                   help="benchmark floor: same graph and traffic, no computation")
     args = p.parse_args(ours)
     config = args.config or _ros_param(ros_args, "config")
     if not config:
@@ -119,17 +121,24 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
                   file=sys.stderr)
             return 2
     rclpy.init(args=[argv[0], *ros_args])
-    node = build_node(role, cfg, follower=follower, bag=getattr(args, "bag", None))
+    node = build_node(role, cfg, follower=follower, bag=getattr(args, "bag", None),
+                      floor=args.floor)
     on_exit = node.close_bag if role == "recorder" else None
     return run_nodes([node], args.executor, on_exit)
 
 
 def build_node(role: str, cfg: ScenarioConfig, follower: str | None = None,
-               bag: str | None = None, **kwargs: Any) -> Any:
-    """Create one node of the graph by role."""
+               bag: str | None = None, floor: bool = False, **kwargs: Any) -> Any:
+    """Create one node of the graph by role (``floor``: the no-computation variant)."""
     from auv_formation.ros.topics import graph
 
     g = graph(cfg)
+    if floor and role != "recorder":
+        from auv_formation.ros import floor as fl
+
+        cls = {"plant": fl.FloorPlant, "leader": fl.FloorLeader,
+               "observer": fl.FloorObserver, "controller": fl.FloorController}[role]
+        return cls(cfg, g, follower, **kwargs) if follower else cls(cfg, g, **kwargs)
     if role == "plant":
         from plant_sim.node import PlantNode
 

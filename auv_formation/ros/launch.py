@@ -78,7 +78,7 @@ def _script(role: str) -> list[str]:
 
 def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
            only: list[str] | None = None, executor: str | None = None,
-           quiet: bool = False) -> LaunchResult:
+           quiet: bool = False, floor: bool = False) -> LaunchResult:
     """Run the graph of ``cfg``; the recorder (if started here) writes ``bag``."""
     nodes = _select(cfg, only)
     if any(r == "recorder" for r, _ in nodes):
@@ -89,19 +89,19 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
             raise ConfigError("--bag", bag, "already exists; choose a new directory")
     graph(cfg)  # validates the graph can be built
     if composed:
-        return _launch_composed(cfg, nodes, bag, executor or "events")
-    return _launch_processes(cfg, nodes, bag, executor or "events", quiet)
+        return _launch_composed(cfg, nodes, bag, executor or "events", floor)
+    return _launch_processes(cfg, nodes, bag, executor or "events", quiet, floor)
 
 
 def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
-                     bag: str | None, executor: str) -> LaunchResult:
+                     bag: str | None, executor: str, floor: bool = False) -> LaunchResult:
     import rclpy
 
     from auv_formation.ros.entry import build_node, run_nodes
 
     t0 = time.monotonic()
     rclpy.init()
-    built = [build_node(r, cfg, follower=f, bag=bag) for r, f in nodes]
+    built = [build_node(r, cfg, follower=f, bag=bag, floor=floor) for r, f in nodes]
     recorders = [n for (r, _), n in zip(nodes, built, strict=True) if r == "recorder"]
 
     def close() -> None:
@@ -120,7 +120,8 @@ def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
 
 
 def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
-                      bag: str | None, executor: str, quiet: bool) -> LaunchResult:
+                      bag: str | None, executor: str, quiet: bool,
+                      floor: bool = False) -> LaunchResult:
     t0 = time.monotonic()
     tmp = tempfile.mkdtemp(prefix="auv-formation-")
     cfg_path = Path(tmp) / "config.yaml"
@@ -133,6 +134,8 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
         label = f"{role}" if follower is None else f"{role}:{follower}"
         if follower is not None:
             cmd += ["--follower", follower]
+        if floor:
+            cmd.append("--floor")
         if role == "recorder":
             cmd += ["--bag", str(bag)]
         procs[label] = subprocess.Popen(cmd, env=env, stdout=out, stderr=None,

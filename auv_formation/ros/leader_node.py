@@ -11,6 +11,7 @@ from auv_formation.ros.base import GraphNode
 from auv_formation.ros.topics import LEADER, REFERENCE, TICK, NodeSpec
 from auv_formation.scenario import build_scenario
 from msgs_adapters import BadMessageError, ns_to_step, reference_to_msg, stamp_ns
+from msgs_adapters.trajectory import new_point_message
 
 __all__ = ["LeaderNode"]
 
@@ -22,6 +23,7 @@ class LeaderNode(GraphNode):
         super().__init__(NodeSpec(LEADER, "leader"), cfg, graph, **kwargs)
         self.ref = build_scenario(cfg, validate_config=False).references()
         self.pub = self.lockstep_publisher(JointTrajectory, REFERENCE)
+        self._msg = new_point_message()  # reused every step: rclpy serialises at publish
         self.lockstep_subscription(Clock, TICK, self.on_tick)
 
     def on_tick(self, msg: Clock) -> None:
@@ -30,11 +32,14 @@ class LeaderNode(GraphNode):
             raise BadMessageError("tick", f"stamp of step {k}, expected step {self.step}")
         if k >= len(self.ref.x0):
             raise BadMessageError("tick", f"step {k} beyond the horizon")
-        r = self.ref
-        self.publish(self.pub, reference_to_msg(k, self.dt_ns, r.x0[k], r.x0_dot[k],
-                                                r.x0_ddot[k]))
+        self.publish(self.pub, self.compute(k))
         self.step = k + 1
         self.progressed()
+
+    def compute(self, k: int) -> JointTrajectory:
+        """The reference of step k, from the precomputed time grid."""
+        r = self.ref
+        return reference_to_msg(k, self.dt_ns, r.x0[k], r.x0_dot[k], r.x0_ddot[k], self._msg)
 
     def waiting_for(self) -> str:
         return f"tick {self.step} from /plant"

@@ -17,6 +17,7 @@ from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import NodeSpec, observer_fqn
 from auv_formation.scenario import build_scenario
 from msgs_adapters import estimate_to_msg, msg_to_ack, msg_to_pose
+from msgs_adapters.trajectory import new_point_message
 
 __all__ = ["ObserverNode"]
 
@@ -36,6 +37,7 @@ class ObserverNode(GraphNode):
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
         self.acks: StepInbox[np.ndarray] = StepInbox(f"/{follower}/ack")
         self.pub = self.lockstep_publisher(JointTrajectory, f"/{follower}/estimate")
+        self._msg = new_point_message()  # reused every step: rclpy serialises at publish
         self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
         self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack)
 
@@ -52,19 +54,23 @@ class ObserverNode(GraphNode):
     def _advance(self) -> None:
         k = self.step
         while self.poses.has(k) and (k == 0 or self.acks.has(k - 1)):
-            eta = self.poses.take(k)[None, :]
-            if k == 0:
-                self.state = self.obs.initial_state(eta)
-            else:
-                u_eq = self.acks.take(k - 1)[None, :]
-                self.state = self.obs.advance(self.prev_out, u_eq, self.row.dt)
-            out = self.obs.output(self.state, eta)
-            s = out.state
-            self.publish(self.pub, estimate_to_msg(k, self.dt_ns, s.x_hat[0], s.v_hat[0],
-                                                   out.drift[0], s.d_hat[0]))
-            self.prev_out = out
+            eta = self.poses.take(k)
+            u_eq = self.acks.take(k - 1) if k > 0 else None
+            self.publish(self.pub, self.compute(k, eta, u_eq))
             k = self.step = k + 1
             self.progressed()
+
+    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None) -> JointTrajectory:
+        """Euler step with the input applied since step k-1, then the estimate of step k."""
+        if u_eq is None:
+            self.state = self.obs.initial_state(eta[None, :])
+        else:
+            self.state = self.obs.advance(self.prev_out, u_eq[None, :], self.row.dt)
+        out = self.obs.output(self.state, eta[None, :])
+        self.prev_out = out
+        s = out.state
+        return estimate_to_msg(k, self.dt_ns, s.x_hat[0], s.v_hat[0], out.drift[0],
+                               s.d_hat[0], self._msg)
 
     def waiting_for(self) -> str:
         k = self.step
