@@ -174,6 +174,30 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_recover(args: argparse.Namespace) -> int:
+    """Salvage every complete chunk of a bag whose recorder died before finishing it."""
+    from auv_formation.bag import recover
+    from auv_formation.bag.reader import BagError
+
+    try:
+        rep = recover(args.bag, args.out)
+    except (BagError, OSError, ValueError) as exc:
+        print(f"recover: {exc}", file=sys.stderr)
+        return 2
+    if rep.already_complete:
+        print(f"{args.bag}: already a finished bag ({rep.total_messages} messages); "
+              "nothing to recover")
+        return 0
+    print(f"recovered {rep.total_messages} messages from {rep.chunks_recovered} complete chunks"
+          f" into {rep.output_dir} ({rep.bytes_discarded} bytes of an unfinished tail "
+          f"discarded: {rep.stop_reason or 'end of file'})")
+    for topic, n in sorted(rep.messages_per_topic.items()):
+        print(f"  {topic}: {n}")
+    if rep.damaged_backups:
+        print("the damaged original is kept as " + ", ".join(map(str, rep.damaged_backups)))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auv-formation",
@@ -206,6 +230,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="short horizons (CI smoke run)")
     p.add_argument("--no-ros", action="store_true", help="engine only")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("recover", help="salvage a bag whose recorder was killed")
+    p.add_argument("bag", help="bag directory (or .mcap file)")
+    p.add_argument("--out", metavar="DIR", help="write the recovered bag here (default: in place)")
+    p.set_defaults(func=cmd_recover)
 
     p = sub.add_parser("count", help="count messages and updates in a bag")
     p.add_argument("bag", help="bag directory (or .mcap file)")

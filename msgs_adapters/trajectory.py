@@ -44,6 +44,9 @@ def decode_point(msg: JointTrajectory, dt_ns: int, n: int, kind: str
     """(step, first ``n`` vectors) of a one-point trajectory; :class:`BadMessageError` if bad."""
     step = ns_to_step(stamp_ns(msg.header.stamp), dt_ns, kind)
     if len(msg.points) != 1:
-        raise BadMessageError(kind, f"expected 1 trajectory point, got {len(msg.points)}")
+        raise BadMessageError(kind, f"expected 1 trajectory point, got {len(msg.points)}", step)
     pt = msg.points[0]
-    return step, [checked(getattr(pt, f), 5, kind, f) for f in FIELDS[:n]]
+    try:
+        return step, [checked(getattr(pt, f), 5, kind, f) for f in FIELDS[:n]]
+    except BadMessageError as exc:
+        raise BadMessageError(kind, exc.reason, step) from None

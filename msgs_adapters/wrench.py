@@ -45,9 +45,10 @@ def msg_to_wrench(msg: WrenchStamped, dt_ns: int) -> tuple[int, np.ndarray]:
     f, t = msg.wrench.force, msg.wrench.torque
     tau = np.array([f.x, f.y, f.z, t.y, t.z])
     if not (np.isfinite(tau).all() and math.isfinite(t.x)):
-        raise BadMessageError("wrench", "not finite")
+        raise BadMessageError("wrench", "not finite", step)
     if t.x != 0.0:
-        raise BadMessageError("wrench", "roll moment torque.x must be 0 (roll is not modelled)")
+        raise BadMessageError("wrench", "roll moment torque.x must be 0 (roll is not modelled)",
+                              step)
     return step, tau
 
 
@@ -66,5 +67,5 @@ def msg_to_channel(msg: AccelStamped, dt_ns: int, channel: int) -> tuple[int, fl
     vec, comp = CHANNEL_SLOTS[channel]
     value = getattr(getattr(msg.accel, vec), comp)
     if not math.isfinite(value):
-        raise BadMessageError("channel", "not finite")
+        raise BadMessageError("channel", "not finite", step)
     return step, float(value)

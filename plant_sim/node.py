@@ -80,6 +80,8 @@ class PlantNode(GraphNode):
         self.last_seq = np.zeros(len(self.names), dtype=np.int64)
         self.wrenches_received = np.zeros(len(self.names), dtype=np.int64)
         for i, n in enumerate(self.names):
+            if sc.transport == "wrench":
+                self.inboxes[f"/{n}/wrench"] = self.inputs[i]
             self.lockstep_subscription(Float64MultiArray, f"/{n}/ack",
                                        lambda m, i=i: self.on_ack(i, m))
             if sc.transport == "wrench":
@@ -182,6 +184,9 @@ class PlantNode(GraphNode):
                                   f"stamp of step {k} not expected at step {self.step}")
         box[j] = value
         self.wrenches_received[i] += 1
+        self.try_advance()
+
+    def resume(self) -> None:
         self.try_advance()
 
     def _inputs_complete(self, i: int, ack: Ack) -> bool:

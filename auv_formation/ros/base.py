@@ -55,6 +55,9 @@ class GraphNode(Node):
         self.rejected: Counter[tuple[str, str]] = Counter()
         self.outcome: Future = Future()
         self.step = 0  # next step this node will produce
+        #: per input topic, the inbox whose last good value may stand in for a refused message
+        self.inboxes: dict[str, Any] = {}
+        self.substituted: Counter[str] = Counter()
         self._expected: list[tuple[Any, str, int]] = []  # (endpoint, kind, peers)
         self._ready_sent = False
         self._stalled_at: int | None = None
@@ -64,7 +67,7 @@ class GraphNode(Node):
         self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS, LATCHED)
         self.create_subscription(String, DONE, self._on_done, LATCHED)
         self._ready_timer = self.create_timer(0.02, self._check_ready)
-        self._watchdog = self.create_timer(0.5, self._check_progress)
+        self._watchdog = self.create_timer(0.1, self._check_progress)
 
     # ------------------------------------------------------------------ endpoints
 
@@ -84,6 +87,9 @@ class GraphNode(Node):
                 callback(msg)
             except BadMessageError as exc:
                 self.reject(topic, exc.reason)
+                box = self.inboxes.get(topic)
+                if box is not None and exc.step is not None:
+                    box.refused.setdefault(exc.step, time.monotonic())
 
         sub = self.create_subscription(msg_type, topic, guarded, LOCKSTEP, raw=raw)
         self._expected.append((sub, "sub", len(self.graph.topic(topic).publishers)))
@@ -154,9 +160,28 @@ class GraphNode(Node):
         """What this node is waiting for right now (override)."""
         return "nothing"
 
+    def resume(self) -> None:
+        """Try to make progress with what the inboxes hold (override)."""
+
+    def _substitute_refused(self) -> None:
+        """Hold the last good value for an awaited step whose only message was refused."""
+        now, grace = time.monotonic(), 0.2 * self.cfg.ros.step_timeout
+        changed = False
+        for topic, box in self.inboxes.items():
+            k = box.next
+            if box.substitute_due(k, now, grace):
+                box.put(k, box.last)
+                self.substituted[topic] += 1
+                self.get_logger().warning(f"{topic}: step {k} had only a refused message; "
+                                          "holding the last good value")
+                changed = True
+        if changed:
+            self.resume()
+
     def _check_progress(self) -> None:
         if self.outcome.done() or not self._ready_sent:
             return
+        self._substitute_refused()
         idle = time.monotonic() - self._last_progress
         # before the first step the whole graph may still be discovering itself
         timeout = self.cfg.ros.step_timeout if self.step > 0 else self.cfg.ros.discovery_timeout
@@ -185,6 +210,7 @@ class GraphNode(Node):
                   **{f"published:{t}": str(n) for t, n in sorted(self.published.items())},
                   **{f"received:{t}": str(n) for t, n in sorted(self.received.items())},
                   **{f"rejected:{t}:{r}": str(n) for (t, r), n in sorted(self.rejected.items())},
+                  **{f"substituted:{t}": str(n) for t, n in sorted(self.substituted.items())},
                   "peak_rss_kb": str(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss),
                   **self.extra_diagnostics()}
         arr = DiagnosticArray()

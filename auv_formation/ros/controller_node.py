@@ -46,6 +46,8 @@ class ControllerNode(GraphNode):
         self.estimates: StepInbox[tuple[np.ndarray, np.ndarray]] = StepInbox(
             f"/{follower}/estimate")
         self.refs: StepInbox[tuple[np.ndarray, ...]] = StepInbox(REFERENCE)
+        self.inboxes.update({f"/{follower}/pose": self.poses,
+                             f"/{follower}/estimate": self.estimates, REFERENCE: self.refs})
         if cfg.transport.mode == "wrench":
             self.wrench_pub = self.lockstep_publisher(WrenchStamped, f"/{follower}/wrench")
         else:
@@ -71,6 +73,9 @@ class ControllerNode(GraphNode):
     def on_reference(self, msg: JointTrajectory) -> None:
         k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns)
         self.refs.put(k, (x0, x0_dot, x0_ddot))
+        self._advance()
+
+    def resume(self) -> None:
         self._advance()
 
     def _advance(self) -> None:

@@ -20,6 +20,8 @@ class StepInbox(Generic[T]):
         self.kind, self.window = kind, window
         self.next = 0
         self._items: dict[int, T] = {}
+        self.last: T | None = None  # the last value taken (the last good one)
+        self.refused: dict[int, float] = {}  # step -> when a message for it was refused
 
     def put(self, step: int, value: T) -> None:
         if step < self.next:
@@ -38,7 +40,16 @@ class StepInbox(Generic[T]):
         """Remove and return the value of ``step``; later steps are expected from now on."""
         value = self._items.pop(step)
         self.next = step + 1
+        self.last = value
+        self.refused = {k: t for k, t in self.refused.items() if k > step}
         return value
+
+    def substitute_due(self, step: int, now: float, grace: float) -> bool:
+        """True when ``step`` is awaited, its only message so far was refused more than
+        ``grace`` seconds ago, and there is a last good value to hold instead."""
+        t = self.refused.get(step)
+        return (t is not None and step == self.next and step not in self._items
+                and self.last is not None and now - t > grace)
 
     def skip_to(self, step: int) -> None:
         """Nothing is expected before ``step`` any more (a step without a message)."""

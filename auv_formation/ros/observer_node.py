@@ -36,6 +36,7 @@ class ObserverNode(GraphNode):
         self.prev_out = None
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
         self.acks: StepInbox[np.ndarray] = StepInbox(f"/{follower}/ack")
+        self.inboxes[f"/{follower}/pose"] = self.poses
         self.pub = self.lockstep_publisher(JointTrajectory, f"/{follower}/estimate")
         self._msg = new_point_message()  # reused every step: rclpy serialises at publish
         self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
@@ -49,6 +50,9 @@ class ObserverNode(GraphNode):
     def on_ack(self, msg: Float64MultiArray) -> None:
         ack = msg_to_ack(msg)
         self.acks.put(ack.step, ack.u_eq)
+        self._advance()
+
+    def resume(self) -> None:
         self._advance()
 
     def _advance(self) -> None:

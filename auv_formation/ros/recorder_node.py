@@ -35,8 +35,10 @@ _HEADER_FIRST = {"trajectory_msgs/msg/JointTrajectory", "geometry_msgs/msg/Wrenc
 class RecorderNode(GraphNode):
     """Subscribes to every topic of :func:`~auv_formation.ros.topics.graph`."""
 
-    #: how long to wait at the end for announced messages (s)
-    DRAIN_TIMEOUT = 15.0
+    @property
+    def drain_timeout(self) -> float:
+        """How long to wait at the end for announced messages and final counters (s)."""
+        return self.cfg.ros.step_timeout + 5.0
 
     def __init__(self, cfg: Any, graph: Any, bag_dir: str, **kwargs: Any) -> None:
         super().__init__(NodeSpec(RECORDER, "recorder"), cfg, graph, **kwargs)
@@ -48,6 +50,7 @@ class RecorderNode(GraphNode):
         self.done_doc: dict[str, Any] | None = None
         self._drain_started = 0.0
         self._drain_timer = None
+        self.create_timer(2.0, self._flush)
         for t in graph.topics:
             qos = profile(t.qos)
             self.writer.add_topic(t.name, t.type, offered_qos_yaml(
@@ -94,6 +97,12 @@ class RecorderNode(GraphNode):
 
         return counted
 
+    def _flush(self) -> None:
+        """Close the current chunk every 2 s, so a recorder killed mid-run loses at most
+        that much (``auv-formation recover`` salvages every complete chunk)."""
+        if not self.writer.closed:
+            self.writer.flush()
+
     def _on_diagnostics(self, data: bytes) -> None:
         arr = deserialize_message(data, DiagnosticArray)
         for st in arr.status:
@@ -130,7 +139,7 @@ class RecorderNode(GraphNode):
     def _drain(self) -> None:
         missing = self.missing()
         waited = time.monotonic() - self._drain_started
-        if missing and waited < self.DRAIN_TIMEOUT:
+        if missing and waited < self.drain_timeout:
             return
         self._drain_timer.cancel()
         ok = bool(self.done_doc and self.done_doc.get("ok")) and not missing
