@@ -16,7 +16,13 @@ import yaml
 
 from auv_formation.bag import decode, iter_messages, read_metadata_records, topic_stats
 from auv_formation.config import ScenarioConfig, parse_config
-from msgs_adapters import msg_to_ack, msg_to_estimate, msg_to_reference, msg_to_truth
+from msgs_adapters import (
+    BadMessageError,
+    msg_to_ack,
+    msg_to_estimate,
+    msg_to_reference,
+    msg_to_truth,
+)
 
 __all__ = ["FollowerRecord", "RecordedRun", "read_run"]
 
@@ -58,6 +64,7 @@ class RecordedRun:
     final_counters: dict[str, dict[str, str]]
     run: dict[str, Any] | None
     reference: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    refused: dict[str, int] = field(default_factory=dict)  # undecodable messages per topic
 
     @property
     def dt(self) -> float:
@@ -93,26 +100,49 @@ def read_run(path: str | Path, signals: bool = True) -> RecordedRun:
     wrench: dict[str, list[tuple[int, np.ndarray]]] = {n: [] for n in names}
     refs: list[Any] = []
     final: dict[str, dict[str, str]] = {}
+    refused: dict[str, int] = {}
+    for m in iter_messages(path, [t for t in wanted if t in stats]):
+        try:
+            _read_one(m, decode(m.type_name, m.data), dt_ns, final, refs, acks, truth, est,
+                      wrench)
+        except BadMessageError:  # recorded faithfully, but not ours to use (e.g. injected)
+            refused[m.topic] = refused.get(m.topic, 0) + 1
+    return _assemble(path, cfg, dt_ns, K_max, names, acks, truth, est, wrench, refs, final,
+                     stats, meta, refused)
+
+
+def _read_one(m: Any, msg: Any, dt_ns: int, final: dict[str, dict[str, str]], refs: list[Any],
+              acks: dict[str, list[Any]], truth: dict[str, list[Any]],
+              est: dict[str, list[Any]], wrench: dict[str, list[Any]]) -> None:
+    """File one decoded message under its topic (adapters check it: BadMessageError)."""
     from msgs_adapters import msg_to_wrench
 
-    for m in iter_messages(path, [t for t in wanted if t in stats]):
-        msg = decode(m.type_name, m.data)
-        parts = m.topic.split("/")
-        if m.topic == "/diagnostics":
-            for st in msg.status:
-                values = {kv.key: kv.value for kv in st.values}
-                if values.get("final") == "true":
-                    final[st.name] = values
-        elif m.topic == "/leader/reference":
-            refs.append(msg_to_reference(msg, dt_ns))
-        elif parts[-1] == "ack":
-            acks[parts[1]].append(msg_to_ack(msg))
-        elif parts[-1] == "truth":
-            truth[parts[1]].append(msg_to_truth(msg, dt_ns))
-        elif parts[-1] == "estimate":
-            est[parts[1]].append(msg_to_estimate(msg, dt_ns))
-        elif parts[-1] == "wrench":
-            wrench[parts[1]].append(msg_to_wrench(msg, dt_ns))
+    kind = m.topic.rsplit("/", 1)[-1]
+    who = m.topic.split("/")[1]
+    if m.topic == "/diagnostics":
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if values.get("final") == "true":
+                final[st.name] = values
+    elif m.topic == "/leader/reference":
+        refs.append(msg_to_reference(msg, dt_ns))
+    elif kind == "ack":
+        acks[who].append(msg_to_ack(msg))
+    elif kind == "truth":
+        truth[who].append(msg_to_truth(msg, dt_ns))
+    elif kind == "estimate":
+        est[who].append(msg_to_estimate(msg, dt_ns))
+    elif kind == "wrench":
+        wrench[who].append(msg_to_wrench(msg, dt_ns))
+
+
+def _assemble(path: Path, cfg: ScenarioConfig | None, dt_ns: int, K_max: int,
+              names: list[str], acks: dict[str, list[Any]], truth: dict[str, list[Any]],
+              est: dict[str, list[Any]], wrench: dict[str, list[Any]], refs: list[Any],
+              final: dict[str, dict[str, str]], stats: dict[str, Any],
+              meta: dict[str, dict[str, str]], refused: dict[str, int]) -> RecordedRun:
+    # an injected message may duplicate a step: the first valid one per step is kept
+    acks = {n: list({a.step: a for a in reversed(v)}.values()) for n, v in acks.items()}
     K = max([len(a) for a in acks.values()] + [0])
     K = max(K, max((a.step + 1 for v in acks.values() for a in v), default=0))
     if K_max:
@@ -161,4 +191,5 @@ def read_run(path: str | Path, signals: bool = True) -> RecordedRun:
     summary = meta.get("auv_formation_recording", {}).get("summary")
     run = json.loads(summary).get("run") if summary else None
     return RecordedRun(path=path, config=cfg, dt_ns=dt_ns, steps=K, followers=followers,
-                       topics=stats, final_counters=final, run=run, reference=reference)
+                       topics=stats, final_counters=final, run=run, reference=reference,
+                       refused=refused)

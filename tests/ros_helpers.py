@@ -27,3 +27,78 @@ def isolated_ros_env() -> Iterator[int]:
                     os.environ.pop(k, None)
                 else:
                     os.environ[k] = v
+
+
+class Injector:
+    """A foreign rclpy node that publishes bad messages into a running graph: non-finite
+    values and stamps from the past and the future, on the lockstep topics, while the run
+    goes on (it follows ``/clock``)."""
+
+    def __init__(self, dt_ns: int, every: int = 25) -> None:
+        import threading
+
+        import rclpy
+        from geometry_msgs.msg import WrenchStamped
+        from rclpy.context import Context
+        from rclpy.executors import SingleThreadedExecutor
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import Float64MultiArray
+        from trajectory_msgs.msg import JointTrajectory
+
+        from auv_formation.ros.qos import LOCKSTEP
+
+        self.dt_ns, self.every = dt_ns, every
+        self.ctx = Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node("injector", context=self.ctx)
+        n = self.node
+        self.pubs = {
+            "pose": n.create_publisher(JointTrajectory, "/auv1/pose", LOCKSTEP),
+            "estimate": n.create_publisher(JointTrajectory, "/auv2/estimate", LOCKSTEP),
+            "reference": n.create_publisher(JointTrajectory, "/leader/reference", LOCKSTEP),
+            "ack": n.create_publisher(Float64MultiArray, "/auv1/ack", LOCKSTEP),
+            "wrench": n.create_publisher(WrenchStamped, "/auv2/wrench", LOCKSTEP),
+        }
+        self.sent: dict[str, int] = {k: 0 for k in self.pubs}
+        self.last = -1
+        n.create_subscription(Clock, "/clock", self._on_clock, 10)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(n)
+        self._stop = False
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop:
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def _on_clock(self, msg: object) -> None:
+        import numpy as np
+
+        import msgs_adapters as ma
+
+        k = (msg.clock.sec * 10**9 + msg.clock.nanosec) // self.dt_ns
+        if k // self.every == self.last // self.every:
+            return
+        self.last = k
+        nan = np.array([0.0, np.nan, 0.0, 0.0, np.inf])
+        ok = np.zeros(5)
+        for step in (k, k + 50, max(k - 5, 0)):  # current, future, past stamps
+            bad = nan if step == k else ok
+            self._pub("pose", ma.pose_to_msg(step, self.dt_ns, bad))
+        self._pub("estimate", ma.estimate_to_msg(k, self.dt_ns, ok, nan, ok, ok))
+        self._pub("reference", ma.reference_to_msg(k, self.dt_ns, nan, ok, ok))
+        short = ma.ack_to_msg(ma.Ack(k, 0, 0, 0, ok, ok, ok, ok, ok, ok))
+        short.data = short.data[:7]
+        self._pub("ack", short)
+        self._pub("wrench", ma.wrench_to_msg(k, self.dt_ns, "auv2", nan))
+
+    def _pub(self, key: str, msg: object) -> None:
+        self.pubs[key].publish(msg)
+        self.sent[key] += 1
+
+    def close(self) -> None:
+        self._stop = True
+        self.thread.join(timeout=5)
+        self.node.destroy_node()
+        self.ctx.try_shutdown()

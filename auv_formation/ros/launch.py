@@ -14,6 +14,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -78,8 +79,11 @@ def _script(role: str) -> list[str]:
 
 def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
            only: list[str] | None = None, executor: str | None = None,
-           quiet: bool = False, floor: bool = False) -> LaunchResult:
-    """Run the graph of ``cfg``; the recorder (if started here) writes ``bag``."""
+           quiet: bool = False, floor: bool = False,
+           on_started: Callable[[dict[str, subprocess.Popen[bytes]]], None] | None = None,
+           ) -> LaunchResult:
+    """Run the graph of ``cfg``; the recorder (if started here) writes ``bag``.
+    ``on_started`` receives the child processes (processes mode), e.g. for fault tests."""
     nodes = _select(cfg, only)
     if any(r == "recorder" for r, _ in nodes):
         if not bag:
@@ -90,7 +94,7 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
     graph(cfg)  # validates the graph can be built
     if composed:
         return _launch_composed(cfg, nodes, bag, executor or "events", floor)
-    return _launch_processes(cfg, nodes, bag, executor or "events", quiet, floor)
+    return _launch_processes(cfg, nodes, bag, executor or "events", quiet, floor, on_started)
 
 
 def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
@@ -121,7 +125,9 @@ def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
 
 def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
                       bag: str | None, executor: str, quiet: bool,
-                      floor: bool = False) -> LaunchResult:
+                      floor: bool = False,
+                      on_started: Callable[[dict[str, subprocess.Popen[bytes]]], None] | None
+                      = None) -> LaunchResult:
     t0 = time.monotonic()
     tmp = tempfile.mkdtemp(prefix="auv-formation-")
     cfg_path = Path(tmp) / "config.yaml"
@@ -140,12 +146,18 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
             cmd += ["--bag", str(bag)]
         procs[label] = subprocess.Popen(cmd, env=env, stdout=out, stderr=None,
                                         start_new_session=True)
+    if on_started is not None:
+        on_started(procs)
     interrupted: list[int] = []
 
     def on_signal(signum: int, _frame: object) -> None:
         interrupted.append(signum)
 
-    old = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    import threading
+
+    in_main = threading.current_thread() is threading.main_thread()
+    old = ({s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+           if in_main else {})
     plant_exit: float | None = None
     message = "ok"
     try:
@@ -172,7 +184,7 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
     rcs = {k: p.returncode for k, p in procs.items()}
     failed = {k: rc for k, rc in rcs.items() if rc != 0}
     if interrupted:
-        code = EXIT_INTERRUPTED
+        code = 128 + interrupted[0]  # 130 for SIGINT, 143 for SIGTERM
     elif failed:
         code = EXIT_FAILED
         if message == "ok":
