@@ -1,0 +1,72 @@
+"""Followers on other "hosts": network namespaces joined by veth pairs, with no code change.
+
+Host 0 runs the plant, the leader and the recorder; hosts 1 and 2 each run one follower's
+observer and controller (``launch --only``). DDS discovers across the namespaces with
+multicast (the default) or with unicast only (localhost range plus static peers), over UDP
+(shared memory cannot be the only transport between namespaces). The run must fire on the
+same steps as the engine.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auv_formation.bag import read_metadata_records
+from auv_formation.counting import count_bag
+from auv_formation.engine import simulate
+from auv_formation.recording import read_run
+from tests.conftest import PAPER, paper_config
+from tests.netns import can_make_namespaces, hosts
+
+WHY_NOT = can_make_namespaces()
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(300),
+              pytest.mark.skipif(WHY_NOT is not None, reason=f"no namespaces: {WHY_NOT}")]
+
+STEPS = 1500
+
+
+@pytest.mark.parametrize("discovery", ["multicast", "unicast"])
+def test_followers_on_other_hosts_give_the_engine_numbers(tmp_path: Path,
+                                                          discovery: str) -> None:
+    exe = str(Path(sys.executable).parent / "auv-formation")
+    bag = tmp_path / "bag"
+    common = ["launch", str(PAPER), "--set", f"simulation.duration={STEPS * 0.01}",
+              "--set", "ros.step_timeout=10"]
+    with hosts(3) as h:
+        env = {"PATH": os.environ["PATH"], "HOME": os.environ.get("HOME", "/root"),
+               "ROS_DOMAIN_ID": str(40 + os.getpid() % 50),
+               "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+        if discovery == "unicast":
+            env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+            env["ROS_STATIC_PEERS"] = ";".join(h.addresses)
+        t0 = time.monotonic()
+        procs = [
+            h.run(0, [exe, *common, "--only", "plant,leader,recorder", "--bag", str(bag),
+                      "--no-count"], env),
+            h.run(1, [exe, *common, "--only", "follower:auv1"], env),
+            h.run(2, [exe, *common, "--only", "follower:auv2"], env),
+        ]
+        rcs = [p.wait(timeout=240) for p in procs]
+        wall = time.monotonic() - t0
+    assert rcs == [0, 0, 0]
+    cfg = paper_config(f"simulation.duration={STEPS * 0.01}")
+    eng = simulate(cfg, progress=False)
+    rr = read_run(bag)
+    assert rr.steps == STEPS
+    for i, f in enumerate(rr.followers):
+        np.testing.assert_array_equal(f.fired, eng.fired[:, i])
+        np.testing.assert_allclose(f.eta, eng.eta[:STEPS, i], rtol=0, atol=1e-9)
+    rep = count_bag(bag)
+    assert rep.problems == [] and all(f.counts_agree for f in rep.followers)
+    summary = json.loads(read_metadata_records(bag)["auv_formation_recording"]["summary"])
+    plant = summary["final_counters"]["/plant"]
+    rate = int(plant["steps"]) / float(plant["wall_s"])
+    print(f"\n{discovery}: {rate:.0f} steps/s across namespaces (wall {wall:.1f} s)")
+    assert rate > 0
