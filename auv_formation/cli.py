@@ -198,6 +198,23 @@ def cmd_recover(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_discovery_server(args: argparse.Namespace) -> int:
+    """Run Fast DDS's discovery server from the wheels, with the library path they need (the
+    ``fastdds`` tool alone cannot load ``libfastrtps`` outside the Python bootstrap)."""
+    import os
+
+    exe = Path(sys.executable).parent / "fast-discovery-server"
+    if not exe.exists():
+        print(f"discovery-server: {exe} is not installed", file=sys.stderr)
+        return 2
+    cmd = [str(exe), "-i", str(args.id), "-l", args.address, "-p", str(args.port)]
+    print(f"discovery server {args.id} on {args.address}:{args.port}; on every host: "
+          f"export ROS_DISCOVERY_SERVER={args.address}:{args.port}", file=sys.stderr,
+          flush=True)
+    os.execve(cmd[0], cmd, dict(os.environ))
+    return 0  # not reached
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="auv-formation",
@@ -235,6 +252,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", help="bag directory (or .mcap file)")
     p.add_argument("--out", metavar="DIR", help="write the recovered bag here (default: in place)")
     p.set_defaults(func=cmd_recover)
+
+    p = sub.add_parser("discovery-server", help="run a Fast DDS discovery server")
+    p.add_argument("--address", default="0.0.0.0", help="address to listen on")
+    p.add_argument("--port", type=int, default=11811)
+    p.add_argument("--id", type=int, default=0, help="server id (0 for ROS_DISCOVERY_SERVER=A:P)")
+    p.set_defaults(func=cmd_discovery_server)
 
     p = sub.add_parser("count", help="count messages and updates in a bag")
     p.add_argument("bag", help="bag directory (or .mcap file)")

@@ -2,7 +2,8 @@
 
 Host 0 runs the plant, the leader and the recorder; hosts 1 and 2 each run one follower's
 observer and controller (``launch --only``). DDS discovers across the namespaces with
-multicast (the default) or with unicast only (localhost range plus static peers), over UDP
+multicast (the default), with unicast only (localhost range plus static peers), or through a
+Fast DDS discovery server, over UDP
 (shared memory cannot be the only transport between namespaces). The run must fire on the
 same steps as the engine.
 """
@@ -32,7 +33,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.timeout(300),
 STEPS = 1500
 
 
-@pytest.mark.parametrize("discovery", ["multicast", "unicast"])
+@pytest.mark.parametrize("discovery", ["multicast", "unicast", "server"])
 def test_followers_on_other_hosts_give_the_engine_numbers(tmp_path: Path,
                                                           discovery: str) -> None:
     exe = str(Path(sys.executable).parent / "auv-formation")
@@ -43,9 +44,15 @@ def test_followers_on_other_hosts_give_the_engine_numbers(tmp_path: Path,
         env = {"PATH": os.environ["PATH"], "HOME": os.environ.get("HOME", "/root"),
                "ROS_DOMAIN_ID": str(40 + os.getpid() % 50),
                "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+        server = None
         if discovery == "unicast":
             env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
             env["ROS_STATIC_PEERS"] = ";".join(h.addresses)
+        elif discovery == "server":
+            server = h.run(0, [exe, "discovery-server", "--address", h.addresses[0]],
+                           {k: env[k] for k in ("PATH", "HOME")})
+            env["ROS_DISCOVERY_SERVER"] = f"{h.addresses[0]}:11811"
+            time.sleep(1.0)
         t0 = time.monotonic()
         procs = [
             h.run(0, [exe, *common, "--only", "plant,leader,recorder", "--bag", str(bag),
@@ -55,6 +62,9 @@ def test_followers_on_other_hosts_give_the_engine_numbers(tmp_path: Path,
         ]
         rcs = [p.wait(timeout=240) for p in procs]
         wall = time.monotonic() - t0
+        if server is not None:
+            server.kill()
+            server.wait(10)
     assert rcs == [0, 0, 0]
     cfg = paper_config(f"simulation.duration={STEPS * 0.01}")
     eng = simulate(cfg, progress=False)
