@@ -60,6 +60,8 @@ class Injector:
             "wrench": n.create_publisher(WrenchStamped, "/auv2/wrench", LOCKSTEP),
         }
         self.sent: dict[str, int] = {k: 0 for k in self.pubs}
+        #: subscribers each topic has in the graph: inject only once all of them matched
+        self.expected = {"pose": 3, "estimate": 2, "reference": 3, "ack": 3, "wrench": 2}
         self.last = -1
         n.create_subscription(Clock, "/clock", self._on_clock, 10)
         self.ex = SingleThreadedExecutor(context=self.ctx)
@@ -94,6 +96,8 @@ class Injector:
         self._pub("wrench", ma.wrench_to_msg(k, self.dt_ns, "auv2", nan))
 
     def _pub(self, key: str, msg: object) -> None:
+        if self.pubs[key].get_subscription_count() < self.expected[key]:
+            return
         self.pubs[key].publish(msg)
         self.sent[key] += 1
 

@@ -1,0 +1,152 @@
+"""``auv-formation report``: the paper's figures and a ``report.md`` from a recorded run.
+
+Everything is read from the bag (:func:`auv_formation.recording.read_run`), so any recording
+will do. The observer comparison (Figs. 31-33) needs three runs that differ only in the
+observer: by default in-process engine runs of the bag's own configuration with
+``observer.kind`` changed (a lockstep ROS run is identical to the engine run, which the ROS
+tests check and the report re-checks against the bag), or bags given with
+``--observer-runs``.
+
+Output directory: ``REPORT_DIR`` if given, else ``<bag>_report`` next to the bag (for
+``runs/c1`` that is ``runs/c1_report``).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from auv_formation.config_loader import ConfigError
+from auv_formation.counting import count_bag
+from auv_formation.report.data import (
+    OBSERVERS,
+    ObserverTrace,
+    engine_traces,
+    run_view,
+    trace_of_bag,
+)
+from auv_formation.report.figures import (
+    fig_errors,
+    fig_inputs,
+    fig_trajectories,
+    fig_velocities,
+    fig_wrench,
+)
+from auv_formation.report.figures_events import fig_intervals, fig_updates
+from auv_formation.report.figures_observer import (
+    fig_chatter,
+    fig_observer_comparison,
+    fig_observer_error,
+    fig_replay,
+    fig_velocity_estimate,
+)
+from auv_formation.report.markdown import report_markdown
+from auv_formation.report.numbers import compute_numbers
+from auv_formation.report.replay import replay_observers
+
+__all__ = ["ReportOutput", "build_report", "default_out"]
+
+
+@dataclass(frozen=True)
+class ReportOutput:
+    """What :func:`build_report` wrote."""
+
+    directory: Path
+    markdown: Path
+    figures: list[Path]
+    json: Path
+    wall_s: float
+
+
+def default_out(bag: str | Path) -> Path:
+    """``<bag>_report`` beside the bag directory (or beside an ``.mcap`` file's stem)."""
+    p = Path(bag)
+    stem = p.stem if p.suffix == ".mcap" else p.name
+    return p.with_name(f"{stem}_report")
+
+
+def _log(msg: str, quiet: bool) -> None:
+    if not quiet:
+        print(f"report: {msg}", file=sys.stderr, flush=True)
+
+
+def _observer_traces(view, observer_runs: list[str] | None, jobs: int,
+                     quiet: bool) -> tuple[list[ObserverTrace], str]:
+    if observer_runs:
+        traces = [trace_of_bag(b) for b in observer_runs]
+        kinds = [t.observer for t in traces]
+        if sorted(kinds) != sorted(set(kinds)):
+            raise ConfigError("--observer-runs", kinds, "each bag must use a different observer")
+        traces.sort(key=lambda t: OBSERVERS.index(t.observer))
+        return traces, ("From the recorded bags " + ", ".join(f"`{t.source}` ({t.observer})"
+                                                             for t in traces) + ".")
+    _log(f"engine runs of the bag's config with observer {', '.join(OBSERVERS)} "
+         f"({view.steps} steps, {jobs} processes)", quiet)
+    traces = engine_traces(view.config, view.steps, jobs)
+    src = (f"Three in-process engine runs (`auv_formation.engine.simulate`) of the bag's own "
+           f"configuration, {view.steps} steps, differing only in `observer.kind`. A lockstep "
+           "ROS run gives the same states as the engine run (tests/test_ros_stack.py requires "
+           "1e-9); the check below compares the engine run with the bag.")
+    return traces, src
+
+
+def build_report(bag: str | Path, out: str | Path | None = None,
+                 baseline: str | Path | None = None, observer_runs: list[str] | None = None,
+                 jobs: int = 2, quiet: bool = False) -> ReportOutput:
+    """Read ``bag``, draw every figure and write ``report.md`` and ``report.json``.
+
+    Parameters
+    ----------
+    bag : a bag directory recorded by this project.
+    out : output directory (default :func:`default_out`).
+    baseline : a time-triggered bag of the same scenario; reductions are then against its
+        measured updates instead of one update per step.
+    observer_runs : bags differing only in ``observer.kind`` for Figs. 31-33 (default:
+        engine runs).
+    jobs : processes for the engine runs.
+    """
+    t0 = time.perf_counter()
+    out_dir = Path(out) if out else default_out(bag)
+    _log(f"reading {bag}", quiet)
+    view = run_view(bag)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    counts = count_bag(bag, baseline)
+    traces, source = _observer_traces(view, observer_runs, jobs, quiet)
+    replay = replay_observers(view)
+    numbers = compute_numbers(view, counts, traces, replay)
+    _log("drawing figures", quiet)
+    figs: list[tuple[str, Path]] = [
+        ("Fig. 1: 3-D trajectories", fig_trajectories(view, out_dir / "fig01_trajectories.png")),
+        ("Figs. 2-6: pose errors e1 with ±κ1 and the 1 % band",
+         fig_errors(view, out_dir / "fig02-06_e1.png")),
+        ("Figs. 7-11: velocities against v_d", fig_velocities(view,
+                                                               out_dir / "fig07-11_velocity.png")),
+        ("Figs. 12-16: held input u_eq against ū", fig_inputs(view,
+                                                               out_dir / "fig12-16_inputs.png")),
+        ("Held body wrench (N, N m)", fig_wrench(view, out_dir / "wrench.png")),
+        ("Figs. 17-21: observer pose error", fig_observer_error(
+            view, out_dir / "fig17-21_observer_x.png")),
+        ("Figs. 22-24: estimated against true velocity", fig_velocity_estimate(
+            view, out_dir / "fig22-24_velocity_estimate.png")),
+        ("Figs. 25-29: inter-event intervals", fig_intervals(view,
+                                                              out_dir / "fig25-29_intervals.png")),
+        ("Fig. 30: updates per channel", fig_updates(counts, numbers.paper,
+                                                     out_dir / "fig30_updates.png")),
+    ]
+    figs.append(("Observer convergence from an initial error (replay)", fig_replay(
+        replay, numbers.t1, view.names[0], out_dir / "observers_replay.png")))
+    for i, name in enumerate(view.names):
+        figs.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}", fig_observer_comparison(
+            traces, i, name, view.kappa1, out_dir / f"fig31-33_observers_{name}.png")))
+        figs.append((f"Observer fluctuation in closed loop, {name}", fig_chatter(
+            traces, i, name, out_dir / f"observers_chatter_{name}.png")))
+    md = report_markdown(view, numbers, figs, out_dir, source)
+    js = out_dir / "report.json"
+    js.write_text(json.dumps(numbers.to_json(), indent=2) + "\n")
+    wall = time.perf_counter() - t0
+    _log(f"wrote {md} and {len(figs)} figures in {wall:.1f} s", quiet)
+    return ReportOutput(directory=out_dir, markdown=md, figures=[p for _, p in figs], json=js,
+                        wall_s=wall)

@@ -1,0 +1,318 @@
+"""``report.md``: every number computed (see :mod:`auv_formation.report.numbers`), the
+paper's beside ours, never in place of ours."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from auv_formation.report.data import RunView
+from auv_formation.report.numbers import ObserverStats, ReportNumbers
+from auv_formation.report.style import CHANNELS
+
+__all__ = ["report_markdown"]
+
+_U = ("m", "m", "m", "rad", "rad")
+
+
+def _row(cells: list[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def _table(head: list[str], rows: list[list[str]]) -> list[str]:
+    return [_row(head), _row(["---"] * len(head)), *(_row(r) for r in rows)]
+
+
+def _s(v: float | None, fmt: str = ".2f") -> str:
+    return "never" if v is None else format(v, fmt)
+
+
+def _table1(n: ReportNumbers) -> list[str]:
+    c = n.counts
+    tt = n.paper["time_triggered_updates_per_channel"]
+    pf = list(n.paper["followers"].values())
+    head = ["follower", "source", *CHANNELS, "wrench topic messages"]
+    rows = [["all", "time-triggered (ours)", *(str(b) for b in c.followers[0].baseline_updates),
+             str(c.steps)]]
+    for i, f in enumerate(c.followers):
+        rows.append([f.name, "ours", *(f"{u} ({r:.1f} %)" for u, r in
+                                       zip(f.channel_updates, f.reduction_pct, strict=True)),
+                     f"{f.bag_count} ({f.wrench_reduction_pct:.1f} %)"])
+        if i < len(pf):
+            rows.append([f"follower {i + 1}", "paper", *(f"{u} ({100 * (1 - u / tt):.1f} %)"
+                                                        for u in pf[i]["channel_updates"]),
+                         "not reported"])
+    lines = [f"Updates per channel over {c.steps} steps (reduction against {c.baseline}); the "
+             f"paper's rows are over {tt} steps. The wrench-topic column is the number of "
+             "messages on `/<f>/wrench` in the bag: one message per step at which *any* "
+             "channel fired, because a wrench carries all five channels.", ""]
+    lines += _table(head, rows)
+    per = [r for f in c.followers for r in f.reduction_pct]
+    wr = [f.wrench_reduction_pct for f in c.followers]
+    paper_red = [100 * (1 - u / tt) for p in pf for u in p["channel_updates"]]
+    lines += ["", f"Per channel we save {min(per):.1f}-{max(per):.1f} % of the updates (paper "
+              f"{min(paper_red):.1f}-{max(paper_red):.1f} %). **On the wire that is "
+              f"{min(wr):.1f}-{max(wr):.1f} % fewer wrench messages**, because the channels "
+              "fire at mostly different steps; the paper reports only the per-channel number.",
+              ""]
+    for f in c.followers:
+        state = "agree" if f.counts_agree else "**DISAGREE**"
+        lines.append(f"- {f.name}: wrench messages counted by the controller "
+                     f"{f.controller_count}, received by the plant {f.plant_count}, in the bag "
+                     f"{f.bag_count}: {state}.")
+    lines += [f"- problem: {p}" for p in c.problems]
+    return lines
+
+
+def _tracking(view: RunView, n: ReportNumbers) -> list[str]:
+    head = ["follower", "quantity", *(f"{ch} ({u})" for ch, u in zip(CHANNELS, _U,
+                                                                     strict=True))]
+    rows = []
+    for m, e in zip(n.metrics, n.extras, strict=True):
+        rows.append([m.name, "tail RMS e1", *(f"{v:.2e}" for v in m.tail_rms_e1)])
+        rows.append(["", "tail max abs e1", *(f"{v:.2e}" for v in e.tail_max_abs_e1)])
+        rows.append(["", "1 % band (0.01 κ1)", *(f"{v:.3g}" for v in e.band_e1)])
+        rows.append(["", "tail time in band", *(f"{100 * v:.1f} %"
+                                                for v in e.tail_fraction_in_band)])
+        rows.append(["", "tail RMS e2 (m/s, rad/s)", *(f"{v:.2e}" for v in e.tail_rms_e2)])
+    return [f"Over the tail t ≥ {n.tail_start_s:.0f} s (the last "
+            f"{100 * view.config.metrics.tail_fraction:.0f} % of the run). The paper's "
+            "\"within a 1 % error margin\" is read as |e1| ≤ 1 % of κ1 [choice: the paper does "
+            "not say 1 % of what]; the tail maximum is given in absolute units too.", "",
+            *_table(head, rows)]
+
+
+def _inputs(n: ReportNumbers) -> list[str]:
+    head = ["follower", "quantity (tail)", *CHANNELS]
+    rows = []
+    for m, e in zip(n.metrics, n.extras, strict=True):
+        rows.append([m.name, "std of ū (m/s², rad/s²)", *(f"{v:.3g}" for v in e.tail_rms_u_bar)])
+        rows.append(["", "std of held u_eq", *(f"{v:.3g}" for v in e.tail_rms_u_eq)])
+        rows.append(["", "dominant frequency of ū (Hz)",
+                     *(f"{v:.2f}" for v in e.u_bar_peak_hz)])
+    ratio = max(a / b if b else np.inf for e in n.extras
+                for a, b in zip(e.tail_rms_u_bar, e.tail_rms_u_eq, strict=True))
+    return ["The continuous law ū (23) contains the observer's drift −(v̂̇ − u_eq), so it "
+            "carries the observer's steady-state oscillation; the held input does not follow "
+            "it, because in the relative branch a firing channel takes ϖ (21), not ū "
+            f"(largest ratio std ū / std u_eq: {ratio:.3g}). See Figs. 12-16.", "",
+            *_table(head, rows)]
+
+
+def _margins(n: ReportNumbers) -> list[str]:
+    head = ["follower", "quantity", *CHANNELS]
+    rows = []
+    for m in n.metrics:
+        rows.append([m.name, "min κ1 − abs(e1) (m, rad)", *(f"{v:.4f}" for v in m.min_margin_e1)])
+        rows.append(["", "max abs(e1)/κ1", *(f"{v:.3f}" for v in m.max_abs_e1_over_kappa)])
+        rows.append(["", "min κ2 − abs(e2) (m/s, rad/s)",
+                     *(f"{v:.4f}" for v in m.min_margin_e2)])
+        rows.append(["", "max abs(e2)/κ2", *(f"{v:.3f}" for v in m.max_abs_e2_over_kappa)])
+    viol = ", ".join(f"{m.name} {m.constraint_violations}" for m in n.metrics)
+    return [*_table(head, rows), "", f"Constraint violations ((step, channel) pairs with "
+            f"|e| ≥ κ, e1 and e2): {viol}."]
+
+
+def _intervals(view: RunView, n: ReportNumbers) -> list[str]:
+    head = ["follower", "quantity", *CHANNELS]
+    rows = []
+    for m, e in zip(n.metrics, n.extras, strict=True):
+        rows.append([m.name, "events", *(str(v) for v in e.events)])
+        rows.append(["", "min interval (s)", *(_s(v, ".3g") for v in m.min_inter_event_s)])
+        rows.append(["", "median interval (s)",
+                     *(_s(v, ".3g") for v in m.median_inter_event_s)])
+        rows.append(["", "intervals of one step", *(f"{100 * v:.1f} %"
+                                                    for v in e.share_of_dt_intervals)])
+    mins = [v for m in n.metrics for v in m.min_inter_event_s if v is not None]
+    lo = min(mins) if mins else None
+    return [f"In discrete time the smallest possible interval is one step, dt = "
+            f"{view.dt:g} s, so \"no Zeno behaviour\" holds trivially; the meaningful numbers "
+            "are how often the trigger fires on consecutive steps and the median. Smallest "
+            f"interval measured: {_s(lo, '.3g')} s.", "", *_table(head, rows)]
+
+
+def _observer(view: RunView, n: ReportNumbers) -> list[str]:
+    m_cfg = view.config.metrics
+    t1 = n.t1
+    head = ["follower", "quantity", *CHANNELS]
+    rows = []
+    for m in n.metrics:
+        rows.append([m.name, f"settling x − x̂ < {m_cfg.observer_band_x:g} (s)",
+                     *(_s(v) for v in m.observer_settling_x_s)])
+        rows.append(["", f"settling v − v̂ < {m_cfg.observer_band_v:g} (s)",
+                     *(_s(v) for v in m.observer_settling_v_s)])
+        rows.append(["", "tail RMS v − v̂ (m/s, rad/s)",
+                     *(f"{v:.2e}" for v in m.observer_tail_rms_v)])
+    for m, e in zip(n.metrics, n.extras, strict=True):
+        rows.append([m.name, "tail max abs(x − x̂) (m, rad)",
+                     *(f"{v:.2e}" for v in e.tail_max_abs_x_err)])
+    o = view.config.observer
+    lines = [f"Observer in this bag: `{o.kind}`. Settling time: the first time after which the "
+             "error stays inside the band (`metrics.settling_time`, bands from the config's "
+             "`metrics` section). In this scenario the observer starts on the measured pose "
+             "with v̂(0) = v(0) = 0 (spec §7), so x − x̂ and v − v̂ start at zero and the "
+             "closed-loop settling times only say that the errors never leave the bands; the "
+             "replay below measures convergence from a real initial error.", "",
+             *_table(head, rows), ""]
+    lines += [
+        f"Theorem 1's bound (`auv_formation/theory.py`), Q1 = Q2 = {t1.q_scale:g}·I, "
+        f"ω = λmin(Ξ2) = {t1.omega:.4g} (the largest ω allowed), ϑ = 1 − ā = {t1.theta:.3g}, "
+        f"σ = b̄ − 1 = {t1.sigma:.3g}; λ(Ξ1) ∈ [{t1.eig_xi1[0]:.4g}, {t1.eig_xi1[1]:.4g}], "
+        f"λ(Ξ2) ∈ [{t1.eig_xi2[0]:.4g}, {t1.eig_xi2[1]:.4g}] for the gains μ = {o.mu}, "
+        f"ϵ = {o.eps}:", "",
+        f"- as printed, χ = λmin(Q)/λmin(Ξ): **T1 ≤ {t1.printed_s:.3g} s**;",
+        f"- with χ = λmin(Q)/λmax(Ξ), the constant the Lyapunov argument supports "
+        f"(ξᵀQξ ≥ λmin(Q)/λmax(Ξ)·V): **T1 ≤ {t1.derivation_s:.3g} s**.", "",
+        "The printed formula lost its fraction bars and minus signs; the reading above is "
+        "the only one with consistent dimensions, but the λmin in χ is probably a typo. The "
+        "bound depends on the (unstated) scale of Q and on ω, holds for the continuous-time "
+        "error system (exact convergence), and does not account for the explicit-Euler "
+        "discretisation, whose γ·sgn term leaves a residual of order γ·dt; the measured "
+        "settling times are to the bands above, not to zero.",
+    ]
+    lines += ["", "### Convergence from an initial error (replay)", "",
+              "Each observer is run open loop on the bag's recorded pose and applied input "
+              "(what it saw in the run) from x̂(0) = x(0) + s in every channel, v̂(0) = v(0), "
+              "d̂(0) = 0, and scored against the recorded truth (`report/replay.py`, "
+              "`observers_replay.png`). Worst follower and channel, settling to the same "
+              "bands:", ""]
+    sizes = sorted({r.size for r in n.replay})
+    kinds = list(dict.fromkeys(r.observer for r in n.replay))
+    head = ["observer", "settles", *(f"s = {z:g}" for z in sizes)]
+    rows = []
+    for k in kinds:
+        for attr, what in (("settle_x_s", "x (s)"), ("settle_v_s", "v (s)")):
+            cells = []
+            for z in sizes:
+                r = next(r for r in n.replay if r.observer == k and r.size == z)
+                cells.append("diverged" if r.diverged else _s(getattr(r, attr)))
+            rows.append([k, what, *cells])
+    lines += _table(head, rows)
+    rs = [r for r in n.replay if r.observer == "rsdaso" and r.settle_v_s is not None]
+    if rs:
+        worst = max(r.settle_v_s for r in rs)  # type: ignore[type-var]
+        lines += ["", f"RSDASO's slowest measured settling is {worst:.2f} s, against T1 ≤ "
+                  f"{t1.printed_s:.3g} s as printed and ≤ {t1.derivation_s:.3g} s in the "
+                  "λmax reading: the measurement "
+                  + ("respects" if worst <= t1.derivation_s else "exceeds")
+                  + " the λmax reading and "
+                  + ("respects" if worst <= t1.printed_s else "exceeds")
+                  + " the printed bound."]
+    return lines
+
+
+def _max(values: list[float | None]) -> float | None:
+    return None if any(v is None for v in values) else max(values)  # type: ignore[type-var]
+
+
+def _comparison(n: ReportNumbers, source: str) -> list[str]:
+    head = ["observer", "follower", "settle x (s)", "settle v (s)", "e1 into 1 % band (s)",
+            "tail RMS v − v̂ x,y,z (m/s)", "tail RMS d̂ chatter x,y,z (m/s²)",
+            "tail RMS e1 x,y,z (m)", "wrench msgs"]
+    rows = []
+    for s in n.observer_stats:
+        rows.append([s.observer, s.follower, _s(_max(s.settle_x_s)), _s(_max(s.settle_v_s)),
+                     _s(_max(s.settle_e1_s)),
+                     ", ".join(f"{v:.2g}" for v in s.tail_rms_v_err[:3]),
+                     ", ".join(f"{v:.2g}" for v in s.tail_rms_d_chatter[:3]),
+                     ", ".join(f"{v:.2g}" for v in s.tail_rms_e1[:3]), str(s.wrench_messages)])
+    lines = [source, "", "Settling columns give the worst channel; \"d̂ chatter\" is the RMS of "
+             "d̂ minus its 1-s moving average over the tail.", "", *_table(head, rows)]
+    if n.engine_vs_bag_max_abs_e1 is not None:
+        lines += ["", "Check: the engine run with the bag's own observer reproduces the bag's "
+                  f"e1 to max |Δe1| = {n.engine_vs_bag_max_abs_e1:.2g}."]
+    return lines
+
+
+def _mean_v(stats: list[ObserverStats], kind: str) -> float:
+    return float(np.mean([v for s in stats if s.observer == kind for v in s.tail_rms_v_err[:3]]))
+
+
+def _worst(stats: list[ObserverStats], kind: str, attr: str) -> float | None:
+    vals = [v for s in stats if s.observer == kind for v in getattr(s, attr)[:3]]
+    return _max(vals)
+
+
+def _verdict(view: RunView, n: ReportNumbers) -> list[str]:
+    c = n.counts
+    tt = n.paper["time_triggered_updates_per_channel"]
+    per = [r for f in c.followers for r in f.reduction_pct]
+    paper_red = [100 * (1 - u / tt) for p in n.paper["followers"].values()
+                 for u in p["channel_updates"]]
+    wr = [f.wrench_reduction_pct for f in c.followers]
+    in_band = min(v for e in n.extras for v in e.tail_fraction_in_band)
+    worst_rms = max(v / b for m, e in zip(n.metrics, n.extras, strict=True)
+                    for v, b in zip(m.tail_rms_e1, e.band_e1, strict=True))
+    viol = sum(m.constraint_violations for m in n.metrics)
+    overlap = max(min(per), min(paper_red)) <= min(max(per), max(paper_red))
+    parts = [
+        f"**Communication.** Per channel our run saves {min(per):.1f}-{max(per):.1f} % of the "
+        f"updates, the paper {min(paper_red):.1f}-{max(paper_red):.1f} %: the bands "
+        f"{'overlap' if overlap else 'do not overlap'}. The exact counts differ, as expected: "
+        "the leader path, offsets, initial state, s1, s2 and χ are not published. What the "
+        f"paper does not say is that one wrench topic then carries only {min(wr):.1f}-"
+        f"{max(wr):.1f} % fewer messages than time-triggered control.",
+        f"**Tracking.** {viol} constraint violations (the barrier held). Over the tail the RMS "
+        f"of e1 is at most {worst_rms:.2f}× the 1 % band and |e1| is inside the band "
+        f"{100 * in_band:.1f} % of the time or more in every channel"
+        + (" — the 1 % claim holds in this reading." if in_band >= 0.999 else
+           " — the 1 % claim holds only partly in this reading."),
+    ]
+    if n.observer_stats:
+        kinds = list(dict.fromkeys(s.observer for s in n.observer_stats))
+        chat = {k: _mean_v(n.observer_stats, k) for k in kinds}
+        e1 = {k: float(np.mean([v for s in n.observer_stats if s.observer == k
+                                for v in s.tail_rms_e1[:3]])) for k in kinds}
+        calm = min(kinds, key=lambda k: chat[k])
+        big = max(r.size for r in n.replay) if n.replay else None
+        speed = ""
+        if big is not None:
+            at = {r.observer: r.settle_x_s for r in n.replay if r.size == big}
+            fastest = min(at, key=lambda k: np.inf if at[k] is None else at[k])
+            speed = (f"From an initial error of {big:g} m (replay), x̂ settles in "
+                     + ", ".join(f"{k} {_s(at[k])} s" for k in at)
+                     + f": {fastest} is fastest"
+                     + (", as the paper says. " if fastest == "rsdaso" else
+                        ", unlike the paper's claim. "))
+        parts.append(
+            f"**Observers.** {speed}In closed loop the mean tail RMS of v − v̂ (x, y, z) is "
+            + ", ".join(f"{k} {chat[k]:.3g} m/s" for k in kinds)
+            + f": {calm} fluctuates least"
+            + (", so the paper's claim that RSDASO fluctuates less is **not** reproduced: "
+               "its γ·sgn term, integrated by explicit Euler at dt, sustains a limit cycle "
+               "(Figs. 17-24, observers_chatter_*.png)" if calm != "rsdaso" else
+               ", in line with the paper")
+            + ". The tracking error itself is smaller with RSDASO (mean tail RMS e1 x, y, z: "
+            + ", ".join(f"{k} {e1[k]:.2g} m" for k in kinds) + ").")
+    return [p + "\n" for p in parts]
+
+
+def report_markdown(view: RunView, n: ReportNumbers, figures: list[tuple[str, Path]],
+                    out: Path, source: str) -> Path:
+    """Write ``out/report.md`` and return its path."""
+    cfg = view.config
+    run = view.run.run or {}
+    lines = [f"# Report: {cfg.name} ({view.run.path})", "",
+             f"Read from the bag `{view.run.path}` with `auv_formation.recording.read_run`: "
+             f"{view.steps} steps of dt = {view.dt:g} s, {len(view.followers)} followers, "
+             f"trigger `{cfg.trigger.mode}` (s1 = {cfg.trigger.s1}, s2 = {cfg.trigger.s2}, "
+             f"χ = {cfg.trigger.chi}, ℓ = {cfg.trigger.ell}), observer `{cfg.observer.kind}`, "
+             f"transport `{cfg.transport.mode}`. Run record: completed "
+             f"{run.get('ok', 'unknown')}, {run.get('steps_done', '?')} steps, wall "
+             f"{run.get('wall_s', float('nan')):.1f} s.", "", "## Figures", ""]
+    lines += [f"- [{title}]({p.name})" for title, p in figures]
+    lines += ["", "## Table 1: updates per channel and wrench messages", "", *_table1(n)]
+    lines += ["", "## Tracking error in steady state (Figs. 2-6)", "", *_tracking(view, n)]
+    lines += ["", "## Inputs in steady state (Figs. 12-16)", "", *_inputs(n)]
+    lines += ["", "## Constraint margins", "", *_margins(n)]
+    lines += ["", "## Inter-event intervals (Figs. 25-29)", "", *_intervals(view, n)]
+    lines += ["", "## Observer settling against Theorem 1", "", *_observer(view, n)]
+    if n.observer_stats:
+        lines += ["", "## RSDASO against FTDO and FDO (Figs. 31-33)", "",
+                  *_comparison(n, source)]
+    lines += ["", "## Where we agree with the paper and where we do not", "",
+              *_verdict(view, n)]
+    path = out / "report.md"
+    path.write_text("\n".join(lines).rstrip() + "\n")
+    return path

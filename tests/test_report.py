@@ -1,0 +1,123 @@
+"""``auv-formation report`` on a real bag: figures exist and show something, and the numbers
+of report.md equal the counts an independent reader gets from the bag."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.image import imread
+from mcap_ros2.reader import read_ros2_messages
+from rosbags.highlevel import AnyReader
+
+from auv_formation.cli import main
+from auv_formation.report import default_out
+from tests.conftest import paper_config
+from tests.ros_helpers import isolated_ros_env
+
+STEPS = 300
+PNG = b"\x89PNG\r\n\x1a\n"
+FIGURES = ("fig01_trajectories.png", "fig02-06_e1.png", "fig07-11_velocity.png",
+           "fig12-16_inputs.png", "wrench.png", "fig17-21_observer_x.png",
+           "fig22-24_velocity_estimate.png", "fig25-29_intervals.png", "fig30_updates.png",
+           "observers_replay.png", "fig31-33_observers_auv1.png",
+           "fig31-33_observers_auv2.png", "observers_chatter_auv1.png",
+           "observers_chatter_auv2.png")
+
+
+@pytest.fixture(scope="module")
+def report_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    """A 300-step composed ROS run recorded to a bag, and its report made by the CLI."""
+    from auv_formation.ros.launch import launch
+
+    tmp = tmp_path_factory.mktemp("report")
+    cfg = paper_config(f"simulation.duration={STEPS * 0.01}", "ros.step_timeout=10",
+                       "ros.discovery_timeout=30")
+    bag = tmp / "bag"
+    with isolated_ros_env():
+        res = launch(cfg, str(bag), composed=True, quiet=True)
+    assert res.code == 0, res
+    out = tmp / "out"
+    assert main(["report", str(bag), "--out", str(out), "--jobs", "1"]) == 0
+    return bag, out
+
+
+@pytest.mark.ros
+@pytest.mark.timeout(240)
+def test_every_figure_is_a_non_trivial_png(report_dir) -> None:
+    _, out = report_dir
+    for name in FIGURES:
+        p = out / name
+        assert p.exists(), name
+        assert p.read_bytes()[:8] == PNG, name
+        assert p.stat().st_size > 20_000, name
+        img = imread(p)
+        assert img.ndim == 3 and img.shape[0] > 300 and img.shape[1] > 300, name
+        assert float(np.var(img[..., :3])) > 1e-3, name  # not a blank canvas
+    assert (out / "report.md").stat().st_size > 2000
+    assert (out / "report.json").exists()
+
+
+def _independent_counts(bag: Path) -> tuple[dict[str, int], dict[str, list[int]]]:
+    """Wrench-topic messages (rosbags) and per-channel updates from the ack fired masks
+    (mcap_ros2), without any code of this project."""
+    with AnyReader([bag]) as reader:
+        wrench = {c.topic.split("/")[1]: c.msgcount for c in reader.connections
+                  if c.topic.endswith("/wrench")}
+    updates: dict[str, list[int]] = {}
+    with next(bag.glob("*.mcap")).open("rb") as fh:
+        for m in read_ros2_messages(fh, topics=["/auv1/ack", "/auv2/ack"]):
+            name = m.channel.topic.split("/")[1]
+            mask = int(m.ros_msg.data[1])
+            counts = updates.setdefault(name, [0] * 5)
+            for j in range(5):
+                counts[j] += (mask >> j) & 1
+    return wrench, updates
+
+
+def _table1_rows(md: str) -> dict[str, tuple[list[int], int]]:
+    rows = {}
+    for line in md.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 8 and cells[1] == "ours":
+            nums = [int(re.match(r"(\d+)", c).group(1)) for c in cells[2:]]
+            rows[cells[0]] = (nums[:5], nums[5])
+    return rows
+
+
+@pytest.mark.ros
+@pytest.mark.timeout(240)
+def test_table1_in_report_md_equals_an_independent_reader(report_dir) -> None:
+    bag, out = report_dir
+    rows = _table1_rows((out / "report.md").read_text())
+    wrench, updates = _independent_counts(bag)
+    assert set(rows) == set(wrench) == set(updates) == {"auv1", "auv2"}
+    for name, (channels, msgs) in rows.items():
+        assert channels == updates[name], name
+        assert msgs == wrench[name], name
+        assert 0 < msgs < STEPS
+
+
+@pytest.mark.ros
+@pytest.mark.timeout(240)
+def test_report_states_both_reductions_and_the_theorem_bound(report_dir) -> None:
+    _, out = report_dir
+    md = (out / "report.md").read_text()
+    assert "fewer wrench messages" in md
+    assert "T1 ≤" in md
+    assert "Pareto" not in md  # the sweep is a separate command
+    for name in FIGURES:
+        assert f"({name})" in md, name
+
+
+def test_default_output_directory_is_beside_the_bag(tmp_path: Path) -> None:
+    assert default_out(tmp_path / "runs" / "c1") == tmp_path / "runs" / "c1_report"
+    assert default_out(tmp_path / "x" / "b_0.mcap") == tmp_path / "x" / "b_0_report"
+
+
+def test_report_of_something_that_is_not_a_bag_exits_2(tmp_path: Path, capsys) -> None:
+    assert main(["report", str(tmp_path / "missing")]) == 2
+    assert "report:" in capsys.readouterr().err
+    assert not (tmp_path / "missing_report").exists()
