@@ -100,7 +100,8 @@ def _ros_run(cfg: ScenarioConfig, composed: bool, floor: bool) -> dict[str, Any]
             "steps_per_s": steps / wall, "wall_s": wall, "launch_wall_s": res.wall_s,
             "latency_us": {q: float(plant[f"step_latency_{q}_us"])
                            for q in ("p50", "p90", "p99", "max")},
-            "peak_rss_kb": {n: int(v["peak_rss_kb"]) for n, v in finals.items()},
+            "peak_rss_kb": {**{n: int(v["peak_rss_kb"]) for n, v in finals.items()},
+                            "/recorder": int(summary.get("recorder_peak_rss_kb", 0))},
             "messages": sum(summary["recorded"].values()),
         }
     finally:

@@ -30,6 +30,19 @@ from msgs_adapters import BadMessageError
 __all__ = ["GraphNode", "RunOutcome"]
 
 
+def peak_rss_kb() -> int:
+    """Peak resident memory of this process (kB): ``VmHWM`` of /proc/self/status, which is
+    per address space (``ru_maxrss`` would report the launcher's peak across fork/exec)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+
+
 class RunOutcome:
     """How a node's part of the run ended."""
 
@@ -211,7 +224,7 @@ class GraphNode(Node):
                   **{f"received:{t}": str(n) for t, n in sorted(self.received.items())},
                   **{f"rejected:{t}:{r}": str(n) for (t, r), n in sorted(self.rejected.items())},
                   **{f"substituted:{t}": str(n) for t, n in sorted(self.substituted.items())},
-                  "peak_rss_kb": str(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss),
+                  "peak_rss_kb": str(peak_rss_kb()),
                   **self.extra_diagnostics()}
         arr = DiagnosticArray()
         arr.header.stamp.sec, arr.header.stamp.nanosec = divmod(self.step * self.dt_ns,

@@ -20,7 +20,7 @@ from std_msgs.msg import Float64MultiArray
 
 from auv_formation.bag import BagWriter, message_class, offered_qos_yaml
 from auv_formation.config_dump import config_to_yaml
-from auv_formation.ros.base import GraphNode
+from auv_formation.ros.base import GraphNode, peak_rss_kb
 from auv_formation.ros.qos import profile
 from auv_formation.ros.topics import CONTROL_TOPICS, DIAGNOSTICS, RECORDER, NodeSpec
 
@@ -156,6 +156,7 @@ class RecorderNode(GraphNode):
         summary = {"run": self.done_doc, "final_counters": self.final,
                    "announced": self.announced(), "recorded": self.writer.message_counts,
                    "incomplete": self.missing() if self.done_doc else ["interrupted"],
+                   "recorder_peak_rss_kb": peak_rss_kb(),
                    "note": reason}
         self.writer.add_metadata("auv_formation_recording",
                                  {"summary": json.dumps(summary, sort_keys=True)})
