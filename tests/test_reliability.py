@@ -185,7 +185,7 @@ def test_a_killed_recorder_leaves_a_recoverable_bag(tmp_path: Path,
 
 
 @pytest.mark.parametrize(("sig", "composed"), [(signal.SIGINT, False), (signal.SIGTERM, False),
-                                               (signal.SIGINT, True)])
+                                               (signal.SIGINT, True), (signal.SIGTERM, True)])
 def test_an_interrupt_stops_every_node_and_finishes_the_bag(tmp_path: Path, sig: int,
                                                             composed: bool) -> None:
     bag = tmp_path / "bag"

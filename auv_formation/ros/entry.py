@@ -49,9 +49,23 @@ def make_executor(kind: str, context: Any = None) -> Any:
     return rclpy.executors.SingleThreadedExecutor(context=context)
 
 
+def init_rclpy(args: list[str] | None = None) -> None:
+    """``rclpy.init`` without rclpy's own SIGINT/SIGTERM handlers: :func:`run_nodes` handles
+    the signals between bounded spins, so a signal never lands inside the executor."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+
 def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] | None = None,
               ) -> int:
-    """Spin ``nodes`` on one executor until each has resolved its outcome (or a signal)."""
+    """Spin ``nodes`` on one executor until each has resolved its outcome, or until SIGINT /
+    SIGTERM (exit status 128 + signal). ``on_exit`` runs in every case (the recorder's
+    ``close_bag``: an interrupted run still leaves a finished bag)."""
+    import signal
+    import threading
+
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from rclpy.task import Future
@@ -67,17 +81,37 @@ def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] 
 
     for n in nodes:
         n.outcome.add_done_callback(check)
+    caught: list[int] = []
+
+    def on_signal(signum: int, _frame: object) -> None:
+        # runs inside whatever callback is executing; the EventsExecutor does not return
+        # from a bounded spin while events keep coming, so unwind from here
+        caught.append(signum)
+        raise KeyboardInterrupt
+
+    old = {}
+    if threading.current_thread() is threading.main_thread():
+        old = {sg: signal.signal(sg, on_signal) for sg in (signal.SIGINT, signal.SIGTERM)}
     code = 0
     try:
         # bounded spins: the EventsExecutor does not always wake up for a future completed
-        # inside a callback, so never wait on it unboundedly
-        while not everything.done():
+        # inside a callback, and a signal is acted on between spins
+        while not everything.done() and not caught:
             executor.spin_until_future_complete(everything, timeout_sec=0.1)
-        outcomes = [n.outcome.result() for n in nodes]
-        code = 0 if all(o.ok for o in outcomes) else EXIT_FAILED
+        if caught:
+            code = 128 + caught[0]
+        else:
+            outcomes = [n.outcome.result() for n in nodes]
+            code = 0 if all(o.ok for o in outcomes) else EXIT_FAILED
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = EXIT_INTERRUPTED
+        code = 128 + caught[0] if caught else EXIT_INTERRUPTED
+    except RuntimeError:
+        if not caught:  # a real error, not the executor unwinding from a signal
+            raise
+        code = 128 + caught[0]
     finally:
+        for sg, handler in old.items():
+            signal.signal(sg, handler)
         if on_exit is not None:
             on_exit()
         for n in nodes:
@@ -90,8 +124,6 @@ def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] 
 
 
 def _main(role: str, argv: Sequence[str] | None = None) -> int:
-    import rclpy
-
     argv = list(sys.argv if argv is None else argv)
     ours, ros_args = _split_ros_args(argv[1:])
     p = argparse.ArgumentParser(prog=f"auv-{role}", description=f"the {role} node")
@@ -120,7 +152,7 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
             print(f"config error: --follower = {follower!r}: must be one of {names}",
                   file=sys.stderr)
             return 2
-    rclpy.init(args=[argv[0], *ros_args])
+    init_rclpy([argv[0], *ros_args])
     node = build_node(role, cfg, follower=follower, bag=getattr(args, "bag", None),
                       floor=args.floor)
     on_exit = node.close_bag if role == "recorder" else None

@@ -99,12 +99,10 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
 
 def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
                      bag: str | None, executor: str, floor: bool = False) -> LaunchResult:
-    import rclpy
-
-    from auv_formation.ros.entry import build_node, run_nodes
+    from auv_formation.ros.entry import build_node, init_rclpy, run_nodes
 
     t0 = time.monotonic()
-    rclpy.init()
+    init_rclpy()
     built = [build_node(r, cfg, follower=f, bag=bag, floor=floor) for r, f in nodes]
     recorders = [n for (r, _), n in zip(nodes, built, strict=True) if r == "recorder"]
 
@@ -113,13 +111,15 @@ def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
             rec.close_bag("interrupted")
 
     code = run_nodes(built, executor, close)
+    interrupted = code > 128
     msgs = [f"{n.spec.fqn}: {n.outcome.result().reason}" for n in built
             if n.outcome.done() and not n.outcome.result().ok]
     rcs: dict[str, int | None] = {
         n.spec.fqn: (0 if n.outcome.done() and n.outcome.result().ok else
-                     EXIT_INTERRUPTED if code == EXIT_INTERRUPTED else EXIT_FAILED)
+                     code if interrupted else EXIT_FAILED)
         for n in built}
-    message = "interrupted" if code == EXIT_INTERRUPTED else ("; ".join(msgs) or "ok")
+    message = (f"interrupted by {signal.Signals(code - 128).name}" if interrupted
+               else "; ".join(msgs) or "ok")
     return LaunchResult(code, rcs, time.monotonic() - t0, message)
 
 
