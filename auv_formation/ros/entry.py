@@ -105,8 +105,10 @@ def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] 
             code = 0 if all(o.ok for o in outcomes) else EXIT_FAILED
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 128 + caught[0] if caught else EXIT_INTERRUPTED
-    except RuntimeError:
-        if not caught:  # a real error, not the executor unwinding from a signal
+    except BaseException:
+        # the executor may re-raise the KeyboardInterrupt of a signal wrapped in another
+        # exception type (seen under load); without a signal it is a real error
+        if not caught:
             raise
         code = 128 + caught[0]
     finally:
