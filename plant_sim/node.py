@@ -38,6 +38,7 @@ from auv_formation.ros.topics import (
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
     Ack,
+    BadMessageError,
     msg_to_ack,
     msg_to_channel,
     msg_to_wrench,
@@ -178,8 +179,6 @@ class PlantNode(GraphNode):
         k, value = msg_to_channel(msg, self.dt_ns, j)
         box = self.channel_inputs[i].setdefault(k, {})
         if k < self.step or k > self.step + 2 or j in box:
-            from msgs_adapters import BadMessageError
-
             raise BadMessageError(channel_topic(self.names[i], j),
                                   f"stamp of step {k} not expected at step {self.step}")
         box[j] = value
