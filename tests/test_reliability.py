@@ -279,3 +279,17 @@ def test_two_runs_at_once_in_different_domains_do_not_see_each_other(tmp_path: P
         assert rep.problems == []
         assert rep.topics["/lockstep/ready"]["count"] == 7  # only its own seven nodes
         assert [f.wrench_messages for f in rep.followers] == eng.sent.sum(axis=0).tolist()
+
+
+def test_a_delayed_link_is_applied_in_the_same_place_as_in_the_engine(tmp_path: Path) -> None:
+    delayed = ("transport.delay_steps=5", "simulation.duration=4.0", *FAST)
+    with isolated_ros_env():
+        res = launch(paper_config(*delayed), str(tmp_path / "bag"), composed=True, quiet=True)
+    assert res.code == 0
+    eng = simulate(paper_config(*delayed), progress=False)
+    undelayed = simulate(paper_config("simulation.duration=4.0"), progress=False)
+    assert not np.array_equal(eng.eta, undelayed.eta)  # the delay does something
+    rr = read_run(tmp_path / "bag")
+    for i, f in enumerate(rr.followers):
+        np.testing.assert_array_equal(f.fired, eng.fired[:, i])
+        np.testing.assert_allclose(f.eta, eng.eta[:400, i], rtol=0, atol=1e-9)
