@@ -142,18 +142,31 @@ def check_attitude(eta: np.ndarray) -> None:
         )
 
 
-def kinematics(eta: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """Earth-frame rate ``eta_dot = R(eta) sigma`` (Eq. (10), spec §1)."""
-    th, ps = eta[..., THETA], eta[..., PSI]
-    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
+def _attitude(eta: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(cos theta, sin theta, cos psi, sin psi), one cos and one sin call."""
+    angles = eta[..., THETA:]
+    c, s = np.cos(angles), np.sin(angles)
+    return c[..., 0], s[..., 0], c[..., 1], s[..., 1]
+
+
+def _rotate(ct: np.ndarray, st: np.ndarray, cp: np.ndarray, sp: np.ndarray,
+            sigma: np.ndarray) -> np.ndarray:
+    """``R(eta) sigma`` given the attitude's trigonometry: a pitch rotation of the linear
+    velocity, then a yaw rotation; ``theta_dot = q``, ``psi_dot = r / cos(theta)``."""
     u, v, w = sigma[..., U], sigma[..., V], sigma[..., W]
-    out = np.empty(np.broadcast_shapes(eta.shape, sigma.shape))
-    out[..., X] = cp * ct * u - sp * v + cp * st * w
-    out[..., Y] = sp * ct * u + cp * v + sp * st * w
-    out[..., Z] = -st * u + ct * w
+    a = ct * u + st * w  # surge after the pitch rotation
+    out = np.empty(np.broadcast_shapes((*ct.shape, 5), sigma.shape))
+    out[..., X] = cp * a - sp * v
+    out[..., Y] = sp * a + cp * v
+    out[..., Z] = ct * w - st * u
     out[..., THETA] = sigma[..., Q]
     out[..., PSI] = sigma[..., R_] / ct
     return out
+
+
+def kinematics(eta: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Earth-frame rate ``eta_dot = R(eta) sigma`` (Eq. (10), spec §1)."""
+    return _rotate(*_attitude(eta), sigma)
 
 
 def kinematics_inverse(eta: np.ndarray, rate: np.ndarray) -> np.ndarray:
@@ -170,17 +183,14 @@ def kinematics_inverse(eta: np.ndarray, rate: np.ndarray) -> np.ndarray:
     return out
 
 
+_PAIR_A = np.array([2, 1, 0, 0, 0, 0])  # w, v, u, u, u, u
+_PAIR_B = np.array([3, 4, 4, 3, 2, 1])  # q, r, r, q, w, v
+
+
 def coriolis_times_velocity(p: AUVParams, sigma: np.ndarray) -> np.ndarray:
-    """``C(sigma) sigma`` with the added-mass Coriolis terms of spec §1."""
-    m11, m22, m33 = p.mass_diag[:3]
-    u, v, w, q, r = (sigma[..., k] for k in range(5))
-    out = np.empty(sigma.shape)
-    out[..., U] = m33 * w * q - m22 * v * r
-    out[..., V] = m11 * u * r
-    out[..., W] = -m11 * u * q
-    out[..., Q] = (m11 - m33) * u * w
-    out[..., R_] = (m22 - m11) * u * v
-    return out
+    """``C(sigma) sigma`` with the added-mass Coriolis terms of spec §1, as the velocity
+    products (w q, v r, u r, u q, u w, u v) times :attr:`AUVParams.coriolis_matrix`."""
+    return (sigma[..., _PAIR_A] * sigma[..., _PAIR_B]) @ p.coriolis_matrix
 
 
 def damping_times_velocity(p: AUVParams, sigma: np.ndarray) -> np.ndarray:
@@ -188,21 +198,29 @@ def damping_times_velocity(p: AUVParams, sigma: np.ndarray) -> np.ndarray:
     return (p.linear_damping + p.quadratic_damping * np.abs(sigma)) * sigma
 
 
+def _net_force(p: AUVParams, ct: np.ndarray, st: np.ndarray, sigma: np.ndarray,
+               tau: np.ndarray, disturbance: np.ndarray) -> np.ndarray:
+    """``tau + psi_d - C sigma - D sigma - g`` (N, N m), g from the pitch's trigonometry."""
+    rhs = (tau + disturbance - coriolis_times_velocity(p, sigma)
+           - damping_times_velocity(p, sigma))
+    gx, gz, gm = p.restoring_coefficients
+    if gx != 0.0:
+        rhs[..., X] -= gx * st
+        rhs[..., Z] += gz * ct
+    rhs[..., THETA] -= gm * st
+    return rhs
+
+
 def restoring(p: AUVParams, eta: np.ndarray) -> np.ndarray:
     """Restoring forces ``g(eta) = [(W-B) s_th, 0, -(W-B) c_th, BG W s_th, 0]`` (spec §1)."""
-    W = p.weight
-    WmB = W * (1.0 - p.buoyancy_ratio)
+    gx, gz, gm = p.restoring_coefficients
     th = eta[..., THETA]
     st, ct = np.sin(th), np.cos(th)
     out = np.zeros(eta.shape)
-    out[..., X] = WmB * st
-    out[..., Z] = -WmB * ct
-    out[..., THETA] = p.BG * W * st
+    out[..., X] = gx * st
+    out[..., Z] = -gz * ct
+    out[..., THETA] = gm * st
     return out
-
-
-_PAIR_A = np.array([2, 1, 0, 0, 0, 0])  # w, v, u, u, u, u
-_PAIR_B = np.array([3, 4, 4, 3, 2, 1])  # q, r, r, q, w, v
 
 
 def derivatives(
@@ -212,32 +230,11 @@ def derivatives(
     tau: np.ndarray,
     disturbance: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(eta_dot, sigma_dot)`` of Eq. (10) in one pass, the trigonometry computed once.
-
-    The same equations as :func:`kinematics` and :func:`body_acceleration` (the tests hold
-    them equal); this form exists for speed, since the plant calls it four times a step.
-    ``R(eta) sigma`` is applied as a pitch rotation followed by a yaw rotation.
-    """
-    angles = eta[:, THETA:]
-    c, s = np.cos(angles), np.sin(angles)
-    ct, st, cp, sp = c[:, 0], s[:, 0], c[:, 1], s[:, 1]
-    u, v, w = sigma[:, U], sigma[:, V], sigma[:, W]
-    a = ct * u + st * w  # surge after the pitch rotation
-    eta_dot = np.empty_like(sigma)
-    eta_dot[:, X] = cp * a - sp * v
-    eta_dot[:, Y] = sp * a + cp * v
-    eta_dot[:, Z] = ct * w - st * u
-    eta_dot[:, THETA] = sigma[:, Q]
-    eta_dot[:, PSI] = sigma[:, R_] / ct
-    rhs = (tau + disturbance
-           - (sigma[:, _PAIR_A] * sigma[:, _PAIR_B]) @ p.coriolis_matrix
-           - (p.linear_damping + p.quadratic_damping * np.abs(sigma)) * sigma)
-    gx, gz, gm = p.restoring_coefficients
-    if gx != 0.0:
-        rhs[:, X] -= gx * st
-        rhs[:, Z] += gz * ct
-    rhs[:, THETA] -= gm * st
-    return eta_dot, rhs * p.inverse_mass
+    """``(eta_dot, sigma_dot)`` of Eq. (10), the attitude's trigonometry computed once (the
+    plant calls this four times a step): :func:`kinematics` and :func:`body_acceleration`."""
+    ct, st, cp, sp = _attitude(eta)
+    return _rotate(ct, st, cp, sp, sigma), \
+        _net_force(p, ct, st, sigma, tau, disturbance) * p.inverse_mass
 
 
 def body_acceleration(
@@ -248,11 +245,5 @@ def body_acceleration(
     disturbance: np.ndarray,
 ) -> np.ndarray:
     """``sigma_dot = M^-1 (tau + psi_d - C sigma - D sigma - g)`` (Eq. (10))."""
-    rhs = (
-        tau
-        + disturbance
-        - coriolis_times_velocity(p, sigma)
-        - damping_times_velocity(p, sigma)
-        - restoring(p, eta)
-    )
-    return rhs / p.mass_diag
+    th = eta[..., THETA]
+    return _net_force(p, np.cos(th), np.sin(th), sigma, tau, disturbance) * p.inverse_mass
