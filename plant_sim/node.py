@@ -38,7 +38,6 @@ from auv_formation.ros.topics import (
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
     Ack,
-    BadMessageError,
     msg_to_ack,
     msg_to_channel,
     msg_to_wrench,
@@ -77,12 +76,15 @@ class PlantNode(GraphNode):
         self.acks: list[StepInbox[Ack]] = [StepInbox(f"/{n}/ack") for n in self.names]
         self.inputs: list[StepInbox[Any]] = [StepInbox(f"/{n}/input", window=2)
                                              for n in self.names]
-        self.channel_inputs: list[dict[int, dict[int, float]]] = [{} for _ in self.names]
+        self.channel_inputs: list[list[StepInbox[float]]] = [
+            [StepInbox(channel_topic(n, j)) for j in range(5)] for n in self.names]
         self.last_seq = np.zeros(len(self.names), dtype=np.int64)
         self.wrenches_received = np.zeros(len(self.names), dtype=np.int64)
         for i, n in enumerate(self.names):
             if sc.transport == "wrench":
                 self.inboxes[f"/{n}/wrench"] = self.inputs[i]
+            else:
+                self.inboxes.update({b.kind: b for b in self.channel_inputs[i]})
             self.lockstep_subscription(Float64MultiArray, f"/{n}/ack",
                                        lambda m, i=i: self.on_ack(i, m))
             if sc.transport == "wrench":
@@ -177,11 +179,7 @@ class PlantNode(GraphNode):
 
     def on_channel(self, i: int, j: int, msg: AccelStamped) -> None:
         k, value = msg_to_channel(msg, self.dt_ns, j)
-        box = self.channel_inputs[i].setdefault(k, {})
-        if k < self.step or k > self.step + 2 or j in box:
-            raise BadMessageError(channel_topic(self.names[i], j),
-                                  f"stamp of step {k} not expected at step {self.step}")
-        box[j] = value
+        self.channel_inputs[i][j].put(k, value)
         self.wrenches_received[i] += 1
         self.try_advance()
 
@@ -194,8 +192,8 @@ class PlantNode(GraphNode):
             return True
         if self.sc.transport == "wrench":
             return self.inputs[i].has(ack.step)
-        got = self.channel_inputs[i].get(ack.step, {})
-        return set(np.flatnonzero(ack.fired).tolist()) <= set(got)
+        boxes = self.channel_inputs[i]
+        return all(boxes[j].has(ack.step) for j in np.flatnonzero(ack.fired))
 
     def try_advance(self) -> None:
         if not self.started or self.outcome.done():
@@ -212,10 +210,11 @@ class PlantNode(GraphNode):
                 if self.sc.transport == "wrench":
                     self.plant.offer_wrench(i, self.inputs[i].take(k))
                 else:
-                    for j, value in sorted(self.channel_inputs[i].pop(k).items()):
-                        self.plant.offer_channel(i, j, value)
+                    for j in np.flatnonzero(a.fired):
+                        self.plant.offer_channel(i, int(j), self.channel_inputs[i][j].take(k))
                 self.last_seq[i] = a.wrench_seq
-            self.inputs[i].skip_to(k + 1)
+            for box in (self.inputs[i], *self.channel_inputs[i]):
+                box.skip_to(k + 1)
             if a.flags & FLAG_VIOLATION and stop is None:
                 j = int(np.flatnonzero(
                     (np.abs(a.e1) >= self.sc.gains.kappa1[i])
