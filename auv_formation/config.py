@@ -307,32 +307,35 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
 
 
 def _check_initial_state(cfg: ScenarioConfig) -> None:
-    """|e1(0)| < kappa1, |e2(0)| < kappa2 (with v_hat(0) = 0) and theta(0) away from +-pi/2."""
-    from auv_formation.scenario import build_scenario
+    """|e1(0)| < kappa1, |e2(0)| < kappa2 (with v_hat(0) = 0) and theta(0) away from +-pi/2.
 
-    sc = build_scenario(cfg, validate_config=False)
-    ref = sc.leader(0.0)
+    Uses the leader path and the virtual law (19) directly (not the scenario builder, which
+    stands above this module)."""
+    from auv_formation.controller import BarrierGains, virtual_control
+    from auv_formation.leader import leader_from_config
+
+    ref = leader_from_config(cfg.leader)(0.0)
+    c = cfg.controller
     for i, f in enumerate(cfg.followers):
         key = f"followers[{i}]"
         k1 = _per_channel(f.kappa1)
-        e1 = np.asarray(f.initial_error)
+        k2 = _per_channel(f.kappa2)
+        e1 = np.asarray(f.initial_error, dtype=float)
         for j in range(5):
             _require(abs(e1[j]) < k1[j], f"{key}.initial_error[{j}]", float(e1[j]),
                      f"|e1(0)| must be < kappa1 = {k1[j]:g} (barrier, Eq. (24))")
-        theta0 = sc.eta0[i, 3]
+        theta0 = ref.x0[3] - f.offset[3] + e1[3]
         _require(abs(theta0) < THETA_LIMIT, f"{key}.initial_error[3]", float(e1[3]),
                  f"theta(0) = {theta0:.4g} rad is within {math.pi / 2 - THETA_LIMIT:.3g} rad "
                  "of +-pi/2, where R(eta) is singular")
-    from auv_formation.controller import virtual_control
-
-    v_d0 = virtual_control(sc.eta0 - ref.x0 + sc.offsets, ref.x0_dot, sc.gains)
-    e20 = -v_d0  # v_hat(0) = 0
-    for i, f in enumerate(cfg.followers):
-        k2 = sc.gains.kappa2[i]
+        one = np.ones((1, 5))
+        gains = BarrierGains(kappa1=k1[None, :] * one, kappa2=k2[None, :] * one,
+                             b1=c.b1 * one, c1=c.c1 * one, b2=c.b2 * one, c2=c.c2 * one,
+                             alpha=c.alpha, beta=c.beta, margin=c.saturation_margin)
+        e20 = -virtual_control(e1[None, :], ref.x0_dot, gains)[0]  # v_hat(0) = 0
         for j in range(5):
-            _require(abs(e20[i, j]) < k2[j], f"followers[{i}].initial_error[{j}]",
-                     float(f.initial_error[j]),
-                     f"gives |e2(0)| = {abs(e20[i, j]):.4g} >= kappa2 = {k2[j]:g} "
+            _require(abs(e20[j]) < k2[j], f"{key}.initial_error[{j}]", float(e1[j]),
+                     f"gives |e2(0)| = {abs(e20[j]):.4g} >= kappa2 = {k2[j]:g} "
                      "(with v_hat(0) = 0; barrier, Eq. (24))")
 
 

@@ -7,11 +7,12 @@ All references are 5-DOF ``[x, y, z, theta, psi]`` in the earth (NED) frame, SI 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["Circle", "Helix", "LeaderReference", "Reference", "StraightLine", "make_leader"]
+__all__ = ["Circle", "Helix", "LeaderReference", "Reference", "StraightLine", "leader_from_config",
+           "make_leader"]
 
 
 @dataclass(frozen=True)
@@ -92,3 +93,13 @@ def make_leader(kind: str, **params: float | tuple[float, ...]) -> LeaderReferen
     """Build a leader path by name: ``helix``, ``circle`` or ``line``."""
     table: dict[str, type] = {"helix": Helix, "circle": Circle, "line": StraightLine}
     return table[kind](**params)
+
+
+def leader_from_config(L: Any) -> LeaderReference:
+    """The path described by a ``leader`` config section (``LeaderConfig``)."""
+    if L.kind == "line":
+        return make_leader("line", speed=L.speed, heading=L.heading, climb_rate=L.climb_rate,
+                           start=L.start)
+    if L.kind == "circle":
+        return make_leader("circle", radius=L.radius, omega=L.omega)
+    return make_leader("helix", radius=L.radius, omega=L.omega, climb_rate=L.climb_rate)

@@ -11,9 +11,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from auv_formation.config import ScenarioConfig
+from auv_formation.config import ScenarioConfig, validate
 from auv_formation.controller import BarrierGains
-from auv_formation.leader import LeaderReference, Reference, make_leader
+from auv_formation.leader import LeaderReference, Reference, leader_from_config
 from auv_formation.observers import FDO, FTDO, RSDASO, Observer
 from auv_formation.triggers import TriggerParams
 from plant_sim.disturbance import paper_disturbance, zero_disturbance
@@ -114,19 +114,10 @@ class Scenario:
 def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenario:
     """Arrays and objects for ``cfg`` (validated first unless told otherwise)."""
     if validate_config:
-        from auv_formation.config import validate
-
         validate(cfg)
     fs = cfg.followers
     n = len(fs)
-    L = cfg.leader
-    if L.kind == "line":
-        leader = make_leader("line", speed=L.speed, heading=L.heading, climb_rate=L.climb_rate,
-                             start=L.start)
-    elif L.kind == "circle":
-        leader = make_leader("circle", radius=L.radius, omega=L.omega)
-    else:
-        leader = make_leader("helix", radius=L.radius, omega=L.omega, climb_rate=L.climb_rate)
+    leader = leader_from_config(cfg.leader)
     c, t = cfg.controller, cfg.trigger
     ones = np.ones((n, 5))
     gains = BarrierGains(

@@ -174,7 +174,7 @@ def build_node(role: str, cfg: ScenarioConfig, follower: str | None = None,
                "observer": fl.FloorObserver, "controller": fl.FloorController}[role]
         return cls(cfg, g, follower, **kwargs) if follower else cls(cfg, g, **kwargs)
     if role == "plant":
-        from plant_sim.node import PlantNode
+        from auv_formation.ros.plant_node import PlantNode
 
         return PlantNode(cfg, g, **kwargs)
     if role == "leader":

@@ -16,6 +16,7 @@ from trajectory_msgs.msg import JointTrajectory
 from auv_formation.ros.controller_node import ControllerNode
 from auv_formation.ros.leader_node import LeaderNode
 from auv_formation.ros.observer_node import ObserverNode
+from auv_formation.ros.plant_node import PlantNode
 from msgs_adapters import (
     Ack,
     ack_to_msg,
@@ -26,7 +27,6 @@ from msgs_adapters import (
     step_stamp,
     wrench_to_msg,
 )
-from plant_sim.node import PlantNode
 
 __all__ = ["FloorController", "FloorLeader", "FloorObserver", "FloorPlant", "fires"]
 
