@@ -1,4 +1,4 @@
-"""Barrier-Lyapunov fixed-time backstepping: virtual law (19), nominal law (23).
+"""Barrier-Lyapunov fixed-time backstepping: errors (18), virtual law (19), nominal law (23).
 
 Errors (18)::
 
@@ -6,9 +6,14 @@ Errors (18)::
     e2 = v_hat - v_d             (velocity error against the virtual control)
 
 The scheme is defined only while ``|e1| < kappa1`` and ``|e2| < kappa2`` (the full-state
-constraints). A violated channel is never clipped silently: :class:`ControlOutput` carries the
-violation masks, the entries used in the laws are replaced by ``(1 - margin) kappa sgn(e)`` so
-that no NaN can appear, and the caller decides (stop, or continue saturated: configuration).
+constraints). A violated channel is never clipped silently: the violation flags are returned,
+the entries used in the laws are replaced by ``(1 - margin) kappa sgn(e)`` so that no NaN can
+appear, and the caller decides (stop, or continue saturated: configuration).
+
+The kernel :func:`law_row` evaluates one follower. Its gains are a (6, 5) array (rows
+:data:`G_KAPPA1` ... :data:`G_C2`, one column per channel) and its options the vector
+:data:`LAW_SIZE` long (``alpha``, ``beta``, ``margin``, the ``v_d_dot`` choice); its outputs a
+(6, 5) array (rows :data:`L_E1` ... :data:`L_UBAR`) and (2, 5) violation flags.
 """
 
 from __future__ import annotations
@@ -18,7 +23,8 @@ from functools import cached_property
 
 import numpy as np
 
-from auv_formation.sig import TINY
+from auv_formation.sig import TINY, sgn
+from plant_sim.jit import kernel
 
 __all__ = [
     "BarrierGains",
@@ -27,12 +33,105 @@ __all__ = [
     "barrier_sum",
     "barrier_term",
     "barrier_term_derivative",
+    "law_row",
     "nominal_control",
     "virtual_control",
 ]
 
-#: Floor on |e| inside |e|^(alpha - 1) of the analytic v_d derivative (spec §3 [choice]).
+#: Floor on |e| inside |e|^(alpha - 1) of the analytic v_d derivative (docs/equations.md).
 E_FLOOR = 1e-6
+
+#: Rows of the per-follower gain array.
+G_KAPPA1, G_KAPPA2, G_B1, G_C1, G_B2, G_C2 = range(6)
+#: Entries of the option vector: exponents, saturation margin, v_d_dot by backward difference.
+O_ALPHA, O_BETA, O_MARGIN, O_BACKWARD = range(4)
+LAW_SIZE = 4
+#: Rows of the law's output array.
+L_E1, L_E2, L_VD, L_VDD, L_EBAR, L_UBAR = range(6)
+
+
+@kernel
+def _pair_sum(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float) -> float:
+    """``g0 sig^p0(e)/(k^2-e^2)^((p0-1)/2) + g1 sig^p1(e)/(k^2-e^2)^((p1-1)/2)``: the two
+    barrier terms of (19) and of (23), one log per base."""
+    le = np.log(np.abs(e) + TINY)
+    ld = np.log(kappa_sq - e * e)
+    total = g0 * np.exp(p0 * le + (0.5 * (1.0 - p0)) * ld)
+    total = total + g1 * np.exp(p1 * le + (0.5 * (1.0 - p1)) * ld)
+    return sgn(e) * total
+
+
+@kernel
+def _pair_slope(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float) -> float:
+    """d/de of :func:`_pair_sum`: ``sum_i g_i |e|^(p_i-1) (k^2-e^2)^(-(p_i+1)/2)
+    [p_i (k^2-e^2) + (p_i-1) e^2]``, with ``|e| >= E_FLOOR`` inside ``|e|^(p_i-1)``."""
+    D = kappa_sq - e * e
+    e2 = e * e
+    le = np.log(max(np.abs(e), E_FLOOR))
+    ld = np.log(D)
+    total = g0 * np.exp((p0 - 1.0) * le - (0.5 * (p0 + 1.0)) * ld) * (p0 * D + (p0 - 1.0) * e2)
+    total = total + g1 * np.exp((p1 - 1.0) * le - (0.5 * (p1 + 1.0)) * ld) * (
+        p1 * D + (p1 - 1.0) * e2)
+    return total
+
+
+@kernel
+def _inside(e: float, kappa: float, margin: float) -> tuple[float, bool]:
+    """(e used in the laws, violated): inside the barrier e is unchanged; outside it is
+    ``sgn(e) (1 - margin) kappa``."""
+    if np.abs(e) < kappa:
+        return e, False
+    return sgn(e) * (1.0 - margin) * kappa, True
+
+
+@kernel
+def law_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
+            offset: np.ndarray, vh: np.ndarray, drift: np.ndarray, gains: np.ndarray,
+            opts: np.ndarray, vd_prev: np.ndarray, has_prev: bool, dt: float,
+            out: np.ndarray, bad: np.ndarray) -> None:
+    """Errors (18), virtual law (19) and nominal law (23) for one follower::
+
+        v_d   = x0_dot - b1 sig^beta(e1)/(k1^2-e1^2)^((beta-1)/2)
+                       - c1 sig^alpha(e1)/(k1^2-e1^2)^((alpha-1)/2)                 (19)
+        e_bar = e1 (k2^2 - e2^2) / (k1^2 - e1^2)
+        u_bar = -drift + v_d_dot - e_bar - b2 sig^beta(e2)/(k2^2-e2^2)^((beta-1)/2)
+                                         - c2 sig^alpha(e2)/(k2^2-e2^2)^((alpha-1)/2)  (23)
+
+    where ``drift = v_hat_dot - u_eq`` of the observer (for RSDASO:
+    ``mu2 sig^a2(x~) + eps2 sig^b2(x~) + d_hat``). ``v_d_dot`` is analytic
+    (``x0_ddot - (d v_d-terms / d e1)(v_hat - x0_dot)``) unless ``opts[O_BACKWARD]``: then
+    ``(v_d - v_d_prev) / dt`` (``x0_ddot`` at the first step, ``has_prev`` False).
+    ``out`` rows: raw e1, raw e2, v_d, v_d_dot, e_bar, u_bar; ``bad`` rows: |e1| >= kappa1,
+    |e2| >= kappa2.
+    """
+    alpha, beta, margin = opts[O_ALPHA], opts[O_BETA], opts[O_MARGIN]
+    backward = opts[O_BACKWARD] != 0.0
+    for j in range(5):
+        k1, k2 = gains[G_KAPPA1, j], gains[G_KAPPA2, j]
+        k1sq, k2sq = k1 * k1, k2 * k2
+        e1_raw = x[j] - x0[j] + offset[j]
+        e1, bad1 = _inside(e1_raw, k1, margin)
+        v_d = x0d[j] - _pair_sum(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j], alpha)
+        e2_raw = vh[j] - v_d
+        e2, bad2 = _inside(e2_raw, k2, margin)
+        if not backward:
+            slope = _pair_slope(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j], alpha)
+            vdd = x0dd[j] - slope * (vh[j] - x0d[j])
+        elif has_prev:
+            vdd = (v_d - vd_prev[j]) / dt
+        else:
+            vdd = x0dd[j]
+        e_bar = e1 * (k2sq - e2 * e2) / (k1sq - e1 * e1)
+        u_bar = vdd - drift[j] - e_bar - _pair_sum(e2, k2sq, gains[G_B2, j], beta,
+                                                   gains[G_C2, j], alpha)
+        out[L_E1, j] = e1_raw
+        out[L_E2, j] = e2_raw
+        out[L_VD, j] = v_d
+        out[L_VDD, j] = vdd
+        out[L_EBAR, j] = e_bar
+        out[L_UBAR, j] = u_bar
+        bad[0, j] = bad1
+        bad[1, j] = bad2
 
 
 @dataclass(frozen=True)
@@ -62,6 +161,18 @@ class BarrierGains:
     def kappa2_sq(self) -> np.ndarray:
         return self.kappa2 * self.kappa2
 
+    @cached_property
+    def stacked(self) -> np.ndarray:
+        """(N, 6, 5): the kernel's gain array of every follower."""
+        parts = np.broadcast_arrays(self.kappa1, self.kappa2, self.b1, self.c1, self.b2,
+                                    self.c2)
+        return np.ascontiguousarray(np.stack([np.asarray(p, float).reshape(-1, 5)
+                                              for p in parts], axis=1))
+
+    def options(self, backward: bool = False) -> np.ndarray:
+        """The kernel's option vector."""
+        return np.array([self.alpha, self.beta, self.margin, 1.0 if backward else 0.0])
+
 
 @dataclass(frozen=True)
 class ControlOutput:
@@ -77,46 +188,46 @@ class ControlOutput:
     violated2: np.ndarray  # bool: |e2| >= kappa2
 
 
-def _inside(e: np.ndarray, kappa: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    """Return (e used in the laws, violation mask). Inside the barrier e is unchanged."""
-    bad = ~(np.abs(e) < kappa)
-    if not bad.any():
-        return e, bad
-    return np.where(bad, np.sign(e) * (1.0 - margin) * kappa, e), bad
+# ----------------------------------------------------------------------------- arrays
+
+
+@kernel
+def _pair_rows(e: np.ndarray, kappa_sq: np.ndarray, g0: np.ndarray, p0: float,
+               g1: np.ndarray, p1: float, slope: bool, out: np.ndarray) -> None:
+    for i in range(e.shape[0]):
+        if slope:
+            out[i] = _pair_slope(e[i], kappa_sq[i], g0[i], p0, g1[i], p1)
+        else:
+            out[i] = _pair_sum(e[i], kappa_sq[i], g0[i], p0, g1[i], p1)
+
+
+def _pair(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, ...],
+          ps: tuple[float, ...], slope: bool) -> np.ndarray:
+    if len(ps) == 1:
+        gains, ps = (gains[0], np.zeros(1)), (ps[0], ps[0])
+    b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (e, kappa_sq, *gains)))
+    flat = [np.ascontiguousarray(a).ravel() for a in b]
+    out = np.empty(flat[0].shape)
+    _pair_rows(flat[0], flat[1], flat[2], float(ps[0]), flat[3], float(ps[1]), slope, out)
+    return out.reshape(b[0].shape)
 
 
 def barrier_sum(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, ...],
                 ps: tuple[float, ...]) -> np.ndarray:
-    """``sum_i gain_i sig^{p_i}(e) / (kappa^2 - e^2)^((p_i - 1)/2)``: the barrier terms of (19)
-    and (23), evaluated with one log per base and one batched exp."""
-    le = np.log(np.abs(e) + TINY)
-    ld = np.log(kappa_sq - e * e)
-    pe = np.array(ps).reshape(-1, 1, 1) if e.ndim == 2 else np.array(ps).reshape(-1, 1)
-    powers = np.exp(pe * le + (0.5 * (1.0 - pe)) * ld)
-    total = gains[0] * powers[0]
-    for i in range(1, len(ps)):
-        total = total + gains[i] * powers[i]
-    return np.sign(e) * total
+    """``sum_i gain_i sig^{p_i}(e) / (kappa^2 - e^2)^((p_i - 1)/2)`` (one or two terms): the
+    barrier terms of (19) and (23)."""
+    return _pair(e, kappa_sq, gains, ps, slope=False)
 
 
 def barrier_slope(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, ...],
                   ps: tuple[float, ...]) -> np.ndarray:
-    """d/de of :func:`barrier_sum`: ``sum_i gain_i |e|^(p_i-1) (k^2-e^2)^(-(p_i+1)/2)
-    [p_i (k^2-e^2) + (p_i-1) e^2]``, with ``|e| >= E_FLOOR`` inside ``|e|^(p-1)``."""
-    D = kappa_sq - e * e
-    e2 = e * e
-    le = np.log(np.maximum(np.abs(e), E_FLOOR))
-    ld = np.log(D)
-    total = None
-    for g, p in zip(gains, ps, strict=True):
-        term = g * np.exp((p - 1.0) * le - (0.5 * (p + 1.0)) * ld) * (p * D + (p - 1.0) * e2)
-        total = term if total is None else total + term
-    return total
+    """d/de of :func:`barrier_sum`, with ``|e| >= E_FLOOR`` inside ``|e|^(p_i-1)``."""
+    return _pair(e, kappa_sq, gains, ps, slope=True)
 
 
 def barrier_term(e: np.ndarray, kappa: np.ndarray, gain: np.ndarray, p: float) -> np.ndarray:
     """``gain sig^p(e) / (kappa^2 - e^2)^((p - 1)/2)`` (the shape shared by (19) and (23))."""
-    return barrier_sum(e, kappa * kappa, (gain,), (p,))
+    return barrier_sum(e, np.asarray(kappa) * np.asarray(kappa), (gain,), (p,))
 
 
 def barrier_term_derivative(
@@ -124,7 +235,7 @@ def barrier_term_derivative(
 ) -> np.ndarray:
     """d/de of :func:`barrier_term`:
     ``gain |e|^(p-1) (k^2 - e^2)^(-(p+1)/2) [p (k^2 - e^2) + (p - 1) e^2]``, |e| floored."""
-    return barrier_slope(e, kappa * kappa, (gain,), (p,))
+    return barrier_slope(e, np.asarray(kappa) * np.asarray(kappa), (gain,), (p,))
 
 
 def virtual_control(
@@ -136,6 +247,16 @@ def virtual_control(
                  - c1 sig^alpha(e1) / (k1^2 - e1^2)^((alpha-1)/2)
     """
     return x0_dot - barrier_sum(e1, g.kappa1_sq, (g.b1, g.c1), (g.beta, g.alpha))
+
+
+@kernel
+def _law_rows(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
+              offset: np.ndarray, vh: np.ndarray, drift: np.ndarray, gains: np.ndarray,
+              opts: np.ndarray, vd_prev: np.ndarray, has_prev: bool, dt: float,
+              out: np.ndarray, bad: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        law_row(x[i], x0[i], x0d[i], x0dd[i], offset[i], vh[i], drift[i], gains[i], opts,
+                vd_prev[i], has_prev, dt, out[i], bad[i])
 
 
 def nominal_control(
@@ -150,35 +271,23 @@ def nominal_control(
     v_d_prev: np.ndarray | None = None,
     dt: float | None = None,
 ) -> ControlOutput:
-    """Errors (18), virtual law (19) and the nominal law (23)::
+    """Errors (18), virtual law (19) and the nominal law (23) for every follower (kernel
+    :func:`law_row`). ``v_d_dot`` is analytic unless ``dt`` is given: then the backward
+    difference ``(v_d - v_d_prev) / dt`` (``x0_ddot`` at the first step, ``v_d_prev`` None)."""
+    x = np.asarray(x, dtype=float)
+    n = x.reshape(-1, 5).shape[0]
 
-        e_bar = e1 (k2^2 - e2^2) / (k1^2 - e1^2)
-        u_bar = -drift + v_d_dot - e_bar - b2 sig^beta(e2)/(k2^2-e2^2)^((beta-1)/2)
-                                         - c2 sig^alpha(e2)/(k2^2-e2^2)^((alpha-1)/2)
+    def rows(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (n, 5)))
 
-    where ``drift = v_hat_dot - u_eq`` of the observer (for RSDASO:
-    ``mu2 sig^a2(x~) + eps2 sig^b2(x~) + d_hat``, spec §4 and §6).
-
-    ``v_d_dot`` is analytic by default (spec §3 [choice]): ``x0_ddot - (d v_d-terms/de1)
-    (v_hat - x0_dot)``. Given ``dt`` it is the backward difference ``(v_d - v_d_prev) / dt``
-    instead (``x0_ddot`` at the first step, where there is no ``v_d_prev``).
-    """
-    e1_raw = x - x0 + offset
-    e1, bad1 = _inside(e1_raw, g.kappa1, g.margin)
-    v_d = virtual_control(e1, x0_dot, g)
-    e2_raw = v_hat - v_d
-    e2, bad2 = _inside(e2_raw, g.kappa2, g.margin)
-    if dt is None:
-        slope = barrier_slope(e1, g.kappa1_sq, (g.b1, g.c1), (g.beta, g.alpha))
-        v_d_dot = x0_ddot - slope * (v_hat - x0_dot)
-    elif v_d_prev is None:
-        v_d_dot = np.broadcast_to(x0_ddot, v_d.shape).copy()
-    else:
-        v_d_dot = (v_d - v_d_prev) / dt
-    e_bar = e1 * (g.kappa2_sq - e2 * e2) / (g.kappa1_sq - e1 * e1)
-    u_bar = v_d_dot - drift - e_bar - barrier_sum(e2, g.kappa2_sq, (g.b2, g.c2),
-                                                  (g.beta, g.alpha))
+    prev = rows(np.zeros(5) if v_d_prev is None else v_d_prev)
+    gains = np.ascontiguousarray(np.broadcast_to(g.stacked, (n, 6, 5)))
+    out = np.empty((n, 6, 5))
+    bad = np.zeros((n, 2, 5), dtype=np.bool_)
+    _law_rows(rows(x), rows(x0), rows(x0_dot), rows(x0_ddot), rows(offset), rows(v_hat),
+              rows(drift), gains, g.options(backward=dt is not None), prev,
+              v_d_prev is not None, 0.0 if dt is None else float(dt), out, bad)
     return ControlOutput(
-        e1=e1_raw, e2=e2_raw, v_d=v_d, v_d_dot=v_d_dot, e_bar=e_bar, u_bar=u_bar,
-        violated1=bad1, violated2=bad2,
+        e1=out[:, L_E1], e2=out[:, L_E2], v_d=out[:, L_VD], v_d_dot=out[:, L_VDD],
+        e_bar=out[:, L_EBAR], u_bar=out[:, L_UBAR], violated1=bad[:, 0], violated2=bad[:, 1],
     )

@@ -1,28 +1,50 @@
-"""In-process lockstep engine: every follower, vectorised, one step at a time.
+"""In-process lockstep engine: every follower, one compiled loop (:mod:`auv_formation.lockstep`).
 
-The step order is the one the ROS graph follows (spec ros-graph "Lockstep")::
+The step order is the one the ROS graph follows (docs/ros.md, "Lockstep")::
 
     plant pose x_k -> observer output (x_hat, v_hat, d_hat, drift)_k
                    -> controller: law (23) + trigger -> wrench if fired, applied u_eq_k
                    -> observer Euler step with u_eq_k;  plant RK4 to k+1 with the held input
+
+:func:`simulate` keeps per-step arrays (a :class:`~auv_formation.result.SimResult`);
+:func:`simulate_batch` runs many scenarios as the rows of one loop, parallel over scenarios;
+:func:`simulate_metrics` keeps no per-step arrays at all, only the figures of merit
+(sweeps, Monte Carlo studies).
 """
 
 from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
+from auv_formation.accumulators import Accumulators, metrics_from_accumulators, settling_e1
 from auv_formation.config import ScenarioConfig
-from auv_formation.event_controller import control_step, initial_hold
+from auv_formation.lockstep import (
+    SIG_INDEX,
+    STATUS_SINGULAR,
+    STATUS_VIOLATION,
+    Logs,
+    Rows,
+    Shared,
+    run_steps,
+)
+from auv_formation.metrics import FollowerMetrics
 from auv_formation.result import SIGNALS, SimResult, Violation
-from auv_formation.scenario import Scenario, build_scenario
-from plant_sim.link import Link
-from plant_sim.model import SingularAttitudeError
-from plant_sim.plant import Plant
+from auv_formation.scenario import Scenario, build_scenario, stack_scenarios
+from auv_formation.triggers import TRIGGER_STATE
+from plant_sim.model import SingularAttitudeError, check_attitude
 
-__all__ = ["simulate", "simulate_batch"]
+__all__ = ["BatchMetrics", "simulate", "simulate_batch", "simulate_metrics"]
+
+#: Steps per call of the compiled loop (the progress bar moves between calls).
+CHUNK = 2000
+#: Settling band of e1 for the accumulated settling time: this fraction of kappa1 (the
+#: paper's "1 % band", Figs. 2-6).
+E1_BAND_FRACTION = 0.01
 
 
 def _progress(total: int, enabled: bool | None, desc: str):
@@ -36,14 +58,102 @@ def _progress(total: int, enabled: bool | None, desc: str):
                 mininterval=0.5)
 
 
-def _violations(sc: Scenario, k: int, e1: np.ndarray, e2: np.ndarray,
-                bad1: np.ndarray, bad2: np.ndarray) -> list[Violation]:
-    out = []
-    for err, e, bad, kap in ((1, e1, bad1, sc.gains.kappa1), (2, e2, bad2, sc.gains.kappa2)):
-        for i, j in zip(*np.nonzero(bad), strict=True):
-            out.append(Violation(sc.names[i], int(j), err, k, k * sc.dt, float(e[i, j]),
-                                 float(kap[i, j])))
-    return out
+def _inputs(sc: Scenario, row_ids: np.ndarray | None = None,
+            link_seeds: np.ndarray | None = None) -> tuple[Shared, Rows]:
+    """The loop's shared inputs and per-row arrays for scenario ``sc`` at step 0."""
+    cfg = sc.config
+    n, K = sc.n, sc.steps
+    ref = sc.references()
+    tr = cfg.transport
+    obs = sc.observer
+    m = cfg.metrics
+    shared = Shared(
+        freqs=sc.disturbance.freqs, mass=sc.params.mass_diag, obs_kind=obs.kind,
+        obs_params=obs.vector, law_options=sc.law_options,
+        x0=np.ascontiguousarray(ref.x0), x0d=np.ascontiguousarray(ref.x0_dot),
+        x0dd=np.ascontiguousarray(ref.x0_ddot), dt=float(sc.dt),
+        substeps=int(cfg.simulation.plant_substeps), wrench=sc.transport == "wrench",
+        drop_p=float(tr.drop_probability), delay=int(tr.delay_steps),
+        stop_on_violation=cfg.controller.on_violation == "stop",
+        tail_start=int(np.floor(K * (1.0 - m.tail_fraction))), band_x=float(m.observer_band_x),
+        band_v=float(m.observer_band_v),
+    )
+    sizes = sc.group_sizes
+    ends = np.cumsum(sizes)
+    d = sc.disturbance
+    acc = Accumulators(n)
+    rows = Rows(
+        model=np.ascontiguousarray(np.broadcast_to(sc.params.vector, (n, sc.params.vector.size))),
+        d_const=np.ascontiguousarray(np.broadcast_to(d.const, (n, 5))),
+        d_sin=np.ascontiguousarray(np.broadcast_to(d.a_sin, (n, *d.a_sin.shape))),
+        d_cos=np.ascontiguousarray(np.broadcast_to(d.a_cos, (n, *d.a_cos.shape))),
+        offsets=np.ascontiguousarray(sc.offsets), gains=sc.gains.stacked,
+        modes=sc.trigger.codes(n), tc=sc.trigger.stacked,
+        row_id=(np.concatenate([np.arange(s) for s in sizes]) if row_ids is None
+                else np.asarray(row_ids, dtype=np.int64)),
+        link_seed=(np.full(n, tr.seed, dtype=np.int64) if link_seeds is None
+                   else np.asarray(link_seeds, dtype=np.int64)),
+        noise_std=np.zeros((n, 5)), noise_seed=np.zeros(n, dtype=np.int64),
+        band_e1=np.ascontiguousarray(E1_BAND_FRACTION * sc.gains.kappa1),
+        group_start=(ends - np.asarray(sizes)).astype(np.int64),
+        group_end=ends.astype(np.int64),
+        eta=np.array(sc.eta0, dtype=float), sigma=np.array(sc.sigma0, dtype=float),
+        held=np.zeros((n, 5)),
+        ring_val=np.zeros((n, tr.delay_steps + 1, 5)),
+        ring_mask=np.zeros((n, tr.delay_steps + 1, 5), dtype=np.bool_),
+        link_counts=np.zeros((n, 2), dtype=np.int64), delivered=np.zeros(n, dtype=np.int64),
+        xh=np.zeros((n, 5)), vh=np.zeros((n, 5)), dh=np.zeros((n, 5)),
+        hold=np.zeros((n, 3, 5)), tstate=np.zeros((n, TRIGGER_STATE)),
+        fa=acc.fa, ia=acc.ia, counts=acc.counts,
+        status=np.zeros(len(sizes), dtype=np.int64),
+        stop_step=np.full(len(sizes), K, dtype=np.int64),
+        first_violation=np.full((len(sizes), 4), -1.0),
+    )
+    return shared, rows
+
+
+def _no_logs() -> Logs:
+    e = np.zeros((0, 0, 5))
+    b = np.zeros((0, 0, 5), dtype=np.bool_)
+    return Logs(eta=e, sigma=e, fired=b, relative=b, sent=np.zeros((0, 0), dtype=np.bool_),
+                signals=np.zeros((0, 0, 0, 5)), slot=np.full(len(SIG_INDEX), -1, np.int64))
+
+
+def _run(sc: Scenario, shared: Shared, rows: Rows, logs: Logs, progress: bool | None) -> float:
+    """Run every step in chunks (a progress bar between them); return the wall time (s)."""
+    K = sc.steps
+    bar = _progress(K, progress, sc.config.name)
+    t0 = time.perf_counter()
+    try:
+        for k0 in range(0, K, CHUNK):
+            k1 = min(k0 + CHUNK, K)
+            run_steps(k0, k1, shared, rows, logs)
+            if bar is not None:
+                bar.update(k1 - k0)
+            if not (rows.status == 0).any():
+                break
+    finally:
+        if bar is not None:
+            bar.close()
+    return time.perf_counter() - t0
+
+
+def _stop_reason(sc: Scenario, rows: Rows, g: int) -> str | None:
+    """Why group ``g`` stopped, in words (None if it ran to the end)."""
+    status, k = int(rows.status[g]), int(rows.stop_step[g])
+    a, b = int(rows.group_start[g]), int(rows.group_end[g])
+    if status == STATUS_VIOLATION:
+        q, j, err, value = rows.first_violation[g]
+        kap = rows.gains[a + int(q), 0 if int(err) == 1 else 1, int(j)]
+        return Violation(sc.names[a + int(q)], int(j), int(err), k, k * sc.dt, float(value),
+                         float(kap)).describe()
+    if status == STATUS_SINGULAR:
+        try:
+            check_attitude(rows.eta[a:b])
+        except SingularAttitudeError as exc:
+            return f"step {k}: {exc}"
+        return f"step {k}: the pose became singular"
+    return None
 
 
 def simulate(
@@ -57,80 +167,63 @@ def simulate(
     progress bar (default: when stderr is a terminal and the run is long).
     """
     sc = config if isinstance(config, Scenario) else build_scenario(config)
-    cfg = sc.config
-    K, N, dt = sc.steps, sc.n, sc.dt
-    ref = sc.references()
-    tr = cfg.transport
-    plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, dt,
-                  cfg.simulation.plant_substeps, sc.transport,
-                  Link(tr.drop_probability, tr.delay_steps, tr.seed))
-    obs = sc.observer
-    state = obs.initial_state(plant.eta)
-    hold = initial_hold(N)
-
-    eta_log = np.full((K + 1, N, 5), np.nan)
-    sigma_log = np.full((K + 1, N, 5), np.nan)
-    fired = np.zeros((K, N, 5), dtype=bool)
-    relative = np.zeros((K, N, 5), dtype=bool)
-    sent = np.zeros((K, N), dtype=bool)
-    rec = {name: np.full((K, N, 5), np.nan) for name in signals}
-    eta_log[0], sigma_log[0] = plant.eta, plant.sigma
+    K, N = sc.steps, sc.n
+    shared, rows = _inputs(sc)
+    slot = np.full(len(SIG_INDEX), -1, dtype=np.int64)
+    for s, name in enumerate(signals):
+        slot[SIG_INDEX[name]] = s
+    logs = Logs(
+        eta=np.full((K + 1, N, 5), np.nan), sigma=np.full((K + 1, N, 5), np.nan),
+        fired=np.zeros((K, N, 5), dtype=np.bool_), relative=np.zeros((K, N, 5), dtype=np.bool_),
+        sent=np.zeros((K, N), dtype=np.bool_), signals=np.full((len(signals), K, N, 5), np.nan),
+        slot=slot)
+    logs.eta[0], logs.sigma[0] = sc.eta0, sc.sigma0
+    wall = _run(sc, shared, rows, logs, progress)
     result = SimResult(
-        names=sc.names, dt=dt, t=sc.time_grid(), eta=eta_log, sigma=sigma_log, fired=fired,
-        relative=relative, sent=sent, signals=rec, kappa1=sc.gains.kappa1,
-        kappa2=sc.gains.kappa2, trigger=sc.trigger.mode, observer=obs.name,
-        transport=sc.transport,
+        names=sc.names, dt=sc.dt, t=sc.time_grid(), eta=logs.eta, sigma=logs.sigma,
+        fired=logs.fired, relative=logs.relative, sent=logs.sent,
+        signals={name: logs.signals[s] for s, name in enumerate(signals)},
+        kappa1=sc.gains.kappa1, kappa2=sc.gains.kappa2, trigger=sc.trigger.mode,
+        observer=sc.observer.name, transport=sc.transport,
     )
-    stop_on_violation = cfg.controller.on_violation == "stop"
-    rec_items = list(rec.items())
-    bar = _progress(K, progress, cfg.name)
-    t_start = time.perf_counter()
-    k = 0
-    try:
-        for k in range(K):
-            eta = plant.eta
-            out = obs.output(state, eta)
-            cs = control_step(sc, hold, eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
-                              out.state.v_hat, out.drift)
-            ctl, dec = cs.control, cs.decision
-            sources = {"x_hat": out.state, "v_hat": out.state, "d_hat": out.state,
-                       "x_tilde": out, "e1": ctl, "e2": ctl, "v_d": ctl, "u_bar": ctl,
-                       "varpi": dec, "u_eq": cs, "tau": cs} if rec_items else {}
-            fired[k], relative[k], sent[k] = dec.fired, dec.relative, cs.send
-            for name, arr in rec_items:
-                arr[k] = getattr(sources[name], name)
-            if ctl.violated1.any() or ctl.violated2.any():
-                result.violations.extend(
-                    _violations(sc, k, ctl.e1, ctl.e2, ctl.violated1, ctl.violated2))
-                if stop_on_violation:
-                    result.stop_reason = result.violations[0].describe()
-                    break
-            state = obs.advance(out, cs.applied, dt)
-            hold = cs.state
-            _deliver(plant, cs)
-            plant.step()
-            eta_log[k + 1], sigma_log[k + 1] = plant.eta, plant.sigma
-            if bar is not None and k % 1000 == 999:
-                bar.update(1000)
-        else:
-            k = K
-    except SingularAttitudeError as exc:
-        result.stop_reason = f"step {k}: {exc}"
-    finally:
-        if bar is not None:
-            bar.close()
-    result.steps_done = k
-    result.wall_s = time.perf_counter() - t_start
+    result.steps_done = int(rows.stop_step.min())
+    result.group_steps_done = [int(s) for s in rows.stop_step]
+    reasons = [_stop_reason(sc, rows, g) for g in range(len(sc.group_sizes))]
+    result.group_stop_reasons = reasons
+    result.stop_reason = next((r for r in reasons if r), None)
+    result.violations = _violations(sc, rows, result, signals)
+    result.link_offered = int(rows.link_counts[:, 0].sum())
+    result.link_dropped = int(rows.link_counts[:, 1].sum())
+    result.delivered = rows.delivered.copy()
+    result.wall_s = wall
     return result
 
 
-def _deliver(plant: Plant, cs) -> None:
-    """Hand what the controllers sent at this step to the plant (through its link)."""
-    if plant.transport == "wrench":
-        if cs.send.any():
-            plant.offer_wrenches(cs.send, cs.tau)
-    else:
-        plant.offer_channels(cs.decision.fired, cs.applied)
+def _violations(sc: Scenario, rows: Rows, result: SimResult,
+                signals: tuple[str, ...]) -> list[Violation]:
+    """Every barrier crossing in the steps that ran (the stopping step included)."""
+    out: list[Violation] = []
+    if "e1" not in signals or "e2" not in signals:  # only the crossing that stopped a group
+        for g in range(len(sc.group_sizes)):
+            if rows.status[g] == STATUS_VIOLATION:
+                q, j, err, value = rows.first_violation[g]
+                i = int(rows.group_start[g]) + int(q)
+                k = int(rows.stop_step[g])
+                out.append(Violation(sc.names[i], int(j), int(err), k, k * sc.dt, float(value),
+                                     float(rows.gains[i, int(err) - 1, int(j)])))
+        return out
+    for g in range(len(sc.group_sizes)):
+        a, b = int(rows.group_start[g]), int(rows.group_end[g])
+        last = int(rows.stop_step[g])
+        upto = last + 1 if rows.status[g] == STATUS_VIOLATION else last
+        for err, name, kap in ((1, "e1", sc.gains.kappa1), (2, "e2", sc.gains.kappa2)):
+            e = result.signals[name][:upto, a:b]
+            bad = ~(np.abs(e) < kap[a:b])
+            for k, q, j in zip(*np.nonzero(bad), strict=True):
+                out.append(Violation(sc.names[a + q], int(j), err, int(k), int(k) * sc.dt,
+                                     float(e[k, q, j]), float(kap[a + q, j])))
+    out.sort(key=lambda v: (v.step, v.error))
+    return out
 
 
 def simulate_batch(
@@ -138,14 +231,53 @@ def simulate_batch(
     progress: bool | None = None,
     signals: tuple[str, ...] = ("e1", "e2"),
 ) -> tuple[SimResult, list[slice]]:
-    """Run many scenarios at once as the rows of one vectorised run (sweeps, Monte Carlo).
+    """Run many scenarios at once as the rows of one loop (parallel over scenarios).
 
     The scenarios may differ in trigger (mode and constants), gains, bounds, offsets and
     initial state, and must share the rest (:data:`~auv_formation.scenario.SHARED_SECTIONS`).
-    Returns the joint result and the row slice of each scenario; a barrier crossing stops
-    the whole batch only if ``controller.on_violation`` is ``stop``.
+    Returns the joint result and the row slice of each scenario; with
+    ``controller.on_violation: stop`` a barrier crossing stops that scenario (its rows keep
+    the values of the steps before; ``group_steps_done`` says where each stopped).
     """
-    from auv_formation.scenario import stack_scenarios
-
     stacked, slices = stack_scenarios([build_scenario(c) for c in configs])
     return simulate(stacked, progress=progress, signals=signals), slices
+
+
+@dataclass
+class BatchMetrics:
+    """Figures of merit of a batch run without per-step arrays, one entry per scenario."""
+
+    followers: list[list[FollowerMetrics]]  # per scenario, per follower
+    e1_settling_s: list[list[list[float | None]]]  # per scenario, follower, channel (s)
+    steps_done: list[int]
+    stop_reasons: list[str | None]
+    wall_s: float
+
+
+def simulate_metrics(
+    configs: Sequence[ScenarioConfig] | Scenario,
+    progress: bool | None = None,
+    row_ids: np.ndarray | None = None,
+    link_seeds: np.ndarray | None = None,
+) -> BatchMetrics:
+    """Run scenarios as one batch keeping only the accumulated figures of merit (no per-step
+    arrays: memory stays O(rows) whatever the horizon)."""
+    if isinstance(configs, Scenario):
+        sc = configs
+    else:
+        sc, _ = stack_scenarios([build_scenario(c) for c in configs])
+    shared, rows = _inputs(sc, row_ids, link_seeds)
+    wall = _run(sc, shared, rows, _no_logs(), progress)
+    acc = Accumulators(0)
+    acc.fa, acc.ia, acc.counts = rows.fa, rows.ia, rows.counts
+    followers, settle = [], []
+    for g in range(len(sc.group_sizes)):
+        a, b = int(rows.group_start[g]), int(rows.group_end[g])
+        followers.append([metrics_from_accumulators(acc, i, sc.names[i], sc.dt)
+                          for i in range(a, b)])
+        settle.append([settling_e1(acc, i, sc.dt) for i in range(a, b)])
+    return BatchMetrics(
+        followers=followers, e1_settling_s=settle,
+        steps_done=[int(s) for s in rows.stop_step],
+        stop_reasons=[_stop_reason(sc, rows, g) for g in range(len(sc.group_sizes))],
+        wall_s=wall)

@@ -1,25 +1,75 @@
 """The controller's side of one step: law (23), trigger (20)-(22), and the held input.
 
-What travels on the wire (spec §5 [choice]): in ``wrench`` transport a trigger sends the body
-wrench ``tau_k = M R(eta_k)^-1 u_eq`` and the plant holds it; the input the vehicle receives
-between events, ``R(eta) M^-1 tau_k``, drifts with attitude, and the trigger and the observer
-use that *applied* value. In ``channels`` transport each fired channel sends its ``u_eq,j``
-and the plant holds ``u_eq`` itself.
+What travels on the wire [choice, docs/equations.md]: in ``wrench`` transport a trigger sends
+the body wrench ``tau_k = M R(eta_k)^-1 u_eq`` and the plant holds it; the input the vehicle
+receives between events, ``R(eta) M^-1 tau_k``, drifts with attitude, and the trigger and the
+observer use that *applied* value. In ``channels`` transport each fired channel sends its
+``u_eq,j`` and the plant holds ``u_eq`` itself.
+
+The kernel :func:`control_row` is one follower's step; its memory between steps is the (3, 5)
+``hold`` array (rows :data:`H_TAU`, :data:`H_UEQ`, :data:`H_VDPREV`) and the trigger's state.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from auv_formation.controller import ControlOutput, nominal_control
+from auv_formation.controller import L_E2, L_UBAR, L_VD, ControlOutput, law_row
 from auv_formation.scenario import Scenario
-from auv_formation.triggers import TriggerDecision, decide
-from plant_sim.model import kinematics, kinematics_inverse
+from auv_formation.triggers import TRIGGER_STATE, TriggerDecision, decide_row
+from plant_sim.jit import kernel
+from plant_sim.model import attitude, rotate, rotate_inverse
 
-__all__ = ["ControlStep", "HoldState", "applied_input", "control_step", "initial_hold",
-           "wrench_from_input"]
+__all__ = ["ControlStep", "HoldState", "applied_input", "control_row", "control_step",
+           "initial_hold", "wrench_from_input"]
+
+#: Rows of the hold array: body wrench last sent (N, N m), earth-frame input last sent
+#: (m/s^2, rad/s^2), previous virtual velocity (m/s, rad/s).
+H_TAU, H_UEQ, H_VDPREV = range(3)
+#: Rows of the work array: applied input before the decision, after it, varpi.
+W_HELD, W_NEW, W_VARPI = range(3)
+
+
+@kernel
+def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
+                offset: np.ndarray, vh: np.ndarray, drift: np.ndarray, gains: np.ndarray,
+                lopts: np.ndarray, mode: int, tc: np.ndarray, tstate: np.ndarray,
+                mass: np.ndarray, wrench: bool, step: int, dt: float, hold: np.ndarray,
+                lout: np.ndarray, bad: np.ndarray, work: np.ndarray, flags: np.ndarray) -> bool:
+    """Law (23) and the trigger for one follower at step ``step``; updates ``hold`` and
+    ``tstate`` in place and returns whether a message is sent (any channel fired).
+
+    ``x`` is the measured pose; ``vh`` and ``drift`` the observer's estimate; ``lout``/``bad``
+    receive :func:`~auv_formation.controller.law_row`'s outputs; ``work`` rows: the applied
+    input before the decision, the input after it (what the observer integrates), varpi;
+    ``flags`` rows: fired, relative branch.
+    """
+    law_row(x, x0, x0d, x0dd, offset, vh, drift, gains, lopts, hold[H_VDPREV], step > 0, dt,
+            lout, bad)
+    ct, st, cp, sp = attitude(x)
+    held = work[W_HELD]
+    if wrench:  # R(x) M^-1 tau: what the held wrench gives at this attitude
+        for j in range(5):
+            work[W_NEW, j] = hold[H_TAU, j] / mass[j]
+        rotate(ct, st, cp, sp, work[W_NEW], held)
+    else:
+        for j in range(5):
+            held[j] = hold[H_UEQ, j]
+    decide_row(mode, tc, tstate, step == 0, held, lout[L_UBAR], lout[L_E2], work[W_NEW],
+               flags[0], work[W_VARPI], flags[1])
+    send = False
+    for j in range(5):
+        send = send or flags[0, j]
+    if send or not wrench:  # tau = M R(x)^-1 u_eq
+        rotate_inverse(ct, st, cp, sp, work[W_NEW], hold[H_TAU])
+        for j in range(5):
+            hold[H_TAU, j] = mass[j] * hold[H_TAU, j]
+    for j in range(5):
+        hold[H_UEQ, j] = work[W_NEW, j]
+        hold[H_VDPREV, j] = lout[L_VD, j]
+    return send
 
 
 @dataclass(frozen=True)
@@ -27,13 +77,15 @@ class HoldState:
     """What the controller side remembers between steps, each ``(N, 5)``.
 
     tau: body wrench last sent (N, N m); u_eq: earth-frame input last sent (m/s^2, rad/s^2);
-    v_d_prev: previous virtual velocity (for the backward-difference option); step: next k.
+    v_d_prev: previous virtual velocity (for the backward-difference option); step: next k;
+    trigger: the trigger rules' internal state (N, TRIGGER_STATE).
     """
 
     tau: np.ndarray
     u_eq: np.ndarray
     v_d_prev: np.ndarray | None
     step: int
+    trigger: np.ndarray = field(default_factory=lambda: np.zeros((0, TRIGGER_STATE)))
 
 
 @dataclass(frozen=True)
@@ -43,24 +95,27 @@ class ControlStep:
     control: ControlOutput
     decision: TriggerDecision
     applied: np.ndarray  # (N, 5) input applied from t_k on (what the observer integrates)
+    tau: np.ndarray  # (N, 5) body wrench held from t_k on
+    send: np.ndarray  # (N,) bool: a wrench message at this step (any channel fired)
+    state: HoldState
 
     @property
     def u_eq(self) -> np.ndarray:
         """The applied input (alias of :attr:`applied`, the name the records use)."""
         return self.applied
-    tau: np.ndarray  # (N, 5) body wrench held from t_k on
-    send: np.ndarray  # (N,) bool: a wrench message at this step (any channel fired)
-    state: HoldState
 
 
 def initial_hold(n: int) -> HoldState:
     """Nothing sent yet: ``u_eq = 0`` (Algorithm A1, line 1)."""
-    return HoldState(tau=np.zeros((n, 5)), u_eq=np.zeros((n, 5)), v_d_prev=None, step=0)
+    return HoldState(tau=np.zeros((n, 5)), u_eq=np.zeros((n, 5)), v_d_prev=None, step=0,
+                     trigger=np.zeros((n, TRIGGER_STATE)))
 
 
 def applied_input(sc: Scenario, hold: HoldState, eta: np.ndarray) -> np.ndarray:
     """The equivalent input the vehicle receives at pose ``eta``: ``R(eta) M^-1 tau`` (wrench
     transport) or ``u_eq`` (channels transport)."""
+    from plant_sim.model import kinematics
+
     if sc.transport == "wrench":
         return kinematics(eta, hold.tau / sc.params.mass_diag)
     return hold.u_eq
@@ -68,7 +123,22 @@ def applied_input(sc: Scenario, hold: HoldState, eta: np.ndarray) -> np.ndarray:
 
 def wrench_from_input(sc: Scenario, eta: np.ndarray, u_eq: np.ndarray) -> np.ndarray:
     """Body wrench ``tau = M R(eta)^-1 u_eq`` (N, N m)."""
+    from plant_sim.model import kinematics_inverse
+
     return sc.params.mass_diag * kinematics_inverse(eta, u_eq)
+
+
+@kernel
+def _control_rows(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
+                  offset: np.ndarray, vh: np.ndarray, drift: np.ndarray, gains: np.ndarray,
+                  lopts: np.ndarray, modes: np.ndarray, tc: np.ndarray, tstate: np.ndarray,
+                  mass: np.ndarray, wrench: bool, step: int, dt: float, hold: np.ndarray,
+                  lout: np.ndarray, bad: np.ndarray, work: np.ndarray, flags: np.ndarray,
+                  send: np.ndarray) -> None:
+    for i in range(x.shape[0]):
+        send[i] = control_row(x[i], x0[i], x0d[i], x0dd[i], offset[i], vh[i], drift[i],
+                              gains[i], lopts, modes[i], tc[i], tstate[i], mass, wrench, step,
+                              dt, hold[i], lout[i], bad[i], work[i], flags[i])
 
 
 def control_step(
@@ -81,30 +151,38 @@ def control_step(
     v_hat: np.ndarray,
     drift: np.ndarray,
 ) -> ControlStep:
-    """One control decision at step ``hold.step`` for every row of ``sc``.
+    """One control decision at step ``hold.step`` for every row of ``sc`` (kernel
+    :func:`control_row`).
 
     ``x`` is the measured pose (N, 5); ``x0``, ``x0_dot``, ``x0_ddot`` the leader reference
     (5,) or (N, 5); ``v_hat`` and ``drift`` (= v_hat_dot - u_eq) the observer's estimate at
     this step (N, 5).
     """
-    backward_dt = sc.dt if sc.config.controller.vd_dot == "backward" else None
-    ctl = nominal_control(x, x0, x0_dot, x0_ddot, sc.offsets, v_hat, drift,
-                          sc.gains, hold.v_d_prev, backward_dt)
-    held = applied_input(sc, hold, x)
-    dec = decide(held, ctl.u_bar, ctl.e2, sc.trigger, first=hold.step == 0)
-    send = dec.fired.any(axis=1)
-    if sc.transport == "wrench":
-        if send.all():
-            tau = wrench_from_input(sc, x, dec.held)
-        elif send.any():
-            tau = np.where(send[:, None], wrench_from_input(sc, x, dec.held), hold.tau)
-        else:
-            tau = hold.tau
-        u_eq = dec.held
-    else:
-        u_eq = dec.held
-        tau = wrench_from_input(sc, x, u_eq)
-    return ControlStep(
-        control=ctl, decision=dec, applied=dec.held, tau=tau, send=send,
-        state=HoldState(tau=tau, u_eq=u_eq, v_d_prev=ctl.v_d, step=hold.step + 1),
-    )
+    n = sc.n
+
+    def rows(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (n, 5)))
+
+    h = np.empty((n, 3, 5))
+    h[:, H_TAU], h[:, H_UEQ] = hold.tau, hold.u_eq
+    h[:, H_VDPREV] = 0.0 if hold.v_d_prev is None else hold.v_d_prev
+    tstate = (np.array(hold.trigger, dtype=float) if hold.trigger.shape[0] == n
+              else np.zeros((n, TRIGGER_STATE)))
+    lout, bad = np.empty((n, 6, 5)), np.zeros((n, 2, 5), np.bool_)
+    work, flags = np.empty((n, 3, 5)), np.zeros((n, 2, 5), np.bool_)
+    send = np.zeros(n, np.bool_)
+    _control_rows(rows(x), rows(x0), rows(x0_dot), rows(x0_ddot), rows(sc.offsets),
+                  rows(v_hat), rows(drift), sc.gains.stacked, sc.law_options,
+                  sc.trigger.codes(n), sc.trigger.stacked, tstate, sc.params.mass_diag,
+                  sc.transport == "wrench", hold.step, sc.dt, h, lout, bad, work, flags, send)
+    from auv_formation.controller import L_E1, L_EBAR, L_VDD
+
+    ctl = ControlOutput(e1=lout[:, L_E1], e2=lout[:, L_E2], v_d=lout[:, L_VD],
+                        v_d_dot=lout[:, L_VDD], e_bar=lout[:, L_EBAR], u_bar=lout[:, L_UBAR],
+                        violated1=bad[:, 0], violated2=bad[:, 1])
+    dec = TriggerDecision(held=work[:, W_NEW], fired=flags[:, 0], varpi=work[:, W_VARPI],
+                          relative=flags[:, 1])
+    state = HoldState(tau=h[:, H_TAU], u_eq=h[:, H_UEQ], v_d_prev=h[:, H_VDPREV],
+                      step=hold.step + 1, trigger=tstate)
+    return ControlStep(control=ctl, decision=dec, applied=work[:, W_NEW], tau=h[:, H_TAU],
+                       send=send, state=state)

@@ -60,6 +60,12 @@ class SimResult:
     stop_reason: str | None = None
     violations: list[Violation] = field(default_factory=list)
     wall_s: float = 0.0
+    #: per group (scenario of a batch): steps run and why it stopped (None: it did not)
+    group_steps_done: list[int] = field(default_factory=list)
+    group_stop_reasons: list[str | None] = field(default_factory=list)
+    link_offered: int = 0  # messages offered to the controller -> plant link
+    link_dropped: int = 0  # of which dropped
+    delivered: np.ndarray | None = None  # (N,) messages the plant applied, per follower
 
     @property
     def steps(self) -> int:
@@ -81,4 +87,7 @@ class SimResult:
             kappa1=self.kappa1, kappa2=self.kappa2, trigger=self.trigger,
             observer=self.observer, transport=self.transport, steps_done=k,
             stop_reason=self.stop_reason, violations=self.violations, wall_s=self.wall_s,
+            group_steps_done=self.group_steps_done, group_stop_reasons=self.group_stop_reasons,
+            link_offered=self.link_offered, link_dropped=self.link_dropped,
+            delivered=self.delivered,
         )

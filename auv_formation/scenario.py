@@ -16,23 +16,11 @@ from auv_formation.controller import BarrierGains
 from auv_formation.leader import LeaderReference, Reference, leader_from_config
 from auv_formation.observers import FDO, FTDO, RSDASO, Observer
 from auv_formation.triggers import TriggerParams
-from plant_sim.disturbance import paper_disturbance, zero_disturbance
+from plant_sim.disturbance import Disturbance
 from plant_sim.model import AUVParams
 
 __all__ = ["SHARED_SECTIONS", "Scenario", "build_observer", "build_scenario",
            "stack_scenarios"]
-
-
-@dataclass(frozen=True)
-class ScaledDisturbance:
-    """``scale * psi_d(t)`` for a named disturbance (body frame, N and N m)."""
-
-    kind: str = "paper"
-    scale: float = 1.0
-
-    def __call__(self, t: float) -> np.ndarray:
-        base = paper_disturbance(t) if self.kind == "paper" else zero_disturbance(t)
-        return base if self.scale == 1.0 else self.scale * base
 
 
 def build_observer(cfg: ScenarioConfig) -> Observer:
@@ -62,13 +50,15 @@ class Scenario:
     names: tuple[str, ...]
     params: AUVParams
     leader: LeaderReference
-    disturbance: Callable[[float], np.ndarray]
+    disturbance: Disturbance
     observer: Observer
     gains: BarrierGains
     trigger: TriggerParams
     offsets: np.ndarray  # (N, 5) m, rad
     eta0: np.ndarray  # (N, 5) m, rad
     sigma0: np.ndarray  # (N, 5) m/s, rad/s
+    #: rows per group (a scenario of a batch: its followers stop together); None = one group
+    groups: tuple[int, ...] | None = None
 
     @property
     def n(self) -> int:
@@ -85,6 +75,15 @@ class Scenario:
     @property
     def transport(self) -> str:
         return self.config.transport.mode
+
+    @property
+    def law_options(self) -> np.ndarray:
+        """The law kernel's option vector (exponents, margin, v_d_dot choice)."""
+        return self.gains.options(backward=self.config.controller.vd_dot == "backward")
+
+    @property
+    def group_sizes(self) -> tuple[int, ...]:
+        return self.groups if self.groups is not None else (self.n,)
 
     def time_grid(self) -> np.ndarray:
         """``t_k = k dt`` for k = 0..K (s); every path evaluates references on this grid."""
@@ -104,10 +103,13 @@ class Scenario:
             gains=replace(g, kappa1=g.kappa1[idx], kappa2=g.kappa2[idx], b1=g.b1[idx],
                           c1=g.c1[idx], b2=g.b2[idx], c2=g.c2[idx]),
             trigger=replace(tp, delta=tp.delta[idx], ell=tp.ell[idx], s1=tp.s1[idx],
-                            s2=tp.s2[idx], chi=tp.chi[idx]),
+                            s2=tp.s2[idx], chi=tp.chi[idx],
+                            row_modes=None if tp.row_modes is None
+                            else tuple(tp.row_modes[i] for i in idx)),
             offsets=self.offsets[idx],
             eta0=self.eta0[idx],
             sigma0=self.sigma0[idx],
+            groups=None,
         )
 
 
@@ -138,7 +140,8 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
         names=tuple(f.name for f in fs),
         params=cfg.model,
         leader=leader,
-        disturbance=ScaledDisturbance(cfg.disturbance.kind, cfg.disturbance.scale),
+        disturbance=(Disturbance.paper() if cfg.disturbance.kind == "paper"
+                     else Disturbance()).scaled(cfg.disturbance.scale),
         observer=build_observer(cfg),
         gains=gains,
         trigger=trig,
@@ -186,5 +189,6 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
     names = tuple(f"{i}/{n}" for i, sc in enumerate(scenarios) for n in sc.names)
     stacked = replace(first, names=names, gains=gains, trigger=trig,
                       offsets=cat(lambda sc: sc.offsets), eta0=cat(lambda sc: sc.eta0),
-                      sigma0=cat(lambda sc: sc.sigma0))
+                      sigma0=cat(lambda sc: sc.sigma0),
+                      groups=tuple(sc.n for sc in scenarios))
     return stacked, slices

@@ -11,24 +11,96 @@ The paper's switching-threshold mechanism, Eqs. (20)-(22), per channel j, with
         fire when |m_j| >= s2_j
     on fire: u_eq,j <- varpi_j; the first step always fires.
 
-Other modes, for comparison (spec §5): ``relative`` (first branch always), ``fixed`` (second
-branch always), ``synchronous`` (the switching rule, but any channel firing sends all five)
-and ``time`` (time-triggered: every channel every step, with the nominal law ``u_bar``).
+Other modes, for comparison (docs/equations.md): ``relative`` (first branch always), ``fixed``
+(second branch always), ``synchronous`` (the switching rule, but any channel firing sends all
+five) and ``time`` (time-triggered: every channel every step, with the nominal law ``u_bar``).
+
+The kernel :func:`decide_row` decides for one follower; the mode is an integer
+(:data:`MODE_CODES`) chosen once per row, the constants a (5, 5) array (rows :data:`T_DELTA`
+... :data:`T_CHI`, one column per channel).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
 
-__all__ = ["TRIGGER_MODES", "TriggerDecision", "TriggerParams", "decide", "varpi_fixed",
-           "varpi_relative"]
+from plant_sim.jit import kernel
+
+__all__ = ["MODE_CODES", "TRIGGER_MODES", "TriggerDecision", "TriggerParams", "decide",
+           "decide_row", "varpi_fixed", "varpi_relative"]
 
 TriggerMode = Literal["switching", "relative", "fixed", "synchronous", "time"]
 TRIGGER_MODES: tuple[str, ...] = ("switching", "relative", "fixed", "synchronous", "time")
+#: Integer code of each mode, as the kernels see it.
+MODE_CODES: dict[str, int] = {m: i for i, m in enumerate(TRIGGER_MODES)}
+M_SWITCHING, M_RELATIVE, M_FIXED, M_SYNCHRONOUS, M_TIME = range(5)
+
+#: Rows of the per-follower constant array.
+T_DELTA, T_ELL, T_S1, T_S2, T_CHI = range(5)
+TRIGGER_CONSTANTS = 5
+#: Length of a follower's trigger state (for rules with internal variables).
+TRIGGER_STATE = 8
+
+
+@kernel
+def varpi_relative_scalar(u_bar: float, e2: float, ell: float, delta: float) -> float:
+    """Eq. (21), first case: ``-(1+l)[u_bar tanh(e2 u_bar/delta) + e2/(2(1-l)^2)]``."""
+    one_m = 1.0 - ell
+    return -(1.0 + ell) * (u_bar * np.tanh(e2 * u_bar / delta) + e2 / (2.0 * one_m * one_m))
+
+
+@kernel
+def varpi_fixed_scalar(u_bar: float, e2: float) -> float:
+    """Eq. (21), second case: ``u_bar - e2 / 2``."""
+    return u_bar - 0.5 * e2
+
+
+@kernel
+def decide_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held: np.ndarray,
+               u_bar: np.ndarray, e2: np.ndarray, new_held: np.ndarray, fired: np.ndarray,
+               varpi: np.ndarray, relative: np.ndarray) -> None:
+    """One trigger decision, Eqs. (20)-(22), for the five channels of one follower.
+
+    ``held`` is the input currently applied (m/s^2, rad/s^2); ``first`` forces every channel
+    to fire (t = t_0). Writes the input after the decision, the fired and branch flags and
+    the candidate ``varpi``. ``tstate`` is the follower's trigger state (unused by these
+    rules, kept for rules with internal variables).
+    """
+    if mode == M_TIME:
+        for j in range(5):
+            new_held[j] = u_bar[j]
+            varpi[j] = u_bar[j]
+            fired[j] = True
+            relative[j] = False
+        return
+    for j in range(5):
+        if mode == M_RELATIVE:
+            rel = True
+        elif mode == M_FIXED:
+            rel = False
+        else:
+            rel = np.abs(held[j]) <= tc[T_CHI, j]
+        if rel:
+            w = varpi_relative_scalar(u_bar[j], e2[j], tc[T_ELL, j], tc[T_DELTA, j])
+            f = np.abs(w - held[j]) >= tc[T_ELL, j] * np.abs(held[j]) + tc[T_S1, j]
+        else:
+            w = varpi_fixed_scalar(u_bar[j], e2[j])
+            f = np.abs(w - held[j]) >= tc[T_S2, j]
+        varpi[j] = w
+        relative[j] = rel
+        fired[j] = f or first
+    if mode == M_SYNCHRONOUS and not first:
+        any_fired = False
+        for j in range(5):
+            any_fired = any_fired or fired[j]
+        for j in range(5):
+            fired[j] = any_fired
+    for j in range(5):
+        new_held[j] = varpi[j] if fired[j] else held[j]
 
 
 @dataclass(frozen=True)
@@ -48,6 +120,18 @@ class TriggerParams:
     #: per-row modes (batch runs mixing modes); ``mode`` is then ``"mixed"``
     row_modes: tuple[str, ...] | None = None
 
+    @cached_property
+    def stacked(self) -> np.ndarray:
+        """(N, 5, 5): the kernel's constant array of every follower."""
+        parts = np.broadcast_arrays(self.delta, self.ell, self.s1, self.s2, self.chi)
+        return np.ascontiguousarray(np.stack([np.asarray(p, float).reshape(-1, 5)
+                                              for p in parts], axis=1))
+
+    def codes(self, n: int) -> np.ndarray:
+        """(n,) integer mode of every row."""
+        modes = self.row_modes if self.row_modes is not None else (self.mode,) * n
+        return np.array([MODE_CODES[m] for m in modes], dtype=np.int64)
+
 
 @dataclass(frozen=True)
 class TriggerDecision:
@@ -59,15 +143,13 @@ class TriggerDecision:
     relative: np.ndarray  # bool: which branch was active
 
 
-def varpi_relative(u_bar: np.ndarray, e2: np.ndarray, p: TriggerParams) -> np.ndarray:
-    """Eq. (21), first case: ``-(1+l)[u_bar tanh(e2 u_bar/delta) + e2/(2(1-l)^2)]``."""
-    one_m = 1.0 - p.ell
-    return -(1.0 + p.ell) * (u_bar * np.tanh(e2 * u_bar / p.delta) + e2 / (2.0 * one_m * one_m))
-
-
-def varpi_fixed(u_bar: np.ndarray, e2: np.ndarray) -> np.ndarray:
-    """Eq. (21), second case: ``u_bar - e2 / 2``."""
-    return u_bar - 0.5 * e2
+@kernel
+def _decide_rows(modes: np.ndarray, tc: np.ndarray, tstate: np.ndarray, first: bool,
+                 held: np.ndarray, u_bar: np.ndarray, e2: np.ndarray, new_held: np.ndarray,
+                 fired: np.ndarray, varpi: np.ndarray, relative: np.ndarray) -> None:
+    for i in range(held.shape[0]):
+        decide_row(modes[i], tc[i], tstate[i], first, held[i], u_bar[i], e2[i], new_held[i],
+                   fired[i], varpi[i], relative[i])
 
 
 def decide(
@@ -77,59 +159,51 @@ def decide(
     p: TriggerParams,
     first: bool,
 ) -> TriggerDecision:
-    """One trigger decision, Eqs. (20)-(22), for every follower and channel.
-
-    ``held`` is the input currently applied (m/s^2, rad/s^2); ``first`` forces every channel
-    to fire (t = t_0).
-    """
-    mode = p.mode
-    if mode == "mixed":
-        return _decide_mixed(held, u_bar, e2, p, first)
-    if mode == "time":
-        fired = np.ones(u_bar.shape, dtype=bool)
-        return TriggerDecision(held=u_bar, fired=fired, varpi=u_bar, relative=~fired)
-    if mode == "relative":
-        relative = np.ones(u_bar.shape, dtype=bool)
-    elif mode == "fixed":
-        relative = np.zeros(u_bar.shape, dtype=bool)
+    """One trigger decision, Eqs. (20)-(22), for every follower and channel (kernel
+    :func:`decide_row`). ``held`` is the input currently applied (m/s^2, rad/s^2); ``first``
+    forces every channel to fire (t = t_0). Arrays broadcast together; the last axis is the
+    channel axis (rows of five) unless it is not five long, then entries are independent
+    channels (the synchronous mode needs rows of five)."""
+    arrays = np.broadcast_arrays(*(np.asarray(a, float) for a in (
+        held, u_bar, e2, p.delta, p.ell, p.s1, p.s2, p.chi)))
+    shape = arrays[0].shape
+    if len(shape) >= 1 and shape[-1] == 5:
+        n = int(np.prod(shape[:-1]))
+        rows = [np.ascontiguousarray(a).reshape(n, 5) for a in arrays]
+        modes = p.codes(n) if p.row_modes is not None else np.full(n, MODE_CODES[p.mode])
     else:
-        relative = np.abs(held) <= p.chi
-    varpi = np.where(relative, varpi_relative(u_bar, e2, p), varpi_fixed(u_bar, e2))
-    m = np.abs(varpi - held)
-    fired = np.where(relative, m >= p.ell * np.abs(held) + p.s1, m >= p.s2)
-    if first:
-        fired = np.ones_like(fired)
-    elif mode == "synchronous":
-        fired = np.broadcast_to(fired.any(axis=-1, keepdims=True), fired.shape).copy()
-    return TriggerDecision(
-        held=np.where(fired, varpi, held), fired=fired, varpi=varpi, relative=relative
-    )
-
-
-@lru_cache(maxsize=64)
-def _row_masks(row_modes: tuple[str, ...]) -> dict[str, np.ndarray]:
-    """(N, 1) masks of the rows in each mode (computed once per batch)."""
-    return {m: np.array([r == m for r in row_modes])[:, None] for m in TRIGGER_MODES}
-
-
-def _decide_mixed(held: np.ndarray, u_bar: np.ndarray, e2: np.ndarray, p: TriggerParams,
-                  first: bool) -> TriggerDecision:
-    """:func:`decide` with a mode per row (batch runs of several scenarios)."""
-    assert p.row_modes is not None
-    masks = _row_masks(p.row_modes)
-    time_rows, rel_rows, fix_rows = masks["time"], masks["relative"], masks["fixed"]
-    sync_rows = masks["synchronous"]
-    relative = np.where(rel_rows, True, np.where(fix_rows, False, np.abs(held) <= p.chi))
-    relative = relative & ~time_rows
-    varpi = np.where(relative, varpi_relative(u_bar, e2, p), varpi_fixed(u_bar, e2))
-    varpi = np.where(time_rows, u_bar, varpi)
-    m = np.abs(varpi - held)
-    fired = np.where(relative, m >= p.ell * np.abs(held) + p.s1, m >= p.s2)
-    fired = fired | np.broadcast_to(time_rows, fired.shape)
-    if first:
-        fired = np.ones_like(fired)
+        if p.mode == "synchronous" or p.row_modes is not None:
+            raise ValueError("synchronous and per-row modes need rows of five channels")
+        size = int(np.prod(shape))
+        n = -(-size // 5)
+        rows = []
+        for a in arrays:
+            flat = np.zeros(n * 5)
+            flat[:size] = np.ravel(a)
+            rows.append(flat.reshape(n, 5))
+        modes = np.full(n, MODE_CODES[p.mode])
+    h, ub, e, *consts = rows
+    tc = np.ascontiguousarray(np.stack(consts, axis=1))
+    out = [np.empty((n, 5)), np.zeros((n, 5), np.bool_), np.empty((n, 5)),
+           np.zeros((n, 5), np.bool_)]
+    _decide_rows(modes, tc, np.zeros((n, TRIGGER_STATE)), bool(first), h, ub, e, *out)
+    if len(shape) >= 1 and shape[-1] == 5:
+        new_held, fired, varpi, relative = (o.reshape(shape) for o in out)
     else:
-        any_row = fired.any(axis=-1, keepdims=True)
-        fired = np.where(sync_rows, any_row, fired)
-    return TriggerDecision(held=np.where(fired, varpi, held), fired=fired, varpi=varpi,
-                           relative=relative)
+        size = int(np.prod(shape))
+        new_held, fired, varpi, relative = (o.ravel()[:size].reshape(shape) for o in out)
+    return TriggerDecision(held=new_held, fired=fired, varpi=varpi, relative=relative)
+
+
+def varpi_relative(u_bar: np.ndarray, e2: np.ndarray, p: TriggerParams) -> np.ndarray:
+    """Eq. (21), first case, element-wise (the candidate of the relative branch)."""
+    d = decide(np.zeros(np.shape(u_bar)), u_bar, e2,
+               TriggerParams("relative", p.delta, p.ell, np.inf, p.s2, p.chi), first=False)
+    return d.varpi
+
+
+def varpi_fixed(u_bar: np.ndarray, e2: np.ndarray) -> np.ndarray:
+    """Eq. (21), second case, element-wise: ``u_bar - e2 / 2``."""
+    d = decide(np.zeros(np.shape(u_bar)), u_bar, e2,
+               TriggerParams("fixed", 1.0, 0.5, 1.0, np.inf, 1.0), first=False)
+    return d.varpi

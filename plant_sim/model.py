@@ -1,13 +1,16 @@
 """The 5-DOF AUV model of Chen, Wang & Wang (2025), Eq. (10) and Table A1.
 
 State per vehicle: pose ``eta = [x, y, z, theta, psi]`` (earth frame, NED, roll neglected) and
-body velocity ``sigma = [u, v, w, q, r]``. Dynamics (spec §1)::
+body velocity ``sigma = [u, v, w, q, r]``. Dynamics::
 
     eta_dot   = R(eta) sigma
     M sigma_dot = tau + psi_d(t) - C(sigma) sigma - D(sigma) sigma - g(eta)
 
-Every function takes and returns arrays of shape ``(N, 5)`` (one row per vehicle) and never
-mutates its arguments.
+The kernels (numba, :mod:`plant_sim.jit`) work on one vehicle: 5-vectors and the packed
+parameter vector of :attr:`AUVParams.vector` (layout :data:`M_`, :data:`MINV`, :data:`DLIN`,
+:data:`DQUAD`, :data:`G_`), writing into output arrays. The array functions below them
+(:func:`kinematics`, :func:`body_acceleration`, ...) take and return arrays of shape ``(..., 5)``
+(one row per vehicle) and never mutate their arguments; they run the same kernels row by row.
 """
 
 from __future__ import annotations
@@ -17,8 +20,11 @@ from functools import cached_property
 
 import numpy as np
 
+from plant_sim.jit import kernel
+
 __all__ = [
     "DOF_NAMES",
+    "MODEL_SIZE",
     "THETA_LIMIT",
     "AUVParams",
     "SingularAttitudeError",
@@ -41,6 +47,11 @@ THETA_LIMIT: float = np.pi / 2 - 0.05
 
 GRAVITY = 9.81  # m/s^2
 
+#: Layout of :attr:`AUVParams.vector`: M diagonal (kg, kg m^2), its inverse, linear and
+#: quadratic damping (positive), restoring coefficients (W - B, W - B, BG W) (N, N, N m).
+M_, MINV, DLIN, DQUAD, G_ = 0, 5, 10, 15, 20
+MODEL_SIZE = 23
+
 
 class SingularAttitudeError(ValueError):
     """Raised when a pitch angle reaches the kinematic singularity theta = +-pi/2."""
@@ -51,8 +62,9 @@ class AUVParams:
     """Rigid-body and hydrodynamic parameters, Table A1 (SI units).
 
     Added-mass and damping derivatives keep the paper's (negative) sign convention.
-    ``N_rr`` is printed +300 in the paper; it is taken as -300 (dissipative), spec §1 [choice].
-    Restoring data are not published: neutral buoyancy and ``BG = 0.02 m`` [choice].
+    ``N_rr`` is printed +300 in the paper; it is taken as -300 (dissipative) [choice,
+    docs/equations.md]. Restoring data are not published: neutral buoyancy and ``BG = 0.02 m``
+    [choice].
     """
 
     m: float = 390.0  # kg
@@ -112,7 +124,7 @@ class AUVParams:
     @cached_property
     def coriolis_matrix(self) -> np.ndarray:
         """``K`` (6, 5) with ``C(sigma) sigma = products(sigma) @ K``, products =
-        (w q, v r, u r, u q, u w, u v): the added-mass Coriolis terms of spec §1."""
+        (w q, v r, u r, u q, u w, u v): the added-mass Coriolis terms (docs/equations.md)."""
         m11, m22, m33 = self.mass_diag[:3]
         K = np.zeros((6, 5))
         K[0, 0], K[1, 0] = m33, -m22  # X: m33 w q - m22 v r
@@ -129,11 +141,27 @@ class AUVParams:
         WmB = W * (1.0 - self.buoyancy_ratio)
         return WmB, WmB, self.BG * W
 
+    @cached_property
+    def vector(self) -> np.ndarray:
+        """Everything the kernels need, packed (layout :data:`M_` ... :data:`G_`)."""
+        v = np.zeros(MODEL_SIZE)
+        v[M_:M_ + 5] = self.mass_diag
+        v[MINV:MINV + 5] = self.inverse_mass
+        v[DLIN:DLIN + 5] = self.linear_damping
+        v[DQUAD:DQUAD + 5] = self.quadratic_damping
+        v[G_:G_ + 3] = self.restoring_coefficients
+        return v
+
 
 def check_attitude(eta: np.ndarray) -> None:
-    """Raise :class:`SingularAttitudeError` if any |theta| >= THETA_LIMIT."""
+    """Raise :class:`SingularAttitudeError` if any |theta| >= THETA_LIMIT or a pose is not
+    finite."""
+    finite = np.isfinite(eta).all(axis=-1)
+    if not finite.all():
+        idx = int(np.flatnonzero(~finite.ravel())[0])
+        raise SingularAttitudeError(f"the pose of vehicle {idx} is not finite")
     theta = eta[..., THETA]
-    bad = ~(np.abs(theta) < THETA_LIMIT)  # NaN counts as bad
+    bad = ~(np.abs(theta) < THETA_LIMIT)
     if bad.any():
         idx = int(np.flatnonzero(bad.ravel())[0])
         raise SingularAttitudeError(
@@ -142,85 +170,176 @@ def check_attitude(eta: np.ndarray) -> None:
         )
 
 
-def _attitude(eta: np.ndarray) -> tuple[np.ndarray, ...]:
-    """(cos theta, sin theta, cos psi, sin psi), one cos and one sin call."""
-    angles = eta[..., THETA:]
-    c, s = np.cos(angles), np.sin(angles)
-    return c[..., 0], s[..., 0], c[..., 1], s[..., 1]
+# ----------------------------------------------------------------------------- kernels
 
 
-def _rotate(ct: np.ndarray, st: np.ndarray, cp: np.ndarray, sp: np.ndarray,
-            sigma: np.ndarray) -> np.ndarray:
-    """``R(eta) sigma`` given the attitude's trigonometry: a pitch rotation of the linear
-    velocity, then a yaw rotation; ``theta_dot = q``, ``psi_dot = r / cos(theta)``."""
-    u, v, w = sigma[..., U], sigma[..., V], sigma[..., W]
+@kernel
+def attitude(eta: np.ndarray) -> tuple[float, float, float, float]:
+    """(cos theta, sin theta, cos psi, sin psi) of a pose."""
+    return np.cos(eta[THETA]), np.sin(eta[THETA]), np.cos(eta[PSI]), np.sin(eta[PSI])
+
+
+@kernel
+def rotate(ct: float, st: float, cp: float, sp: float, sigma: np.ndarray,
+           out: np.ndarray) -> None:
+    """``out = R(eta) sigma`` (Eq. (10)) from the attitude's trigonometry: a pitch rotation of
+    the linear velocity, then a yaw rotation; ``theta_dot = q``, ``psi_dot = r / cos(theta)``."""
+    u, v, w = sigma[U], sigma[V], sigma[W]
     a = ct * u + st * w  # surge after the pitch rotation
-    out = np.empty(np.broadcast_shapes((*ct.shape, 5), sigma.shape))
-    out[..., X] = cp * a - sp * v
-    out[..., Y] = sp * a + cp * v
-    out[..., Z] = ct * w - st * u
-    out[..., THETA] = sigma[..., Q]
-    out[..., PSI] = sigma[..., R_] / ct
-    return out
+    out[X] = cp * a - sp * v
+    out[Y] = sp * a + cp * v
+    out[Z] = ct * w - st * u
+    out[THETA] = sigma[Q]
+    out[PSI] = sigma[R_] / ct
+
+
+@kernel
+def rotate_inverse(ct: float, st: float, cp: float, sp: float, rate: np.ndarray,
+                   out: np.ndarray) -> None:
+    """``out = R(eta)^-1 rate``: the linear block of R is a rotation (inverse = transpose)."""
+    a, b, c = rate[X], rate[Y], rate[Z]
+    out[U] = cp * ct * a + sp * ct * b - st * c
+    out[V] = -sp * a + cp * b
+    out[W] = cp * st * a + sp * st * b + ct * c
+    out[Q] = rate[THETA]
+    out[R_] = ct * rate[PSI]
+
+
+@kernel
+def coriolis(mv: np.ndarray, sigma: np.ndarray, out: np.ndarray) -> None:
+    """``out = C(sigma) sigma``, the added-mass Coriolis terms (docs/equations.md, Eq. (10))::
+
+        [m33 w q - m22 v r,  m11 u r,  -m11 u q,  (m11 - m33) u w,  (m22 - m11) u v]
+    """
+    m11, m22, m33 = mv[M_], mv[M_ + 1], mv[M_ + 2]
+    u, v, w, q, r = sigma[U], sigma[V], sigma[W], sigma[Q], sigma[R_]
+    out[X] = m33 * (w * q) - m22 * (v * r)
+    out[Y] = m11 * (u * r)
+    out[Z] = -m11 * (u * q)
+    out[THETA] = (m11 - m33) * (u * w)
+    out[PSI] = (m22 - m11) * (u * v)
+
+
+@kernel
+def net_force(mv: np.ndarray, ct: float, st: float, sigma: np.ndarray, tau: np.ndarray,
+              dist: np.ndarray, scratch: np.ndarray, out: np.ndarray) -> None:
+    """``out = tau + psi_d - C(sigma) sigma - D(sigma) sigma - g(eta)`` (N, N m), Eq. (10),
+    with ``D = diag(d_lin + d_quad |sigma|)`` and
+    ``g = [(W-B) s_th, 0, -(W-B) c_th, BG W s_th, 0]``."""
+    coriolis(mv, sigma, scratch)
+    for j in range(5):
+        damp = (mv[DLIN + j] + mv[DQUAD + j] * np.abs(sigma[j])) * sigma[j]
+        out[j] = tau[j] + dist[j] - scratch[j] - damp
+    gx, gz, gm = mv[G_], mv[G_ + 1], mv[G_ + 2]
+    if gx != 0.0:
+        out[X] -= gx * st
+        out[Z] += gz * ct
+    out[THETA] -= gm * st
+
+
+@kernel
+def derivatives_into(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, tau: np.ndarray,
+                     dist: np.ndarray, scratch: np.ndarray, eta_dot: np.ndarray,
+                     sigma_dot: np.ndarray) -> None:
+    """``eta_dot = R(eta) sigma`` and ``sigma_dot = M^-1 (tau + psi_d - C sigma - D sigma - g)``
+    (Eq. (10)), the attitude's trigonometry computed once."""
+    ct, st, cp, sp = attitude(eta)
+    rotate(ct, st, cp, sp, sigma, eta_dot)
+    net_force(mv, ct, st, sigma, tau, dist, scratch, sigma_dot)
+    for j in range(5):
+        sigma_dot[j] *= mv[MINV + j]
+
+
+@kernel
+def singular(eta: np.ndarray) -> bool:
+    """True when |theta| >= THETA_LIMIT or the pose is not finite (R(eta) unusable)."""
+    for j in range(5):
+        if not np.isfinite(eta[j]):
+            return True
+    return not (np.abs(eta[THETA]) < THETA_LIMIT)
+
+
+# ----------------------------------------------------------------------------- rows
+
+
+@kernel
+def _kinematics_rows(eta: np.ndarray, sigma: np.ndarray, inverse: bool, out: np.ndarray) -> None:
+    for i in range(eta.shape[0]):
+        ct, st, cp, sp = attitude(eta[i])
+        if inverse:
+            rotate_inverse(ct, st, cp, sp, sigma[i], out[i])
+        else:
+            rotate(ct, st, cp, sp, sigma[i], out[i])
+
+
+@kernel
+def _forces_rows(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, tau: np.ndarray,
+                 dist: np.ndarray, what: int, out: np.ndarray, out2: np.ndarray) -> None:
+    scratch = np.empty(5)
+    for i in range(sigma.shape[0]):
+        if what == 0:  # C(sigma) sigma
+            coriolis(mv, sigma[i], out[i])
+        elif what == 1:  # D(sigma) sigma
+            for j in range(5):
+                out[i, j] = (mv[DLIN + j] + mv[DQUAD + j] * np.abs(sigma[i, j])) * sigma[i, j]
+        elif what == 2:  # g(eta)
+            st, ct = np.sin(eta[i, THETA]), np.cos(eta[i, THETA])
+            out[i, X] = mv[G_] * st
+            out[i, Y] = 0.0
+            out[i, Z] = -mv[G_ + 1] * ct
+            out[i, THETA] = mv[G_ + 2] * st
+            out[i, PSI] = 0.0
+        else:  # derivatives
+            derivatives_into(mv, eta[i], sigma[i], tau[i], dist[i], scratch, out[i], out2[i])
+
+
+def _rows(*arrays: np.ndarray) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Broadcast to a common shape (..., 5); return it and C-contiguous (M, 5) copies."""
+    b = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in arrays])
+    shape = b[0].shape
+    return shape, [np.ascontiguousarray(x.reshape(-1, 5)) for x in b]
 
 
 def kinematics(eta: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """Earth-frame rate ``eta_dot = R(eta) sigma`` (Eq. (10), spec §1)."""
-    return _rotate(*_attitude(eta), sigma)
+    """Earth-frame rate ``eta_dot = R(eta) sigma`` (Eq. (10))."""
+    shape, (e, s) = _rows(eta, sigma)
+    out = np.empty(e.shape)
+    _kinematics_rows(e, s, False, out)
+    return out.reshape(shape)
 
 
 def kinematics_inverse(eta: np.ndarray, rate: np.ndarray) -> np.ndarray:
     """Body vector ``R(eta)^-1 rate``. The linear block of R is a rotation (inverse = transpose)."""
-    th, ps = eta[..., THETA], eta[..., PSI]
-    ct, st, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
-    a, b, c = rate[..., X], rate[..., Y], rate[..., Z]
-    out = np.empty(np.broadcast_shapes(eta.shape, rate.shape))
-    out[..., U] = cp * ct * a + sp * ct * b - st * c
-    out[..., V] = -sp * a + cp * b
-    out[..., W] = cp * st * a + sp * st * b + ct * c
-    out[..., Q] = rate[..., THETA]
-    out[..., R_] = ct * rate[..., PSI]
-    return out
+    shape, (e, r) = _rows(eta, rate)
+    out = np.empty(e.shape)
+    _kinematics_rows(e, r, True, out)
+    return out.reshape(shape)
 
 
-_PAIR_A = np.array([2, 1, 0, 0, 0, 0])  # w, v, u, u, u, u
-_PAIR_B = np.array([3, 4, 4, 3, 2, 1])  # q, r, r, q, w, v
+def _forces(p: AUVParams, what: int, eta: np.ndarray, sigma: np.ndarray,
+            tau: np.ndarray | None = None, dist: np.ndarray | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+    zero = np.zeros(5)
+    shape, (e, s, t, d) = _rows(eta, sigma, zero if tau is None else tau,
+                                zero if dist is None else dist)
+    out, out2 = np.empty(e.shape), np.empty(e.shape)
+    _forces_rows(p.vector, e, s, t, d, what, out, out2)
+    return out.reshape(shape), out2.reshape(shape)
 
 
 def coriolis_times_velocity(p: AUVParams, sigma: np.ndarray) -> np.ndarray:
-    """``C(sigma) sigma`` with the added-mass Coriolis terms of spec §1, as the velocity
-    products (w q, v r, u r, u q, u w, u v) times :attr:`AUVParams.coriolis_matrix`."""
-    return (sigma[..., _PAIR_A] * sigma[..., _PAIR_B]) @ p.coriolis_matrix
+    """``C(sigma) sigma`` with the added-mass Coriolis terms (Eq. (10), docs/equations.md)."""
+    return _forces(p, 0, np.zeros(5), sigma)[0]
 
 
 def damping_times_velocity(p: AUVParams, sigma: np.ndarray) -> np.ndarray:
-    """``D(sigma) sigma`` with D = diag(d_lin + d_quad |sigma|) (spec §1)."""
-    return (p.linear_damping + p.quadratic_damping * np.abs(sigma)) * sigma
-
-
-def _net_force(p: AUVParams, ct: np.ndarray, st: np.ndarray, sigma: np.ndarray,
-               tau: np.ndarray, disturbance: np.ndarray) -> np.ndarray:
-    """``tau + psi_d - C sigma - D sigma - g`` (N, N m), g from the pitch's trigonometry."""
-    rhs = (tau + disturbance - coriolis_times_velocity(p, sigma)
-           - damping_times_velocity(p, sigma))
-    gx, gz, gm = p.restoring_coefficients
-    if gx != 0.0:
-        rhs[..., X] -= gx * st
-        rhs[..., Z] += gz * ct
-    rhs[..., THETA] -= gm * st
-    return rhs
+    """``D(sigma) sigma`` with D = diag(d_lin + d_quad |sigma|) (Eq. (10))."""
+    return _forces(p, 1, np.zeros(5), sigma)[0]
 
 
 def restoring(p: AUVParams, eta: np.ndarray) -> np.ndarray:
-    """Restoring forces ``g(eta) = [(W-B) s_th, 0, -(W-B) c_th, BG W s_th, 0]`` (spec §1)."""
-    gx, gz, gm = p.restoring_coefficients
-    th = eta[..., THETA]
-    st, ct = np.sin(th), np.cos(th)
-    out = np.zeros(eta.shape)
-    out[..., X] = gx * st
-    out[..., Z] = -gz * ct
-    out[..., THETA] = gm * st
-    return out
+    """Restoring forces ``g(eta) = [(W-B) s_th, 0, -(W-B) c_th, BG W s_th, 0]`` (Eq. (10))."""
+    return _forces(p, 2, eta, np.zeros(5))[0]
 
 
 def derivatives(
@@ -230,11 +349,8 @@ def derivatives(
     tau: np.ndarray,
     disturbance: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """``(eta_dot, sigma_dot)`` of Eq. (10), the attitude's trigonometry computed once (the
-    plant calls this four times a step): :func:`kinematics` and :func:`body_acceleration`."""
-    ct, st, cp, sp = _attitude(eta)
-    return _rotate(ct, st, cp, sp, sigma), \
-        _net_force(p, ct, st, sigma, tau, disturbance) * p.inverse_mass
+    """``(eta_dot, sigma_dot)`` of Eq. (10) (kernel :func:`derivatives_into`)."""
+    return _forces(p, 3, eta, sigma, tau, disturbance)
 
 
 def body_acceleration(
@@ -245,5 +361,4 @@ def body_acceleration(
     disturbance: np.ndarray,
 ) -> np.ndarray:
     """``sigma_dot = M^-1 (tau + psi_d - C sigma - D sigma - g)`` (Eq. (10))."""
-    th = eta[..., THETA]
-    return _net_force(p, np.cos(th), np.sin(th), sigma, tau, disturbance) * p.inverse_mass
+    return derivatives(p, eta, sigma, tau, disturbance)[1]

@@ -1,115 +1,159 @@
 """The plant simulator's state and step: every vehicle, with the inputs it holds.
 
-Shared by the in-process engine and the ROS plant node. The plant holds either the body
-wrench (``wrench`` transport) or the earth-frame input ``u_eq`` (``channels`` transport: the
-wrench is re-rotated with attitude at each RK4 stage), zero-order hold between messages.
+Shared by the in-process engine (its loop calls :func:`offer_row` and :func:`advance_row`
+for each vehicle) and the ROS plant node (through :class:`Plant`). The plant holds either the
+body wrench (``wrench`` transport) or the earth-frame input ``u_eq`` (``channels`` transport:
+the wrench is re-rotated with attitude at each RK4 stage), zero-order hold between messages.
+Messages reach the held input through the link (:mod:`plant_sim.link`): at once on an ideal
+link, otherwise dropped or delayed.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
-from plant_sim.integrate import rk4_step
-from plant_sim.link import Link
-from plant_sim.model import AUVParams, check_attitude, kinematics_inverse
+from plant_sim.disturbance import Disturbance
+from plant_sim.integrate import RK4_WORK, rk4_row, stage_trig
+from plant_sim.jit import kernel
+from plant_sim.link import Link, link_deliver, link_offer
+from plant_sim.model import AUVParams, check_attitude, singular
 
-__all__ = ["Plant"]
+__all__ = ["Plant", "advance_row", "offer_row"]
+
+
+@kernel
+def offer_row(ideal: bool, wrench: bool, drop_p: float, delay: int, seed: int, row_id: int,
+              k: int, values: np.ndarray, mask: np.ndarray, held: np.ndarray,
+              ring_val: np.ndarray, ring_mask: np.ndarray, counters: np.ndarray) -> int:
+    """A message sent at step k: the whole wrench (``wrench``) or the channels where ``mask``
+    is True. On an ideal link it is applied to ``held`` at once (returns the messages
+    applied); otherwise it goes through the link and returns 0."""
+    if ideal:
+        n = 0
+        for j in range(5):
+            if wrench or mask[j]:
+                held[j] = values[j]
+                n += 1
+        if wrench:
+            return 1
+        return n
+    link_offer(drop_p, delay, seed, row_id, k, values, mask, wrench, ring_val, ring_mask,
+               counters)
+    return 0
+
+
+@kernel
+def advance_row(ideal: bool, wrench: bool, delay: int, k: int, mv: np.ndarray,
+                eta: np.ndarray, sigma: np.ndarray, held: np.ndarray, ring_val: np.ndarray,
+                ring_mask: np.ndarray, trig: np.ndarray, const: np.ndarray, a_sin: np.ndarray,
+                a_cos: np.ndarray, dt: float, substeps: int, w: np.ndarray) -> tuple[int, bool]:
+    """From t_k to t_{k+1}: apply the messages due at k, then RK4 with the held input.
+    Returns (messages applied, whether the new pose is singular or not finite)."""
+    n = 0
+    if not ideal:
+        n = link_deliver(delay, k, wrench, ring_val, ring_mask, held)
+    rk4_row(mv, eta, sigma, held, not wrench, trig, const, a_sin, a_cos, dt, substeps, w)
+    return n, singular(eta)
 
 
 class Plant:
-    """N vehicles' pose ``eta`` and body velocity ``sigma`` (each ``(N, 5)``) at step ``k``."""
+    """N vehicles' pose ``eta`` and body velocity ``sigma`` (each ``(N, 5)``) at step ``k``.
+
+    ``params`` is one model for every vehicle or a list of one per vehicle (model error);
+    ``disturbance`` likewise. ``row_ids`` are the vehicles' indices in their scenario (they fix
+    the link's random draws).
+    """
 
     def __init__(
         self,
-        params: AUVParams,
+        params: AUVParams | list[AUVParams],
         eta0: np.ndarray,
         sigma0: np.ndarray,
-        disturbance: Callable[[float], np.ndarray],
+        disturbance: Disturbance | list[Disturbance],
         dt: float,
         substeps: int = 1,
         transport: str = "wrench",
         link: Link | None = None,
+        row_ids: np.ndarray | None = None,
     ) -> None:
-        check_attitude(eta0)
-        self.params = params
+        check_attitude(np.asarray(eta0))
         self.eta = np.array(eta0, dtype=float)
         self.sigma = np.array(sigma0, dtype=float)
-        self.disturbance = disturbance
+        n = self.eta.shape[0]
+        plist = params if isinstance(params, list) else [params] * n
+        dlist = disturbance if isinstance(disturbance, list) else [disturbance] * n
+        self.params = plist[0]
+        self.models = np.ascontiguousarray(np.stack([p.vector for p in plist]))
+        self.freqs = dlist[0].freqs
+        self.d_const = np.ascontiguousarray(np.stack([d.const for d in dlist]))
+        self.d_sin = np.ascontiguousarray(np.stack([d.a_sin for d in dlist]))
+        self.d_cos = np.ascontiguousarray(np.stack([d.a_cos for d in dlist]))
         self.dt = dt
         self.substeps = substeps
         self.transport = transport
         self.link = link if link is not None else Link()
+        self.row_ids = np.arange(n) if row_ids is None else np.asarray(row_ids)
         self.k = 0
-        n = self.eta.shape[0]
-        self.tau = np.zeros((n, 5))  # N, N m (wrench transport)
-        self.u_eq = np.zeros((n, 5))  # m/s^2, rad/s^2 (channels transport)
+        d = self.link.delay_steps
+        self.held = np.zeros((n, 5))  # tau (N, N m) or u_eq (m/s^2, rad/s^2)
+        self.ring_val = np.zeros((n, d + 1, 5))
+        self.ring_mask = np.zeros((n, d + 1, 5), dtype=np.bool_)
+        self.counters = np.zeros((n, 2), dtype=np.int64)  # offered, dropped (link)
         self.delivered = np.zeros(n, dtype=np.int64)  # messages applied (after the link)
+        self._work = np.empty((RK4_WORK, 5))
+        self._trig = np.empty((substeps, 3, self.freqs.shape[0], 2))
+        self._all = np.ones(5, dtype=np.bool_)
 
     @property
     def t(self) -> float:
         return self.k * self.dt
 
+    @property
+    def tau(self) -> np.ndarray:
+        """The held body wrench (wrench transport)."""
+        return self.held
+
+    @property
+    def offered(self) -> int:
+        return int(self.counters[:, 0].sum())
+
+    @property
+    def dropped(self) -> int:
+        return int(self.counters[:, 1].sum())
+
+    def _offer(self, row: int, values: np.ndarray, mask: np.ndarray) -> None:
+        L = self.link
+        self.delivered[row] += offer_row(
+            L.ideal, self.transport == "wrench", L.drop_probability, L.delay_steps, L.seed,
+            int(self.row_ids[row]), self.k, values, mask, self.held[row], self.ring_val[row],
+            self.ring_mask[row], self.counters[row])
+
     def offer_wrench(self, row: int, tau: np.ndarray) -> None:
         """A wrench message for vehicle ``row`` sent at the current step (through the link)."""
-        if self.link.ideal:  # delivered now, i.e. before this step's integration
-            self.tau[row] = tau
-            self.delivered[row] += 1
-            return
-        self.link.offer(self.k, ("w", row, np.asarray(tau, dtype=float)))
+        self._offer(row, np.ascontiguousarray(tau, dtype=float), self._all)
 
     def offer_channel(self, row: int, channel: int, value: float) -> None:
         """One channel's new ``u_eq,j`` for vehicle ``row`` (channels transport)."""
-        if self.link.ideal:
-            self.u_eq[row, channel] = value
-            self.delivered[row] += 1
-            return
-        self.link.offer(self.k, ("c", row, channel, float(value)))
-
-    def offer_wrenches(self, rows: np.ndarray, tau: np.ndarray) -> None:
-        """Wrench messages of the vehicles where ``rows`` (N,) is True, ``tau`` (N, 5).
-        With an ideal link this is one vectorised assignment."""
-        if self.link.ideal:
-            self.tau[rows] = tau[rows]
-            self.delivered += rows
-            return
-        for i in np.flatnonzero(rows):
-            self.offer_wrench(int(i), tau[i])
-
-    def offer_channels(self, fired: np.ndarray, u_eq: np.ndarray) -> None:
-        """One message per fired channel (``fired`` (N, 5)) carrying ``u_eq`` (N, 5)."""
-        if self.link.ideal:
-            self.u_eq[fired] = u_eq[fired]
-            self.delivered += fired.sum(axis=1)
-            return
-        for i, j in zip(*np.nonzero(fired), strict=True):
-            self.offer_channel(int(i), int(j), u_eq[i, j])
-
-    def _apply_due(self) -> None:
-        if self.link.ideal:
-            return
-        for msg in self.link.deliver(self.k):
-            if msg[0] == "w":
-                _, row, tau = msg
-                self.tau[row] = tau
-            else:
-                _, row, ch, val = msg
-                self.u_eq[row, ch] = val
-            self.delivered[msg[1]] += 1
+        values = np.zeros(5)
+        values[channel] = value
+        mask = np.zeros(5, dtype=np.bool_)
+        mask[channel] = True
+        self._offer(row, values, mask)
 
     def step(self) -> None:
         """Integrate from t_k to t_{k+1} with the held inputs (RK4, zero-order hold)."""
-        self._apply_due()
-        if self.transport == "wrench":
-            u: np.ndarray | Callable[[np.ndarray], np.ndarray] = self.tau
-        else:
-            mass, held = self.params.mass_diag, self.u_eq.copy()
-
-            def u(eta: np.ndarray) -> np.ndarray:
-                return mass * kinematics_inverse(eta, held)
-
-        self.eta, self.sigma = rk4_step(self.params, self.t, self.eta, self.sigma, u,
-                                        self.disturbance, self.dt, self.substeps)
+        L = self.link
+        stage_trig(self.freqs, self.t, self.dt, self.substeps, self._trig)
+        bad = -1
+        for i in range(self.eta.shape[0]):
+            n, sing = advance_row(L.ideal, self.transport == "wrench", L.delay_steps, self.k,
+                                  self.models[i], self.eta[i], self.sigma[i], self.held[i],
+                                  self.ring_val[i], self.ring_mask[i], self._trig,
+                                  self.d_const[i], self.d_sin[i], self.d_cos[i], self.dt,
+                                  self.substeps, self._work)
+            self.delivered[i] += n
+            if sing and bad < 0:
+                bad = i
         self.k += 1
-        check_attitude(self.eta)
+        if bad >= 0:
+            check_attitude(self.eta)

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 import pytest
 
-from plant_sim.disturbance import paper_disturbance, zero_disturbance
+from plant_sim.disturbance import Disturbance, paper_disturbance, zero_disturbance
 from plant_sim.integrate import rk4_step
-from plant_sim.model import AUVParams, kinematics_inverse
+from plant_sim.model import AUVParams, body_acceleration, kinematics, kinematics_inverse
 from plant_sim.plant import Plant
 
 P = AUVParams()
@@ -27,7 +25,7 @@ def integrate(
     dt: float,
     T: float,
     tau: np.ndarray,
-    dist: Callable[[float], np.ndarray] = paper_disturbance,
+    dist: Disturbance = paper_disturbance,
 ) -> tuple[np.ndarray, np.ndarray]:
     eta, sigma = ETA0, SIGMA0
     for k in range(round(T / dt)):
@@ -65,8 +63,11 @@ def test_time_dependent_forcing_exact_solution() -> None:
     m11 = p.mass_diag[0]
     F, w = 50.0, 2.0
 
-    def dist(t: float) -> np.ndarray:
-        return np.array([F * np.cos(w * t), 0.0, 0.0, 0.0, 0.0])
+    a_cos = np.zeros((1, 5))
+    a_cos[0, 0] = F
+    dist = Disturbance(freqs=np.array([w]), const=np.zeros(5), a_sin=np.zeros((1, 5)),
+                       a_cos=a_cos)
+    np.testing.assert_allclose(dist(0.7), [F * np.cos(w * 0.7), 0, 0, 0, 0], rtol=1e-15)
 
     T = 3.0
     errs = []
@@ -99,31 +100,42 @@ def test_substeps_equal_repeated_short_steps(substeps: int) -> None:
 def test_inputs_are_not_mutated() -> None:
     eta, sigma, tau = ETA0.copy(), SIGMA0.copy(), TAU.copy()
     rk4_step(P, 0.0, eta, sigma, tau, paper_disturbance, 0.1, substeps=3)
-    rk4_step(P, 0.0, eta, sigma, lambda e: tau, paper_disturbance, 0.1, substeps=2)
+    rk4_step(P, 0.0, eta, sigma, tau, paper_disturbance, 0.1, substeps=2, earth_input=True)
     np.testing.assert_array_equal(eta, ETA0)
     np.testing.assert_array_equal(sigma, SIGMA0)
     np.testing.assert_array_equal(tau, TAU)
 
 
-@pytest.mark.parametrize("substeps", [1, 4])
-def test_constant_callable_equals_array(substeps: int) -> None:
-    a = rk4_step(P, 2.0, ETA0, SIGMA0, TAU, paper_disturbance, 0.05, substeps)
-    b = rk4_step(P, 2.0, ETA0, SIGMA0, lambda e: TAU, paper_disturbance, 0.05, substeps)
-    np.testing.assert_array_equal(a[0], b[0])
-    np.testing.assert_array_equal(a[1], b[1])
+def test_a_callable_input_is_refused() -> None:
+    with pytest.raises(TypeError):
+        rk4_step(P, 0.0, ETA0, SIGMA0, lambda e: TAU, paper_disturbance, 0.1)
 
 
-def test_callable_is_evaluated_at_each_stage_pose() -> None:
-    seen: list[np.ndarray] = []
+def _rk4_earth_input_by_hand(eta: np.ndarray, sigma: np.ndarray, u_eq: np.ndarray, t: float,
+                             h: float) -> tuple[np.ndarray, np.ndarray]:
+    """Classical RK4 written out, the wrench M R(eta)^-1 u_eq evaluated at each stage's pose."""
+    def f(e: np.ndarray, s: np.ndarray, ts: float) -> tuple[np.ndarray, np.ndarray]:
+        tau = P.mass_diag * kinematics_inverse(e, u_eq)
+        return kinematics(e, s), body_acceleration(P, e, s, tau, paper_disturbance(ts))
 
-    def law(eta: np.ndarray) -> np.ndarray:
-        seen.append(eta.copy())
-        return TAU
+    k1 = f(eta, sigma, t)
+    k2 = f(eta + h / 2 * k1[0], sigma + h / 2 * k1[1], t + h / 2)
+    k3 = f(eta + h / 2 * k2[0], sigma + h / 2 * k2[1], t + h / 2)
+    k4 = f(eta + h * k3[0], sigma + h * k3[1], t + h)
+    return (eta + h / 6 * (k1[0] + 2 * k2[0] + 2 * k3[0] + k4[0]),
+            sigma + h / 6 * (k1[1] + 2 * k2[1] + 2 * k3[1] + k4[1]))
 
-    rk4_step(P, 0.0, ETA0, SIGMA0, law, paper_disturbance, 0.1, substeps=2)
-    assert len(seen) == 8  # 4 stages per sub-step
-    np.testing.assert_array_equal(seen[0], ETA0)
-    assert not np.array_equal(seen[1], ETA0)  # stage 2 is at eta + h/2 k1
+
+def test_earth_input_is_rerotated_at_each_stage_pose() -> None:
+    u_eq = TAU / P.mass_diag
+    e, s = rk4_step(P, 0.4, ETA0, SIGMA0, u_eq, paper_disturbance, 0.1, earth_input=True)
+    er, sr = _rk4_earth_input_by_hand(ETA0, SIGMA0, u_eq, 0.4, 0.1)
+    np.testing.assert_allclose(e, er, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(s, sr, rtol=1e-13, atol=1e-13)
+    # holding the wrench of the starting pose instead is measurably different
+    tau0 = P.mass_diag * kinematics_inverse(ETA0, u_eq)
+    e0, _ = rk4_step(P, 0.4, ETA0, SIGMA0, tau0, paper_disturbance, 0.1)
+    assert np.abs(e0 - e).max() > 1e-6
 
 
 def test_zero_state_zero_input_is_equilibrium() -> None:
@@ -160,10 +172,7 @@ def test_plant_channels_transport_rerotates_u_eq() -> None:
         for j in range(5):
             plant.offer_channel(i, j, u_eq[i, j])
     plant.step()
-    e, s = rk4_step(
-        P, 0.0, ETA0, SIGMA0, lambda eta: P.mass_diag * kinematics_inverse(eta, u_eq),
-        paper_disturbance, dt,
-    )
+    e, s = rk4_step(P, 0.0, ETA0, SIGMA0, u_eq, paper_disturbance, dt, earth_input=True)
     np.testing.assert_allclose(plant.eta, e, rtol=0, atol=1e-15)
     np.testing.assert_allclose(plant.sigma, s, rtol=0, atol=1e-15)
     np.testing.assert_array_equal(plant.delivered, [5, 5])

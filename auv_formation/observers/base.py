@@ -3,13 +3,17 @@
 All observers estimate, from the measured pose ``x`` alone and the applied equivalent input
 ``u_eq = R M^-1 tau``, the pose ``x_hat``, the earth-frame velocity ``v_hat`` and the lumped
 disturbance ``d_hat`` (``psi_bar_hat`` in the paper). The controller's law (23) also needs the
-observer's *drift*: ``v_hat_dot - u_eq``, so every observer reports it (spec §6).
+observer's *drift*: ``v_hat_dot - u_eq``, so every observer reports it (docs/equations.md).
 
 A step is split in two so that a distributed node can publish its estimate before the
 input for that step is known:
 
 * :meth:`Observer.output` at step k: estimate and the rates at (state_k, x_k);
 * :meth:`Observer.advance` once ``u_eq_k`` is known: explicit Euler to step k+1.
+
+Each observer is a kernel selected by an integer kind (:data:`OBS_RSDASO_SGN`, ...) with a
+packed parameter vector of :data:`OBS_SIZE` entries (:mod:`auv_formation.observers.dispatch`);
+the classes here hold the gains and run the same kernels on arrays of rows.
 """
 
 from __future__ import annotations
@@ -19,7 +23,12 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["Observer", "ObserverOutput", "ObserverState"]
+__all__ = ["OBS_FDO", "OBS_FTDO", "OBS_RSDASO_SGN", "OBS_RSDASO_TANH", "OBS_SIZE",
+           "KernelObserver", "Observer", "ObserverOutput", "ObserverState"]
+
+#: Observer kinds (the kernels' switch) and the length of every parameter vector.
+OBS_RSDASO_SGN, OBS_RSDASO_TANH, OBS_FDO, OBS_FTDO = 0, 1, 2, 3
+OBS_SIZE = 16
 
 
 @dataclass(frozen=True)
@@ -37,7 +46,7 @@ class ObserverOutput:
     """Estimate at step k plus what :meth:`Observer.advance` needs, each ``(N, 5)``.
 
     ``x_tilde = x - x_hat``; ``drift = v_hat_dot - u_eq``; ``x_hat_dot`` and ``d_hat_dot`` are
-    the other two rates of the observer at step k.
+    the other two rates of the observer at step k; ``x`` the measured pose.
     """
 
     state: ObserverState
@@ -45,6 +54,7 @@ class ObserverOutput:
     x_hat_dot: np.ndarray
     drift: np.ndarray
     d_hat_dot: np.ndarray
+    x: np.ndarray
 
 
 class Observer(Protocol):
@@ -52,8 +62,14 @@ class Observer(Protocol):
 
     name: str
 
+    @property
+    def kind(self) -> int: ...
+
+    @property
+    def vector(self) -> np.ndarray: ...
+
     def initial_state(self, x0: np.ndarray) -> ObserverState:
-        """State at t = 0 given the first measured pose (spec §7: x_hat = x(0), rest 0)."""
+        """State at t = 0 given the first measured pose: x_hat = x(0), the rest 0."""
         ...
 
     def output(self, state: ObserverState, x: np.ndarray) -> ObserverOutput:
@@ -61,21 +77,46 @@ class Observer(Protocol):
         ...
 
     def advance(self, out: ObserverOutput, u_eq: np.ndarray, dt: float) -> ObserverState:
-        """Explicit-Euler step of length ``dt`` (s) with the applied input ``u_eq``."""
+        """One step of length ``dt`` (s) with the applied input ``u_eq``."""
         ...
 
 
-def euler_advance(out: ObserverOutput, u_eq: np.ndarray, dt: float) -> ObserverState:
-    """The shared explicit-Euler update used by every observer (Algorithm A1's loop)."""
-    s = out.state
-    return ObserverState(
-        x_hat=s.x_hat + dt * out.x_hat_dot,
-        v_hat=s.v_hat + dt * (out.drift + u_eq),
-        d_hat=s.d_hat + dt * out.d_hat_dot,
-    )
+class KernelObserver:
+    """The array methods of an observer, run by its kernel (``kind``, ``vector``)."""
 
+    kind: int
+    vector: np.ndarray
 
-def start_from_pose(x0: np.ndarray) -> ObserverState:
-    """``x_hat = x(0)``, ``v_hat = 0``, ``d_hat = 0`` (spec §7)."""
-    x0 = np.array(x0, dtype=float)
-    return ObserverState(x_hat=x0, v_hat=np.zeros_like(x0), d_hat=np.zeros_like(x0))
+    def initial_state(self, x0: np.ndarray) -> ObserverState:
+        """``x_hat = x(0)``, ``v_hat = 0``, ``d_hat = 0`` (docs/equations.md)."""
+        x0 = np.array(x0, dtype=float)
+        return ObserverState(x_hat=x0, v_hat=np.zeros_like(x0), d_hat=np.zeros_like(x0))
+
+    def output(self, state: ObserverState, x: np.ndarray) -> ObserverOutput:
+        from auv_formation.observers.dispatch import output_rows
+
+        x = np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float),
+                                                 np.shape(state.x_hat)))
+        xh, vh, dh = (np.ascontiguousarray(a, dtype=float).reshape(-1, 5)
+                      for a in (state.x_hat, state.v_hat, state.d_hat))
+        outs = [np.empty(xh.shape) for _ in range(4)]
+        output_rows(self.kind, self.vector, xh, vh, dh, x.reshape(-1, 5), *outs)
+        shape = np.shape(state.x_hat)
+        xt, xhd, drift, dhd = (o.reshape(shape) for o in outs)
+        return ObserverOutput(state=state, x_tilde=xt, x_hat_dot=xhd, drift=drift,
+                              d_hat_dot=dhd, x=x)
+
+    def advance(self, out: ObserverOutput, u_eq: np.ndarray, dt: float) -> ObserverState:
+        from auv_formation.observers.dispatch import advance_rows
+
+        s = out.state
+        shape = np.shape(s.x_hat)
+        xh, vh, dh = (np.array(a, dtype=float).reshape(-1, 5)
+                      for a in (s.x_hat, s.v_hat, s.d_hat))
+        u = np.ascontiguousarray(np.broadcast_to(np.asarray(u_eq, dtype=float), shape))
+        advance_rows(self.kind, self.vector, xh, vh, dh,
+                     *(np.ascontiguousarray(a).reshape(-1, 5)
+                       for a in (out.x, out.x_tilde, out.x_hat_dot, out.drift, out.d_hat_dot)),
+                     u.reshape(-1, 5), float(dt))
+        return ObserverState(x_hat=xh.reshape(shape), v_hat=vh.reshape(shape),
+                             d_hat=dh.reshape(shape))

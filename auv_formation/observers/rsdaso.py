@@ -8,6 +8,8 @@
 
 with ``x~ = x - x_hat``, ``a_i = i a_bar - (i - 1)`` and ``b_i = i b_bar - (i - 1)``.
 ``N1`` and ``N2`` of Theorem 1 must be Hurwitz (checked by the configuration loader).
+The kernel :func:`rsdaso_rates` evaluates one vehicle; parameters are packed by
+:meth:`RSDASO.vector` (layout :data:`P_EXP`, :data:`P_GAIN`, :data:`P_GAMMA`, :data:`P_WIDTH`).
 """
 
 from __future__ import annotations
@@ -18,14 +20,19 @@ from functools import cached_property
 import numpy as np
 
 from auv_formation.observers.base import (
-    ObserverOutput,
-    ObserverState,
-    euler_advance,
-    start_from_pose,
+    OBS_RSDASO_SGN,
+    OBS_RSDASO_TANH,
+    OBS_SIZE,
+    KernelObserver,
 )
-from auv_formation.sig import sig_powers
+from auv_formation.sig import log_abs, sgn, sig_from_log
+from plant_sim.jit import kernel
 
-__all__ = ["RSDASO", "exponents", "hurwitz_matrix"]
+__all__ = ["RSDASO", "exponents", "hurwitz_matrix", "rsdaso_rates"]
+
+#: Layout of the parameter vector: exponents (a1, b1, a2, b2, a3, b3), their gains
+#: (mu1, eps1, mu2, eps2, mu3, eps3), gamma, the tanh width (m).
+P_EXP, P_GAIN, P_GAMMA, P_WIDTH = 0, 6, 12, 13
 
 
 def exponents(a_bar: float, b_bar: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -40,8 +47,33 @@ def hurwitz_matrix(g1: float, g2: float, g3: float) -> np.ndarray:
     return np.array([[-g1, 1.0, 0.0], [-g2, 0.0, 1.0], [-g3, 0.0, 0.0]])
 
 
+@kernel
+def rsdaso_rates(op: np.ndarray, smooth: bool, xh: np.ndarray, vh: np.ndarray,
+                 dh: np.ndarray, x: np.ndarray, xt: np.ndarray, xhd: np.ndarray,
+                 drift: np.ndarray, dhd: np.ndarray) -> None:
+    """Eq. (11) for one vehicle at the measured pose ``x``: ``xt = x - x_hat``, the rates
+    ``x_hat_dot`` and ``d_hat_dot``, and ``drift = v_hat_dot - u_eq``. ``smooth`` replaces
+    ``sgn(x~)`` with ``tanh(x~ / width)``."""
+    gamma = op[P_GAMMA]
+    for j in range(5):
+        e = x[j] - xh[j]
+        xt[j] = e
+        la = log_abs(e)
+        s = sgn(e)
+        t0 = op[P_GAIN] * sig_from_log(la, s, op[P_EXP])
+        t1 = op[P_GAIN + 1] * sig_from_log(la, s, op[P_EXP + 1])
+        t2 = op[P_GAIN + 2] * sig_from_log(la, s, op[P_EXP + 2])
+        t3 = op[P_GAIN + 3] * sig_from_log(la, s, op[P_EXP + 3])
+        t4 = op[P_GAIN + 4] * sig_from_log(la, s, op[P_EXP + 4])
+        t5 = op[P_GAIN + 5] * sig_from_log(la, s, op[P_EXP + 5])
+        robust = np.tanh(e / op[P_WIDTH]) if smooth else s
+        xhd[j] = vh[j] + t0 + t1
+        drift[j] = dh[j] + t2 + t3
+        dhd[j] = t4 + t5 + gamma * robust
+
+
 @dataclass(frozen=True)
-class RSDASO:
+class RSDASO(KernelObserver):
     """Rapid and stable dimension-augmented state observer, Eq. (11).
 
     Gains are dimensionless in the paper's normalisation; ``gamma`` is the robust gain on
@@ -58,34 +90,17 @@ class RSDASO:
     switch_width: float = 1e-3  # m (only for switch = "tanh")
     name: str = "rsdaso"
 
+    @property
+    def kind(self) -> int:
+        return OBS_RSDASO_TANH if self.switch == "tanh" else OBS_RSDASO_SGN
+
     @cached_property
-    def _powers(self) -> tuple[np.ndarray, np.ndarray]:
-        """Exponents (a1, b1, a2, b2, a3, b3) and their gains (mu1, eps1, ...), as arrays."""
+    def vector(self) -> np.ndarray:
         a, b = exponents(self.a_bar, self.b_bar)
-        p = np.array([a[0], b[0], a[1], b[1], a[2], b[2]])
-        g = np.array([self.mu[0], self.eps[0], self.mu[1], self.eps[1], self.mu[2],
-                      self.eps[2]])
-        return p, g
-
-    def initial_state(self, x0: np.ndarray) -> ObserverState:
-        return start_from_pose(x0)
-
-    def output(self, state: ObserverState, x: np.ndarray) -> ObserverOutput:
-        p, g = self._powers
-        xt = x - state.x_hat
-        # terms[i] = g_i sig^{p_i}(x~): mu1 sig^a1, eps1 sig^b1, mu2 sig^a2, ... (Eq. (11))
-        terms = g.reshape(6, 1, 1) * sig_powers(xt, p)
-        if self.switch == "sgn":
-            robust = np.sign(xt)
-        else:
-            robust = np.tanh(xt / self.switch_width)
-        return ObserverOutput(
-            state=state,
-            x_tilde=xt,
-            x_hat_dot=state.v_hat + terms[0] + terms[1],
-            drift=state.d_hat + terms[2] + terms[3],
-            d_hat_dot=terms[4] + terms[5] + self.gamma * robust,
-        )
-
-    def advance(self, out: ObserverOutput, u_eq: np.ndarray, dt: float) -> ObserverState:
-        return euler_advance(out, u_eq, dt)
+        v = np.zeros(OBS_SIZE)
+        v[P_EXP:P_EXP + 6] = [a[0], b[0], a[1], b[1], a[2], b[2]]
+        v[P_GAIN:P_GAIN + 6] = [self.mu[0], self.eps[0], self.mu[1], self.eps[1],
+                                self.mu[2], self.eps[2]]
+        v[P_GAMMA] = self.gamma
+        v[P_WIDTH] = self.switch_width
+        return v

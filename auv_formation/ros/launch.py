@@ -92,6 +92,9 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
         if Path(bag).exists():
             raise ConfigError("--bag", bag, "already exists; choose a new directory")
     graph(cfg)  # validates the graph can be built
+    from auv_formation.compile import compile_kernels
+
+    compile_kernels()  # the nodes then load the kernels from a warm cache
     if composed:
         return _launch_composed(cfg, nodes, bag, executor or "events", floor)
     return _launch_processes(cfg, nodes, bag, executor or "events", quiet, floor, on_started)

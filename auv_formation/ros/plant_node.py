@@ -293,8 +293,8 @@ class PlantNode(GraphNode):
         return "acknowledgements" if self.started else "nodes to be ready"
 
     def extra_diagnostics(self) -> dict[str, str]:
-        out = {"steps": str(self.step), "link_offered": str(self.plant.link.offered),
-               "link_dropped": str(self.plant.link.dropped),
+        out = {"steps": str(self.step), "link_offered": str(self.plant.offered),
+               "link_dropped": str(self.plant.dropped),
                "wall_s": f"{time.monotonic() - self.wall_start:.6f}" if self.wall_start else "0"}
         lat = self.latency[: self.step]
         if lat.size:

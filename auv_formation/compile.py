@@ -1,0 +1,68 @@
+"""Compile every kernel once, before anything time-critical starts.
+
+The first run after an install (or after a kernel's source changed) compiles the numba kernels
+and caches them on disk (:mod:`plant_sim.jit`); later processes load them from the cache. The
+launcher calls :func:`compile_kernels` before it starts the node processes, so that they all
+find a warm cache instead of compiling the same code at the same time; ``bench`` reports what
+it costs cold and warm.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+__all__ = ["compile_kernels"]
+
+
+def _tiny_configs() -> list:
+    from auv_formation.config import (
+        FollowerConfig,
+        ScenarioConfig,
+        SimulationConfig,
+        TransportConfig,
+    )
+
+    f = FollowerConfig(name="f", offset=(0.0, 1.0, 0.0, 0.0, 0.0), kappa1=2.0, kappa2=2.0,
+                       initial_error=(0.1, -0.1, 0.1, 0.01, 0.01))
+    sim = SimulationConfig(dt=0.01, duration=0.03)
+    return [ScenarioConfig(followers=(f,), simulation=sim),
+            ScenarioConfig(followers=(f,), simulation=sim,
+                           transport=TransportConfig(mode="channels", drop_probability=0.5,
+                                                     delay_steps=1))]
+
+
+def compile_kernels() -> float:
+    """Compile (or load from the cache) every kernel the engine and the nodes call; return
+    the wall time it took (s)."""
+    from auv_formation.engine import simulate, simulate_metrics
+    from auv_formation.event_controller import control_step, initial_hold
+    from auv_formation.scenario import build_scenario
+    from plant_sim.link import Link
+    from plant_sim.plant import Plant
+
+    t0 = time.perf_counter()
+    for cfg in _tiny_configs():
+        simulate(cfg, progress=False)
+        simulate_metrics([cfg, cfg])
+        sc = build_scenario(cfg)
+        tr = cfg.transport
+        plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt, 1, sc.transport,
+                      Link(tr.drop_probability, tr.delay_steps, tr.seed))
+        obs = sc.observer
+        state = obs.initial_state(plant.eta)
+        hold = initial_hold(sc.n)
+        ref = sc.references()
+        for k in range(2):
+            out = obs.output(state, plant.eta)
+            cs = control_step(sc, hold, plant.eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+                              out.state.v_hat, out.drift)
+            state, hold = obs.advance(out, cs.applied, sc.dt), cs.state
+            plant.offer_wrench(0, cs.tau[0])
+            plant.offer_channel(0, 1, float(cs.applied[0, 1]))
+            plant.step()
+    from plant_sim.model import kinematics, kinematics_inverse
+
+    kinematics_inverse(np.zeros((1, 5)), kinematics(np.zeros((1, 5)), np.ones((1, 5))))
+    return time.perf_counter() - t0

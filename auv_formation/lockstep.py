@@ -1,0 +1,265 @@
+"""The lockstep loop: every step of every follower, in the order the ROS graph follows.
+
+::
+
+    plant pose x_k (+ sensor noise) -> observer output (x_hat, v_hat, d_hat, drift)_k
+        -> controller: law (23) + trigger -> message if fired, applied u_eq_k
+        -> observer Euler step with u_eq_k;  link;  plant RK4 to k+1 with the held input
+
+:func:`run_steps` advances steps ``k0 .. k1-1`` of every *group* (a scenario: a set of
+followers that stop together) in parallel over groups. Each step calls the same per-vehicle
+kernels as the ROS nodes (:func:`~auv_formation.observers.dispatch.observer_output`,
+:func:`~auv_formation.event_controller.control_row`, :func:`~plant_sim.plant.offer_row`,
+:func:`~plant_sim.plant.advance_row`), so a lockstep ROS run and the engine give the same
+numbers. State lives in the arrays of :class:`Rows`; per-step arrays are only written where the
+caller asked for them (:class:`Logs`, empty arrays otherwise); the figures of merit are always
+accumulated (:mod:`auv_formation.accumulators`).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from auv_formation.accumulators import accumulate_row
+from auv_formation.controller import L_E1, L_E2, L_UBAR, L_VD
+from auv_formation.event_controller import H_TAU, W_NEW, W_VARPI, control_row
+from auv_formation.observers.dispatch import observer_advance, observer_output
+from plant_sim.integrate import RK4_WORK, stage_trig
+from plant_sim.jit import parallel_kernel, prange
+from plant_sim.model import attitude, rotate
+from plant_sim.noise import measure
+from plant_sim.plant import advance_row, offer_row
+
+__all__ = ["SIG_INDEX", "STATUS_RUNNING", "STATUS_SINGULAR", "STATUS_VIOLATION", "Logs",
+           "Rows", "Shared", "run_steps"]
+
+#: Index of each recordable signal (the order of :data:`auv_formation.result.SIGNALS`).
+SIG_INDEX: dict[str, int] = {n: i for i, n in enumerate(
+    ("x_hat", "v_hat", "d_hat", "x_tilde", "e1", "e2", "v_d", "u_bar", "varpi", "u_eq", "tau"))}
+_XH, _VH, _DH, _XT, _E1, _E2, _VD, _UB, _VP, _UQ, _TAU = range(11)
+
+#: Group status.
+STATUS_RUNNING, STATUS_VIOLATION, STATUS_SINGULAR = 0, 1, 2
+
+
+class Shared(NamedTuple):
+    """What every follower of the run shares."""
+
+    freqs: np.ndarray  # (F,) disturbance frequencies (rad/s)
+    mass: np.ndarray  # (5,) the controller's nominal M diagonal (kg, kg m^2)
+    obs_kind: int
+    obs_params: np.ndarray  # (OBS_SIZE,)
+    law_options: np.ndarray  # (LAW_SIZE,)
+    x0: np.ndarray  # (K+1, 5) leader reference (m, rad)
+    x0d: np.ndarray  # (K+1, 5) (m/s, rad/s)
+    x0dd: np.ndarray  # (K+1, 5) (m/s^2, rad/s^2)
+    dt: float  # s
+    substeps: int
+    wrench: bool  # wrench transport (else channels)
+    drop_p: float  # link loss probability (-)
+    delay: int  # link delay (steps)
+    stop_on_violation: bool
+    tail_start: int  # first step of the metrics' tail
+    band_x: float  # observer settling band, pose (m, rad)
+    band_v: float  # observer settling band, velocity (m/s, rad/s)
+
+
+class Rows(NamedTuple):
+    """Per-follower parameters (first block) and state (second block)."""
+
+    model: np.ndarray  # (N, MODEL_SIZE) the plant's model of each vehicle
+    d_const: np.ndarray  # (N, 5) disturbance coefficients
+    d_sin: np.ndarray  # (N, F, 5)
+    d_cos: np.ndarray  # (N, F, 5)
+    offsets: np.ndarray  # (N, 5) formation offsets P_i (m, rad)
+    gains: np.ndarray  # (N, 6, 5) law gains and bounds
+    modes: np.ndarray  # (N,) trigger mode codes
+    tc: np.ndarray  # (N, 5, 5) trigger constants
+    row_id: np.ndarray  # (N,) index of the follower in its scenario (random draws)
+    link_seed: np.ndarray  # (N,)
+    noise_std: np.ndarray  # (N, 5) pose noise (m, rad)
+    noise_seed: np.ndarray  # (N,)
+    band_e1: np.ndarray  # (N, 5) settling band of e1 (m, rad)
+    group_start: np.ndarray  # (G,) first row of each group
+    group_end: np.ndarray  # (G,) one past its last row
+    # --- state
+    eta: np.ndarray  # (N, 5) true pose (m, rad)
+    sigma: np.ndarray  # (N, 5) body velocity (m/s, rad/s)
+    held: np.ndarray  # (N, 5) the plant's held input
+    ring_val: np.ndarray  # (N, D+1, 5) link
+    ring_mask: np.ndarray  # (N, D+1, 5) link
+    link_counts: np.ndarray  # (N, 2) offered, dropped
+    delivered: np.ndarray  # (N,) messages applied by the plant
+    xh: np.ndarray  # (N, 5) observer state
+    vh: np.ndarray  # (N, 5)
+    dh: np.ndarray  # (N, 5)
+    hold: np.ndarray  # (N, 3, 5) controller memory
+    tstate: np.ndarray  # (N, TRIGGER_STATE) trigger memory
+    fa: np.ndarray  # accumulators
+    ia: np.ndarray
+    counts: np.ndarray
+    status: np.ndarray  # (G,) STATUS_*
+    stop_step: np.ndarray  # (G,) step at which the group stopped (K if it did not)
+    first_violation: np.ndarray  # (G, 4): row, channel, error (1|2), value
+
+
+class Logs(NamedTuple):
+    """Per-step arrays; an array with a zero-length first axis is not written."""
+
+    eta: np.ndarray  # (K+1, N, 5)
+    sigma: np.ndarray  # (K+1, N, 5)
+    fired: np.ndarray  # (K, N, 5) bool
+    relative: np.ndarray  # (K, N, 5) bool
+    sent: np.ndarray  # (K, N) bool
+    signals: np.ndarray  # (S, K, N, 5)
+    slot: np.ndarray  # (11,) position of each signal in ``signals`` (-1: not recorded)
+
+
+@parallel_kernel
+def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
+    """Advance every running group from step ``k0`` to ``k1`` (exclusive), in place."""
+    n_freq = sh.freqs.shape[0]
+    trig = np.empty((k1 - k0, sh.substeps, 3, n_freq, 2))
+    for k in range(k0, k1):
+        stage_trig(sh.freqs, k * sh.dt, sh.dt, sh.substeps, trig[k - k0])
+    ideal = sh.drop_p == 0.0 and sh.delay == 0
+    # numba loses a direct store into an array field of a NamedTuple inside prange: every
+    # array written below is taken out of its tuple first
+    xh_all = r.xh
+    vh_all = r.vh
+    dh_all = r.dh
+    status = r.status
+    stop_step = r.stop_step
+    first_violation = r.first_violation
+    delivered = r.delivered
+    log_eta = lg.eta
+    log_sigma = lg.sigma
+    log_fired = lg.fired
+    log_rel = lg.relative
+    log_sent = lg.sent
+    log_sig = lg.signals
+    states = lg.eta.shape[0] > 0
+    events = lg.fired.shape[0] > 0
+    nsig = lg.signals.shape[0]
+    n_groups = r.group_start.shape[0]
+    for g in prange(n_groups):
+        if status[g] != STATUS_RUNNING:
+            continue
+        a, b = r.group_start[g], r.group_end[g]
+        m = b - a
+        x = np.empty((m, 5))
+        xt = np.empty((m, 5))
+        xhd = np.empty((m, 5))
+        drift = np.empty((m, 5))
+        dhd = np.empty((m, 5))
+        lout = np.empty((m, 6, 5))
+        bad = np.zeros((m, 2, 5), dtype=np.bool_)
+        work = np.empty((m, 3, 5))
+        flags = np.zeros((m, 2, 5), dtype=np.bool_)
+        send = np.zeros(m, dtype=np.bool_)
+        vtrue = np.empty(5)
+        xerr = np.empty(5)
+        verr = np.empty(5)
+        w = np.empty((RK4_WORK, 5))
+        for k in range(k0, k1):
+            violated = False
+            for q in range(m):
+                i = a + q
+                measure(r.eta[i], r.noise_std[i], r.noise_seed[i], r.row_id[i], k, x[q])
+                if k == 0:  # x_hat = x(0), v_hat = d_hat = 0
+                    for j in range(5):
+                        xh_all[i, j] = x[q, j]
+                        vh_all[i, j] = 0.0
+                        dh_all[i, j] = 0.0
+                observer_output(sh.obs_kind, sh.obs_params, r.xh[i], r.vh[i], r.dh[i], x[q],
+                                xt[q], xhd[q], drift[q], dhd[q])
+                if nsig > 0:
+                    for j in range(5):
+                        if lg.slot[_XH] >= 0:
+                            log_sig[lg.slot[_XH], k, i, j] = r.xh[i, j]
+                        if lg.slot[_VH] >= 0:
+                            log_sig[lg.slot[_VH], k, i, j] = r.vh[i, j]
+                        if lg.slot[_DH] >= 0:
+                            log_sig[lg.slot[_DH], k, i, j] = r.dh[i, j]
+                send[q] = control_row(x[q], sh.x0[k], sh.x0d[k], sh.x0dd[k], r.offsets[i],
+                                      r.vh[i], drift[q], r.gains[i], sh.law_options,
+                                      r.modes[i], r.tc[i], r.tstate[i], sh.mass, sh.wrench, k,
+                                      sh.dt, r.hold[i], lout[q], bad[q], work[q], flags[q])
+                # figures of merit against the truth (the controller never sees it)
+                ct, st, cp, sp = attitude(r.eta[i])
+                rotate(ct, st, cp, sp, r.sigma[i], vtrue)
+                for j in range(5):
+                    xerr[j] = r.eta[i, j] - r.xh[i, j]
+                    verr[j] = vtrue[j] - r.vh[i, j]
+                accumulate_row(k, sh.tail_start, flags[q, 0], send[q], lout[q, L_E1],
+                               lout[q, L_E2], r.gains[i, 0], r.gains[i, 1], xerr, verr,
+                               sh.band_x, sh.band_v, r.band_e1[i], r.fa[i], r.ia[i],
+                               r.counts[i])
+                if events:
+                    log_sent[k, i] = send[q]
+                    for j in range(5):
+                        log_fired[k, i, j] = flags[q, 0, j]
+                        log_rel[k, i, j] = flags[q, 1, j]
+                if nsig > 0:
+                    for j in range(5):
+                        if lg.slot[_XT] >= 0:
+                            log_sig[lg.slot[_XT], k, i, j] = xt[q, j]
+                        if lg.slot[_E1] >= 0:
+                            log_sig[lg.slot[_E1], k, i, j] = lout[q, L_E1, j]
+                        if lg.slot[_E2] >= 0:
+                            log_sig[lg.slot[_E2], k, i, j] = lout[q, L_E2, j]
+                        if lg.slot[_VD] >= 0:
+                            log_sig[lg.slot[_VD], k, i, j] = lout[q, L_VD, j]
+                        if lg.slot[_UB] >= 0:
+                            log_sig[lg.slot[_UB], k, i, j] = lout[q, L_UBAR, j]
+                        if lg.slot[_VP] >= 0:
+                            log_sig[lg.slot[_VP], k, i, j] = work[q, W_VARPI, j]
+                        if lg.slot[_UQ] >= 0:
+                            log_sig[lg.slot[_UQ], k, i, j] = work[q, W_NEW, j]
+                        if lg.slot[_TAU] >= 0:
+                            log_sig[lg.slot[_TAU], k, i, j] = r.hold[i, H_TAU, j]
+                for j in range(5):
+                    if (bad[q, 0, j] or bad[q, 1, j]) and not violated:
+                        violated = True
+                        if first_violation[g, 0] < 0:
+                            first_violation[g, 0] = q
+                            first_violation[g, 1] = j
+                            first_violation[g, 2] = 1 if bad[q, 0, j] else 2
+                            first_violation[g, 3] = (lout[q, L_E1, j] if bad[q, 0, j]
+                                                       else lout[q, L_E2, j])
+            if violated and sh.stop_on_violation:
+                status[g] = STATUS_VIOLATION
+                stop_step[g] = k
+                break
+            singular = False
+            for q in range(m):
+                i = a + q
+                observer_advance(sh.obs_kind, sh.obs_params, r.xh[i], r.vh[i], r.dh[i], x[q],
+                                 xt[q], xhd[q], drift[q], dhd[q], work[q, W_NEW], sh.dt)
+                if sh.wrench:
+                    if send[q]:
+                        delivered[i] += offer_row(
+                            ideal, True, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
+                            r.hold[i, H_TAU], flags[q, 0], r.held[i], r.ring_val[i],
+                            r.ring_mask[i], r.link_counts[i])
+                else:
+                    delivered[i] += offer_row(
+                        ideal, False, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
+                        work[q, W_NEW], flags[q, 0], r.held[i], r.ring_val[i],
+                        r.ring_mask[i], r.link_counts[i])
+                n_applied, sing = advance_row(
+                    ideal, sh.wrench, sh.delay, k, r.model[i], r.eta[i], r.sigma[i],
+                    r.held[i], r.ring_val[i], r.ring_mask[i], trig[k - k0], r.d_const[i],
+                    r.d_sin[i], r.d_cos[i], sh.dt, sh.substeps, w)
+                delivered[i] += n_applied
+                singular = singular or sing
+                if states:
+                    for j in range(5):
+                        log_eta[k + 1, i, j] = r.eta[i, j]
+                        log_sigma[k + 1, i, j] = r.sigma[i, j]
+            if singular:
+                status[g] = STATUS_SINGULAR
+                stop_step[g] = k
+                break

@@ -1,0 +1,109 @@
+"""How every numerical kernel of the project is compiled: one decorator, one cache.
+
+Kernels are ordinary Python functions decorated with :func:`kernel` (numba ``njit`` with
+``cache=True``, ``error_model="numpy"`` so that a division by zero gives inf/NaN as numpy does,
+and no ``fastmath``: the theory's inequalities are tested at tolerances it would change). The
+same source runs as plain Python with ``NUMBA_DISABLE_JIT=1`` (debugging, coverage, mutation
+testing).
+
+numba's on-disk cache is keyed on the file of the function it compiles, not on the files of
+the kernels it calls, so an edited callee could leave a stale caller in the cache. The cache
+directory is therefore named after a digest of every kernel module's source
+(:data:`KERNEL_MODULES`): any change to any of them compiles afresh into a new directory. Set
+``NUMBA_CACHE_DIR`` to override the location.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numba
+
+__all__ = ["KERNEL_MODULES", "cache_dir", "jit_enabled", "kernel", "parallel_kernel", "prange"]
+
+_ROOT = Path(__file__).resolve().parents[1]
+
+#: Every module that defines kernels (paths relative to the project root). ``tests/test_jit.py``
+#: checks that no other module uses :func:`kernel`.
+KERNEL_MODULES: tuple[str, ...] = (
+    "plant_sim/jit.py",
+    "plant_sim/model.py",
+    "plant_sim/disturbance.py",
+    "plant_sim/integrate.py",
+    "plant_sim/counter_rng.py",
+    "plant_sim/link.py",
+    "plant_sim/noise.py",
+    "auv_formation/sig.py",
+    "auv_formation/observers/rsdaso.py",
+    "auv_formation/observers/levant.py",
+    "auv_formation/observers/dispatch.py",
+    "auv_formation/controller.py",
+    "auv_formation/triggers.py",
+    "auv_formation/event_controller.py",
+    "auv_formation/accumulators.py",
+    "auv_formation/lockstep.py",
+)
+
+
+def _digest() -> str:
+    h = hashlib.sha256(numba.__version__.encode())
+    for rel in KERNEL_MODULES:
+        p = _ROOT / rel
+        h.update(rel.encode())
+        h.update(p.read_bytes() if p.exists() else b"-")
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Where compiled kernels are cached (``NUMBA_CACHE_DIR`` if set)."""
+    return Path(numba.config.CACHE_DIR)
+
+
+#: Cache directories of other sources (older versions, other checkouts) unused for this long
+#: are removed when a new one is created (s).
+PRUNE_AFTER_S = 14 * 86400
+
+
+def _use_cache_dir() -> None:
+    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "auv-formation"
+    here = base / f"numba-{_digest()}"
+    if not here.exists() and base.is_dir():
+        import shutil
+        import time
+
+        for old in base.glob("numba-*"):
+            try:
+                if time.time() - old.stat().st_mtime > PRUNE_AFTER_S:
+                    shutil.rmtree(old, ignore_errors=True)
+            except OSError:
+                pass
+    numba.config.CACHE_DIR = str(here)
+
+
+if not os.environ.get("NUMBA_CACHE_DIR"):
+    _use_cache_dir()
+
+
+def jit_enabled() -> bool:
+    """False when ``NUMBA_DISABLE_JIT=1``: kernels then run as plain Python."""
+    return not numba.config.DISABLE_JIT
+
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def kernel(fn: F) -> F:
+    """Compile ``fn`` with numba (cached on disk, numpy's floating-point error model)."""
+    return numba.njit(cache=True, error_model="numpy")(fn)
+
+
+def parallel_kernel(fn: F) -> F:
+    """:func:`kernel` with ``parallel=True``: ``prange`` loops run on every core."""
+    return numba.njit(cache=True, error_model="numpy", parallel=True)(fn)
+
+
+prange = numba.prange
