@@ -174,13 +174,61 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _seconds(ns: int) -> str:
+    return f"{ns * 1e-9:.3f} s"
+
+
+def _horizon_s(records: dict[str, dict[str, str]]) -> float | None:
+    """The scenario horizon T (s) from a project bag's config record, if it has one."""
+    import yaml
+
+    try:
+        cfg = yaml.safe_load(records["auv_formation"]["config"])
+        return float(cfg["simulation"]["duration"])
+    except (KeyError, TypeError, ValueError, yaml.YAMLError):
+        return None
+
+
+def recover_text(rep) -> list[str]:
+    """What ``recover`` kept and lost, in lines (messages, bytes, seconds)."""
+    chunks = f"{rep.chunks_recovered} complete chunk{'s' * (rep.chunks_recovered != 1)}"
+    if rep.cut_chunks:
+        chunks += (f" and {rep.messages_from_cut_chunks} messages from "
+                   f"{len(rep.cut_chunks)} chunk(s) cut short")
+    lines = [f"recovered {rep.total_messages} messages ({chunks}) into {rep.output_dir}"]
+    if rep.first_log_ns is not None:
+        lines.append(f"kept: log time {_seconds(rep.first_log_ns)} to "
+                     f"{_seconds(rep.last_log_ns)}")
+    for c in rep.cut_chunks:
+        if c.lost_bytes:
+            window = rep.lost_window_ns
+            lines.append(
+                f"lost: the rest of the chunk at byte {c.offset} of {c.file} ({c.reason}): "
+                f"{c.lost_bytes} of {c.uncompressed_size} uncompressed bytes, about "
+                f"{rep.lost_messages_estimate} messages, log time {_seconds(window[0])} to "
+                f"{_seconds(window[1])} ({(window[1] - window[0]) * 1e-9:.3f} s)")
+    lines.append(f"unreadable tail: {rep.bytes_discarded} bytes "
+                 f"({rep.stop_reason or 'end of file'}); whatever the writer had not yet "
+                 "written to the file is not in it")
+    horizon = _horizon_s(rep.metadata_records)
+    if horizon is not None and rep.last_log_ns is not None:
+        lines.append(f"the scenario's horizon is {horizon:g} s: the recording stops at "
+                     f"{_seconds(rep.last_log_ns)}, {horizon - rep.last_log_ns * 1e-9:.3f} s "
+                     "before it (lost, or the run itself stopped there)")
+    return lines
+
+
 def cmd_recover(args: argparse.Namespace) -> int:
-    """Salvage every complete chunk of a bag whose recorder died before finishing it."""
+    """Salvage what a bag whose recorder died before finishing it still holds."""
     from auv_formation.bag import recover
     from auv_formation.bag.reader import BagError
+    from auv_formation.bag.recover import NothingSavedError
 
     try:
         rep = recover(args.bag, args.out)
+    except NothingSavedError as exc:
+        print(f"recover: {exc}", file=sys.stderr)
+        return 1
     except (BagError, OSError, ValueError) as exc:
         print(f"recover: {exc}", file=sys.stderr)
         return 2
@@ -188,9 +236,7 @@ def cmd_recover(args: argparse.Namespace) -> int:
         print(f"{args.bag}: already a finished bag ({rep.total_messages} messages); "
               "nothing to recover")
         return 0
-    print(f"recovered {rep.total_messages} messages from {rep.chunks_recovered} complete chunks"
-          f" into {rep.output_dir} ({rep.bytes_discarded} bytes of an unfinished tail "
-          f"discarded: {rep.stop_reason or 'end of file'})")
+    print("\n".join(recover_text(rep)))
     for topic, n in sorted(rep.messages_per_topic.items()):
         print(f"  {topic}: {n}")
     if rep.damaged_backups:

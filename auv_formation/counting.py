@@ -17,7 +17,13 @@ from auv_formation.recording import RecordedRun, read_run
 from auv_formation.ros.topics import channel_topic, controller_fqn
 from plant_sim.model import DOF_NAMES
 
-__all__ = ["CountReport", "FollowerCount", "count_bag", "paper_table1", "table1_text"]
+__all__ = ["CountReport", "FollowerCount", "count_bag", "paper_table1", "rejected_text",
+           "table1_text"]
+
+#: what ``count`` says when the final counters are not in the bag
+LOST_COUNTERS = ("the run's own counters (the controller's and the plant's final diagnostics, "
+                 "published when the run ends) are not in the bag: they were lost with the "
+                 "tail of the recording (recovered or interrupted bag)")
 
 PAPER_TABLE1 = Path(__file__).resolve().parent / "data" / "table1.json"
 
@@ -39,6 +45,21 @@ class FollowerCount:
     plant_count: int | None
     bag_count: int
     counts_agree: bool
+    #: the counts that could be compared (at least the bag and the acknowledgements)
+    compared: list[str] = field(default_factory=list)
+    #: messages the acknowledgements announce over the steps every follower acknowledged
+    acked_count: int = 0
+    #: why the controller's / plant's counts are missing from the comparison ("" if not)
+    not_compared: str = ""
+
+    def agreement_text(self) -> str:
+        """One line: each count that exists, and whether they agree."""
+        parts = [f"{k} {v}" for k, v in (("controller", self.controller_count),
+                                          ("plant", self.plant_count)) if v is not None]
+        parts += [f"bag {self.bag_count}", f"acknowledged {self.acked_count}"]
+        state = "agree" if self.counts_agree else "DISAGREE"
+        tail = f" ({self.not_compared})" if self.not_compared else ""
+        return f"{self.name}: {self.wrench_topic} messages: {', '.join(parts)} -> {state}{tail}"
 
 
 @dataclass
@@ -49,11 +70,18 @@ class CountReport:
     baseline: str = "theoretical time-triggered: one update per channel per step"
     run: dict[str, Any] | None = None
     problems: list[str] = field(default_factory=list)
+    #: facts that limit what could be compared (not problems: exit status 0)
+    notes: list[str] = field(default_factory=list)
+    #: messages the nodes refused, from their final diagnostics: node -> "topic: reason" -> n
+    rejected: dict[str, dict[str, int]] = field(default_factory=dict)
+    #: awaited messages replaced by the last good value: node -> topic -> n
+    substituted: dict[str, dict[str, int]] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
         return {"steps": self.steps, "topics": self.topics,
                 "followers": [asdict(f) for f in self.followers], "baseline": self.baseline,
-                "run": self.run, "problems": self.problems}
+                "run": self.run, "problems": self.problems, "notes": self.notes,
+                "rejected": self.rejected, "substituted": self.substituted}
 
 
 def paper_table1() -> dict[str, Any]:
@@ -67,21 +95,91 @@ def _int(values: dict[str, str] | None, key: str) -> int | None:
     return int(values[key])
 
 
+def _node_counters(final: dict[str, dict[str, str]], prefix: str) -> dict[str, dict[str, int]]:
+    out: dict[str, dict[str, int]] = {}
+    for node, values in sorted(final.items()):
+        for key, value in values.items():
+            if key.startswith(prefix) and value.isdigit() and int(value):
+                out.setdefault(node, {})[key[len(prefix):]] = int(value)
+    return out
+
+
+def _recording_summary(path: str | Path) -> dict[str, Any]:
+    """The recorder's end-of-recording record (written when it finished the bag), or {}."""
+    from auv_formation.bag import read_metadata_records
+
+    text = read_metadata_records(path).get("auv_formation_recording", {}).get("summary")
+    try:
+        doc = json.loads(text) if text else {}
+    except json.JSONDecodeError:
+        return {}
+    return doc if isinstance(doc, dict) else {}
+
+
+def _messages_before(path: str | Path, topics: list[str], end_ns: int) -> int:
+    """Messages on ``topics`` logged before ``end_ns`` (the recorder logs stamped messages at
+    their stamp, so this counts the messages of the first steps only)."""
+    from auv_formation.bag import iter_messages
+
+    return sum(1 for m in iter_messages(path, topics) if m.log_time_ns < end_ns)
+
+
 def count_bag(path: str | Path, baseline: str | Path | None = None) -> CountReport:
     """Count a bag; with ``baseline`` (a time-triggered bag of the same scenario) reductions
-    are against its measured updates instead of the theoretical one per step."""
+    are against its measured updates instead of the theoretical one per step.
+
+    A bag cut short (recovered) has no final counters: the bag's messages are then compared
+    with the acknowledgements over the steps every follower acknowledged, and the lost
+    counters are named in :attr:`CountReport.notes` (not a problem)."""
     stats = topic_stats(path)
+    base_stats = topic_stats(baseline) if baseline else None  # a bad baseline fails first
     topics = {t: {"type": s.type, "count": s.count, "bytes": s.bytes}
               for t, s in sorted(stats.items())}
     if not any(t.endswith("/ack") for t in stats):
         return CountReport(steps=0, topics=topics, baseline="none (not a run of this project)")
     run = read_run(path, signals=False)
-    base: RecordedRun | None = read_run(baseline, signals=False) if baseline else None
+    base: RecordedRun | None = None
+    if baseline:
+        if base_stats is not None and not any(t.endswith("/ack") for t in base_stats):
+            from auv_formation.bag import BagError
+
+            raise BagError(f"--baseline {baseline}: not a run of this project (no /<f>/ack "
+                           "topics)")
+        base = read_run(baseline, signals=False)
     report = CountReport(steps=run.steps, topics=topics, run=run.run)
     if base is not None:
         report.baseline = f"measured in {baseline}"
-    plant = run.final_counters.get("/plant")
+        if len(base.followers) != len(run.followers):
+            from auv_formation.bag import BagError
+
+            raise BagError(f"--baseline {baseline} has {len(base.followers)} followers, "
+                           f"{path} has {len(run.followers)}")
+    summary = _recording_summary(path)
+    final = run.final_counters or summary.get("final_counters") or {}
+    report.rejected = _node_counters(final, "rejected:")
+    report.substituted = _node_counters(final, "substituted:")
+    recorded: dict[str, int] = summary.get("recorded") or {}
+    short = {t: (stats[t].count if t in stats else 0, n) for t, n in recorded.items()
+             if (stats[t].count if t in stats else 0) < n}
+    cut = run.run is None or bool(short)
+    plant = None if cut else final.get("/plant")
+    if run.run is None:
+        report.notes.append(LOST_COUNTERS if not final else
+                            "the recording has no end-of-run record (interrupted or "
+                            "recovered bag)")
+    elif short:
+        kept, wrote = sum(k for k, _ in short.values()), sum(n for _, n in short.values())
+        report.notes.append(
+            f"the bag holds {sum(x.count for x in stats.values())} of the "
+            f"{sum(recorded.values())} messages the recorder wrote: {wrote - kept} were lost "
+            f"with the tail of the file (recovered bag); the run's own counters cover all "
+            f"{run.run.get('steps_done', '?')} steps of the run and cannot be compared with "
+            "the part kept")
+    if cut:
+        report.notes.append(f"compared over the {run.steps} steps every follower acknowledged "
+                            "in the bag")
     mode = run.config.transport.mode if run.config else "wrench"
+    end_ns = run.steps * run.dt_ns
     for i, f in enumerate(run.followers):
         updates = f.fired.sum(axis=0).astype(int).tolist()
         msgs = int(f.fired.any(axis=1).sum())
@@ -91,23 +189,38 @@ def count_bag(path: str | Path, baseline: str | Path | None = None) -> CountRepo
             b = [run.steps] * 5
         if mode == "wrench":
             topic = f"/{f.name}/wrench"
-            bag_count = stats[topic].count if topic in stats else 0
+            names = [topic]
         else:
             topic = f"/{f.name}/u_eq/*"
-            per_channel = [stats[channel_topic(f.name, j)].count
-                           if channel_topic(f.name, j) in stats else 0 for j in range(5)]
-            bag_count = sum(per_channel)
-            if per_channel != updates:
-                report.problems.append(f"{f.name}: per-channel topic counts {per_channel} "
-                                       f"differ from acknowledged updates {updates}")
-        ctl = run.final_counters.get(controller_fqn(f.name))
+            names = [channel_topic(f.name, j) for j in range(5)]
+        if cut:  # only the messages of the steps that were acknowledged by every follower
+            per_channel = [_messages_before(path, [t], end_ns) if t in stats else 0
+                           for t in names]
+        else:
+            per_channel = [stats[t].count if t in stats else 0 for t in names]
+        bag_count = sum(per_channel)
+        if mode != "wrench" and per_channel != updates:
+            report.problems.append(f"{f.name}: per-channel topic counts {per_channel} "
+                                   f"differ from acknowledged updates {updates}")
+        ctl = None if cut else final.get(controller_fqn(f.name))
         ctl_count = _int(ctl, "messages_sent")
         plant_count = _int(plant, f"messages_received:{f.name}")
-        agree = ctl_count == plant_count == bag_count
-        if not agree:
-            report.problems.append(f"{f.name}: counts differ: controller {ctl_count}, plant "
-                                   f"{plant_count}, bag {bag_count}")
         expected_msgs = msgs if mode == "wrench" else int(np.sum(updates))
+        why = ("" if not cut else "the run's counters cover the whole run, the bag only "
+               "its first steps" if final else "the controller's and the plant's counters "
+               "were lost with the tail")
+        if not cut and (ctl_count is None or plant_count is None):
+            why = "missing from the final counters: " + " and ".join(
+                k for k, v in (("controller", ctl_count), ("plant", plant_count)) if v is None)
+        known = {k: v for k, v in (("controller", ctl_count), ("plant", plant_count))
+                 if v is not None}
+        agree = bag_count == expected_msgs and all(v == bag_count for v in known.values())
+        if not cut and len(known) < 2:
+            agree = False
+            report.problems.append(f"{f.name}: the finished bag lacks counters ({why})")
+        if known and not all(v == bag_count for v in known.values()):
+            report.problems.append(f"{f.name}: counts differ: " + ", ".join(
+                f"{k} {v}" for k, v in known.items()) + f", bag {bag_count}")
         if bag_count != expected_msgs:
             report.problems.append(f"{f.name}: {bag_count} messages in the bag but the "
                                    f"acknowledgements announce {expected_msgs}")
@@ -118,11 +231,28 @@ def count_bag(path: str | Path, baseline: str | Path | None = None) -> CountRepo
                            for u, bb in zip(updates, b, strict=True)],
             wrench_reduction_pct=100.0 * (1.0 - msgs / run.steps) if run.steps else 0.0,
             controller_count=ctl_count, plant_count=plant_count, bag_count=bag_count,
-            counts_agree=agree))
-    if run.run is None:
-        report.problems.append("the recording has no end-of-run record (interrupted or "
-                               "recovered bag)")
+            counts_agree=agree, compared=[*known, "bag", "acknowledgements"],
+            acked_count=expected_msgs, not_compared=why))
+    if not final and not cut:
+        report.problems.append("the bag has an end-of-run record but no final counters")
     return report
+
+
+def rejected_text(report: CountReport) -> str:
+    """The messages the nodes refused (never used) and the values they held instead."""
+    if not report.rejected and not report.substituted:
+        if report.run is None:
+            return "refused messages: unknown (the nodes' final counters were lost)"
+        return "refused messages: none"
+    lines = ["refused messages (counted by the receiving node, never used):"]
+    for node, items in report.rejected.items():
+        for what, n in sorted(items.items()):
+            lines.append(f"  {node}: {what}: {n}")
+    for node, items in report.substituted.items():
+        for topic, n in sorted(items.items()):
+            lines.append(f"  {node}: {topic}: {n} awaited message(s) held at the last good "
+                         "value")
+    return "\n".join(lines)
 
 
 def topics_text(report: CountReport) -> str:
@@ -157,9 +287,10 @@ def table1_text(report: CountReport) -> str:
         lines.append(f"(the paper's rows are for 30,000 steps; this run has {report.steps})")
     lines.append("")
     for f in report.followers:
-        state = "agree" if f.counts_agree else "DISAGREE"
-        lines.append(f"{f.name}: {f.wrench_topic} messages: controller {f.controller_count}, "
-                     f"plant {f.plant_count}, bag {f.bag_count} -> {state}")
+        lines.append(f.agreement_text())
+    for n in report.notes:
+        lines.append(f"note: {n}")
     for p in report.problems:
         lines.append(f"problem: {p}")
+    lines.append(rejected_text(report))
     return "\n".join(lines)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import heapq
 import importlib
 import os
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -20,6 +21,11 @@ import yaml
 from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
 from mcap.summary import Summary
+
+try:
+    from zstandard import ZstdError as _DecompressError
+except ImportError:  # pragma: no cover - zstandard comes with mcap
+    _DecompressError = OSError
 
 __all__ = [
     "Bag",
@@ -151,22 +157,51 @@ def open_bag(path: BagLike) -> Bag:
     return Bag(p, (found[0],), None)
 
 
-def _summary(reader: SeekingReader, path: Path) -> Summary:
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+def _recover_hint(path: Path) -> str:
+    bag = path.parent if path.parent.joinpath("metadata.yaml").exists() or \
+        path.name.startswith(path.parent.name + "_") else path
+    return f"salvage it with: auv-formation recover {bag}"
+
+
+def _reader(fh: Any, path: Path) -> tuple[SeekingReader, Summary]:
+    """A seeking reader and the summary of an open MCAP file, or :class:`BagError` saying
+    in one line why not (not MCAP at all, or an MCAP file its writer never finished)."""
+    head = fh.read(8)
+    if head != _MAGIC:
+        what = "it is empty" if not head else f"it starts with {head!r}"
+        raise BagError(f"{path} is not an MCAP file ({what})")
+    fh.seek(0)
     try:
+        reader = SeekingReader(fh)
         summary = reader.get_summary()
-    except (McapError, ValueError, OSError, EOFError) as exc:
-        raise BagError(
-            f"{path} is not a finished MCAP file ({exc}); salvage it with auv_formation.bag.recover"
-        ) from exc
+    except (McapError, ValueError, OSError, EOFError, struct.error) as exc:
+        raise BagError(f"{path} is not a finished MCAP file ({exc}); {_recover_hint(path)}"
+                       ) from exc
     if summary is None:
-        raise BagError(f"{path} has no summary section; salvage it with auv_formation.bag.recover")
-    return summary
+        raise BagError(f"{path} has no summary section; {_recover_hint(path)}")
+    return reader, summary
+
+
+def _read_errors(path: Path) -> Any:
+    """Turn a failure while reading records of a finished file into :class:`BagError`."""
+    import contextlib
+
+    @contextlib.contextmanager
+    def guard() -> Iterator[None]:
+        try:
+            yield
+        except (McapError, ValueError, EOFError, struct.error, _DecompressError) as exc:
+            raise BagError(f"{path}: corrupt data ({exc}); {_recover_hint(path)}") from exc
+
+    return guard()
 
 
 def _file_messages(path: Path, topics: list[str] | None) -> Iterator[BagMessage]:
-    with open(path, "rb") as fh:
-        reader = SeekingReader(fh)
-        _summary(reader, path)
+    with open(path, "rb") as fh, _read_errors(path):
+        reader, _ = _reader(fh, path)
         for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=True):
             yield BagMessage(
                 channel.topic,
@@ -225,9 +260,8 @@ def topic_stats(path: BagLike) -> dict[str, TopicStats]:
     counts: dict[str, int] = {}
     sizes: dict[str, int] = {}
     for f in bag.files:
-        with open(f, "rb") as fh:
-            reader = SeekingReader(fh)
-            summary = _summary(reader, f)
+        with open(f, "rb") as fh, _read_errors(f):
+            reader, summary = _reader(fh, f)
             for channel in summary.channels.values():
                 schema = summary.schemas.get(channel.schema_id)
                 types.setdefault(channel.topic, schema.name if schema is not None else "")
@@ -255,9 +289,8 @@ def read_metadata_records(path: BagLike) -> dict[str, dict[str, str]]:
     """
     out: dict[str, dict[str, str]] = {}
     for f in open_bag(path).files:
-        with open(f, "rb") as fh:
-            reader = SeekingReader(fh)
-            _summary(reader, f)
+        with open(f, "rb") as fh, _read_errors(f):
+            reader, _ = _reader(fh, f)
             for record in reader.iter_metadata():
                 out[record.name] = dict(record.metadata)
     return out

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import io
 import os
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -124,6 +125,10 @@ class BagWriter:
     chunk_size : int, optional
         Uncompressed chunk size in bytes at which a chunk is closed and written (default 1 MiB).
         A killed writer loses at most the chunk in progress.
+    max_chunk_age_s : float, optional
+        Also close the chunk in progress once its first message is this old (wall-clock
+        seconds, checked at every :meth:`write` and by :meth:`flush_if_older`), so a killed
+        writer loses at most about that much recording time. Default: no age limit.
     compression : {"zstd", "lz4", "none"}, optional
         Chunk compression (default ``"zstd"``).
     file_name : str, optional
@@ -152,7 +157,10 @@ class BagWriter:
         compression: str = "zstd",
         file_name: str | None = None,
         custom_data: Mapping[str, str] | None = None,
+        max_chunk_age_s: float | None = None,
     ) -> None:
+        if max_chunk_age_s is not None and not max_chunk_age_s > 0:
+            raise ValueError(f"max_chunk_age_s must be positive, got {max_chunk_age_s}")
         if compression not in _COMPRESSION:
             raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}")
         if chunk_size <= 0:
@@ -178,6 +186,11 @@ class BagWriter:
         self._start_ns = 2**63 - 1
         self._end_ns = -1
         self._closed = False
+        self._max_age = max_chunk_age_s
+        #: wall time of the first message not yet on disk, and the file size at that moment
+        #: (the sink is unbuffered: the size grows exactly when the MCAP writer closes a chunk)
+        self._chunk_t0: float | None = None
+        self._chunk_t0_pos = 0
 
     # ------------------------------------------------------------------ topics
 
@@ -326,6 +339,13 @@ class BagWriter:
         )
         info.message_count += 1
         info.byte_count += len(data)
+        pos = self._sink.tell()
+        if self._chunk_t0 is None or pos != self._chunk_t0_pos:
+            # first message since a chunk was written (this one may have closed a chunk by
+            # size and opened the next: its own age starts now either way)
+            self._chunk_t0, self._chunk_t0_pos = time.monotonic(), pos
+        elif self._max_age is not None and time.monotonic() - self._chunk_t0 > self._max_age:
+            self.flush()
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """Store an MCAP metadata record (e.g. the scenario configuration).
@@ -351,6 +371,19 @@ class BagWriter:
         flush = getattr(self._writer, "flush", None)
         if flush is not None:
             flush()
+        self._chunk_t0 = None
+
+    def flush_if_older(self, age_s: float | None = None) -> bool:
+        """Close the chunk in progress if its first message is older than ``age_s`` seconds
+        of wall time (default: ``max_chunk_age_s``); for a periodic timer, so an idle writer
+        does not hold messages in memory. Returns whether a chunk was closed."""
+        limit = self._max_age if age_s is None else age_s
+        if self._closed or self._chunk_t0 is None or limit is None:
+            return False
+        if time.monotonic() - self._chunk_t0 <= limit:
+            return False
+        self.flush()
+        return True
 
     # ---------------------------------------------------------------- counts
 

@@ -57,10 +57,8 @@ def _table1(n: ReportNumbers) -> list[str]:
               "fire at mostly different steps; the paper reports only the per-channel number.",
               ""]
     for f in c.followers:
-        state = "agree" if f.counts_agree else "**DISAGREE**"
-        lines.append(f"- {f.name}: wrench messages counted by the controller "
-                     f"{f.controller_count}, received by the plant {f.plant_count}, in the bag "
-                     f"{f.bag_count}: {state}.")
+        lines.append(f"- {f.agreement_text().replace('DISAGREE', '**DISAGREE**')}.")
+    lines += [f"- note: {n}" for n in c.notes]
     lines += [f"- problem: {p}" for p in c.problems]
     return lines
 

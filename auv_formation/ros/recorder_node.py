@@ -24,7 +24,12 @@ from auv_formation.ros.base import GraphNode, peak_rss_kb
 from auv_formation.ros.qos import profile
 from auv_formation.ros.topics import CONTROL_TOPICS, DIAGNOSTICS, RECORDER, NodeSpec
 
-__all__ = ["RecorderNode"]
+__all__ = ["CHUNK_BYTES", "CHUNK_MAX_AGE_S", "RecorderNode"]
+
+#: a chunk is closed at this uncompressed size (bytes) or this wall-clock age (s), whichever
+#: comes first: a recorder killed mid-run loses at most the chunk in memory (<= ~0.5 s)
+CHUNK_BYTES = 256 * 1024
+CHUNK_MAX_AGE_S = 0.5
 
 _STAMP = struct.Struct("<iI")
 _HEADER_FIRST = {"trajectory_msgs/msg/JointTrajectory", "geometry_msgs/msg/WrenchStamped",
@@ -42,7 +47,7 @@ class RecorderNode(GraphNode):
 
     def __init__(self, cfg: Any, graph: Any, bag_dir: str, **kwargs: Any) -> None:
         super().__init__(NodeSpec(RECORDER, "recorder"), cfg, graph, **kwargs)
-        self.writer = BagWriter(bag_dir)
+        self.writer = BagWriter(bag_dir, CHUNK_BYTES, max_chunk_age_s=CHUNK_MAX_AGE_S)
         self.writer.add_metadata("auv_formation", {"config": config_to_yaml(cfg),
                                                    "dt_ns": str(self.dt_ns)})
         self.last_ns = 0
@@ -50,7 +55,7 @@ class RecorderNode(GraphNode):
         self.done_doc: dict[str, Any] | None = None
         self._drain_started = 0.0
         self._drain_timer = None
-        self.create_timer(2.0, self._flush)
+        self.create_timer(CHUNK_MAX_AGE_S / 2, self._flush)
         for t in graph.topics:
             qos = profile(t.qos)
             self.writer.add_topic(t.name, t.type, offered_qos_yaml(
@@ -98,10 +103,10 @@ class RecorderNode(GraphNode):
         return counted
 
     def _flush(self) -> None:
-        """Close the current chunk every 2 s, so a recorder killed mid-run loses at most
-        that much (``auv-formation recover`` salvages every complete chunk)."""
-        if not self.writer.closed:
-            self.writer.flush()
+        """Close the chunk in progress once it is CHUNK_MAX_AGE_S old even when no message
+        arrives (the writer checks the age at every message too), so a recorder killed
+        mid-run loses at most that much; ``auv-formation recover`` salvages the rest."""
+        self.writer.flush_if_older()
 
     def _on_diagnostics(self, data: bytes) -> None:
         arr = deserialize_message(data, DiagnosticArray)
