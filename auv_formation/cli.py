@@ -12,10 +12,56 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from auv_formation.config_loader import ConfigError
+from auv_formation.outputs import check_new_dir, check_output_dir, check_output_file
 
 __all__ = ["main"]
 
 EXIT_CONFIG = 2
+EXIT_FAILED = 1
+
+
+def _bounded_int(flag: str, lo: int, hi: int | None = None,
+                 why: str = "") -> Callable[[str], int]:
+    """argparse type: an integer in [lo, hi]; anything else is one config-error line."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise ConfigError(flag, text, "must be an integer") from None
+        if hi is None and value < lo:
+            raise ConfigError(flag, value, f"must be >= {lo}{why}")
+        if hi is not None and not lo <= value <= hi:
+            raise ConfigError(flag, value, f"must be in [{lo}, {hi}]{why}")
+        return value
+
+    parse.__name__ = flag
+    return parse
+
+
+def _items(flag: str, values: list[str] | str | None) -> list[str] | None:
+    """Comma-separated (and repeatable) list values; an empty item is an error."""
+    if values is None:
+        return None
+    raw = [values] if isinstance(values, str) else values
+    out: list[str] = []
+    for item in raw:
+        parts = [x.strip() for x in item.split(",")]
+        if not item.strip() or any(not x for x in parts):
+            raise ConfigError(flag, item, "has an empty item; give comma-separated names "
+                              "with nothing empty between the commas")
+        out += parts
+    return out
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose type errors raised as ConfigError stay one config-error line."""
+
+    def _get_value(self, action: argparse.Action, arg_string: str) -> object:
+        type_func = self._registry_get("type", action.type, action.type)
+        if callable(type_func) and getattr(type_func, "__name__", "").startswith("--"):
+            return type_func(arg_string)  # ConfigError propagates to main()
+        return super()._get_value(action, arg_string)
 
 
 def _config_args(p: argparse.ArgumentParser) -> None:
@@ -27,7 +73,8 @@ def _config_args(p: argparse.ArgumentParser) -> None:
                                          "time"), help="shortcut for --set trigger.mode=...")
     p.add_argument("--observer", choices=("rsdaso", "fdo", "ftdo"),
                    help="shortcut for --set observer.kind=...")
-    p.add_argument("--steps", type=int, help="run only this many steps (sets duration)")
+    p.add_argument("--steps", type=_bounded_int("--steps", 1),
+                   help="run only this many steps (sets duration)")
 
 
 def load_from_args(args: argparse.Namespace):
@@ -41,10 +88,13 @@ def load_from_args(args: argparse.Namespace):
         overrides.append(f"observer.kind={args.observer}")
     cfg = load_config(args.config, overrides)
     if args.steps is not None:
-        if args.steps < 1:
-            raise ConfigError("--steps", args.steps, "must be >= 1")
         overrides.append(f"simulation.duration={args.steps * cfg.simulation.dt!r}")
-        cfg = load_config(args.config, overrides)
+        try:
+            cfg = load_config(args.config, overrides)
+        except ConfigError as exc:
+            if exc.key.startswith("simulation.duration"):
+                raise ConfigError("--steps", args.steps, f"gives {exc}") from None
+            raise
     return cfg
 
 
@@ -53,25 +103,44 @@ def _write_json(path: str, doc: object) -> None:
     Path(path).write_text(json.dumps(doc, indent=2) + "\n")
 
 
+def _memory_key(args: argparse.Namespace) -> str:
+    return "--steps" if getattr(args, "steps", None) is not None else "simulation.duration"
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     """Run the scenario in-process; print the table; optionally write the summary JSON."""
+    import numpy as np
+
+    from auv_formation.budget import check_memory, engine_bytes
     from auv_formation.engine import simulate
     from auv_formation.metrics import run_metrics, summary_dict
     from auv_formation.tables import metrics_table
 
+    check_output_file("--summary-json", args.summary_json)
     cfg = load_from_args(args)
-    result = simulate(cfg, progress=None if not args.no_progress else False)
-    m = cfg.metrics
-    metrics = run_metrics(result, m.observer_band_x, m.observer_band_v, m.tail_fraction)
+    check_memory(cfg, engine_bytes(cfg), "the in-process run's per-step record",
+                 key=_memory_key(args))
+    with np.errstate(all="ignore"):  # a diverging run stops with its reason, not warnings
+        result = simulate(cfg, progress=None if not args.no_progress else False)
     header = (f"{cfg.name}: {result.steps_done} of {result.steps} steps, dt {result.dt:g} s, "
               f"trigger {result.trigger}, observer {result.observer}, transport "
               f"{result.transport}; wall {result.wall_s:.2f} s")
+    if result.steps_done == 0:  # nothing ran: there is nothing to take metrics of
+        print(header)
+        if args.summary_json:
+            _write_json(args.summary_json, summary_dict(result, []))
+        print(f"run stopped at step 0: {result.stop_reason or 'no step completed'}",
+              file=sys.stderr)
+        return EXIT_FAILED
+    m = cfg.metrics
+    with np.errstate(all="ignore"):
+        metrics = run_metrics(result, m.observer_band_x, m.observer_band_v, m.tail_fraction)
     print(metrics_table(metrics, header))
     if args.summary_json:
         _write_json(args.summary_json, summary_dict(result, metrics))
     if result.stop_reason:
         print(f"run stopped: {result.stop_reason}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     return 0
 
 
@@ -90,9 +159,14 @@ def _print_count(bag: str, baseline: str | None, json_path: str | None) -> int:
 
 def cmd_launch(args: argparse.Namespace) -> int:
     """Run the scenario on ROS 2 (processes or composed), record, count."""
+    from auv_formation.budget import check_memory, ros_bytes
     from auv_formation.ros.launch import launch
 
+    check_output_file("--count-json", args.count_json)
+    check_new_dir("--bag", args.bag)
+    args.only = _items("--only", args.only)
     cfg = load_from_args(args)
+    check_memory(cfg, ros_bytes(cfg), "the ROS run and counting its bag", key=_memory_key(args))
     mode = "composed (one process)" if args.composed else "separate processes"
     print(f"{cfg.name}: {cfg.simulation.steps} steps, {len(cfg.followers)} followers, "
           f"trigger {cfg.trigger.mode}, transport {cfg.transport.mode}; {mode}",
@@ -112,6 +186,7 @@ def cmd_count(args: argparse.Namespace) -> int:
     """Messages per topic, updates per channel, three-way agreement, Table 1."""
     from auv_formation.bag.reader import BagError
 
+    check_output_file("--json", args.json)
     try:
         return _print_count(args.bag, args.baseline, args.json)
     except BagError as exc:
@@ -124,6 +199,7 @@ def cmd_report(args: argparse.Namespace) -> int:
     from auv_formation.bag.reader import BagError
     from auv_formation.report import build_report
 
+    check_output_dir("--out", args.out)
     try:
         out = build_report(args.bag, args.out, args.baseline, args.observer_runs,
                            jobs=args.jobs)
@@ -135,20 +211,36 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def _floats(text: str) -> list[float]:
+    import math
+
+    items = _items("--grid", text) or []
     try:
-        return [float(x) for x in text.split(",") if x.strip()]
+        values = [float(x) for x in items]
     except ValueError:
         raise ConfigError("--grid", text, "must be comma-separated numbers") from None
+    for v in values:
+        if not (math.isfinite(v) and v > 0):
+            raise ConfigError("--grid", text, f"factors must be finite and > 0 (got {v!r})")
+    return values
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Trigger modes x threshold factors: CSV and Pareto chart of messages against error."""
+    from auv_formation.budget import check_memory, engine_bytes
+    from auv_formation.config import load_config
     from auv_formation.sweep import DEFAULT_FACTORS, DEFAULT_MODES, summary_text, sweep
 
-    modes = [m for item in args.modes for m in item.split(",") if m] if args.modes else None
+    check_output_dir("--out", args.out)
+    modes = _items("--modes", args.modes)
+    scale = _items("--scale", args.scale) or []
+    factors = _floats(args.grid) if args.grid is not None else DEFAULT_FACTORS
+    base = load_config(args.config, list(args.overrides))
+    cfg = load_config(args.config, [*args.overrides,
+                                    f"simulation.duration={args.steps * base.simulation.dt!r}"])
+    check_memory(cfg, engine_bytes(cfg, signals=2), "each sweep run's record",
+                 copies=args.jobs, key="--steps")
     res = sweep(args.config, args.out, args.overrides, modes=modes or DEFAULT_MODES,
-                factors=_floats(args.grid) if args.grid else DEFAULT_FACTORS,
-                scale=[k for k in args.scale.split(",") if k], steps=args.steps,
+                factors=factors, scale=scale, steps=args.steps,
                 jobs=args.jobs, progress=False if args.no_progress else None)
     print(summary_text(res.rows, res.steps, res.dt))
     print(f"sweep: wrote {res.csv}, {res.png}, {res.markdown} in {res.wall_s:.1f} s")
@@ -161,6 +253,7 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     from auv_formation.bench import run_bench
 
+    check_output_file("--json", args.json)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     doc = run_bench(repeats=args.repeats, quick=args.quick, ros=not args.no_ros,
                     log=lambda m: print(m, file=sys.stderr, flush=True))
@@ -247,8 +340,14 @@ def cmd_recover(args: argparse.Namespace) -> int:
 def cmd_discovery_server(args: argparse.Namespace) -> int:
     """Run Fast DDS's discovery server from the wheels, with the library path they need (the
     ``fastdds`` tool alone cannot load ``libfastrtps`` outside the Python bootstrap)."""
+    import ipaddress
     import os
 
+    try:
+        ipaddress.IPv4Address(args.address)
+    except ValueError:
+        raise ConfigError("--address", args.address, "must be an IPv4 address such as "
+                          "0.0.0.0 or 192.168.1.10") from None
     exe = Path(sys.executable).parent / "fast-discovery-server"
     if not exe.exists():
         print(f"discovery-server: {exe} is not installed", file=sys.stderr)
@@ -262,11 +361,11 @@ def cmd_discovery_server(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="auv-formation",
         description="Event-triggered fixed-time multi-AUV formation control "
                     "(Chen, Wang & Wang 2025) in-process and on ROS 2.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p = sub.add_parser("simulate", help="run a scenario in-process (no ROS)")
     _config_args(p)
     p.add_argument("--summary-json", metavar="PATH", help="write the run summary as JSON")
@@ -289,7 +388,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("bench", help="benchmark: engine and ROS stack against the DDS floor")
     p.add_argument("--json", metavar="PATH", help="write every figure as JSON")
-    p.add_argument("--repeats", type=int, default=3, help="repeats per figure (default 3)")
+    p.add_argument("--repeats", type=_bounded_int("--repeats", 1, 100), default=3,
+                   help="repeats per figure (default 3)")
     p.add_argument("--quick", action="store_true", help="short horizons (CI smoke run)")
     p.add_argument("--no-ros", action="store_true", help="engine only")
     p.set_defaults(func=cmd_bench)
@@ -301,8 +401,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("discovery-server", help="run a Fast DDS discovery server")
     p.add_argument("--address", default="0.0.0.0", help="address to listen on")
-    p.add_argument("--port", type=int, default=11811)
-    p.add_argument("--id", type=int, default=0, help="server id (0 for ROS_DISCOVERY_SERVER=A:P)")
+    p.add_argument("--port", type=_bounded_int("--port", 1, 65535, why=" (a UDP port)"),
+                   default=11811)
+    p.add_argument("--id", type=_bounded_int("--id", 0, 255, why=" (Fast DDS server ids)"),
+                   default=0, help="server id (0 for ROS_DISCOVERY_SERVER=A:P)")
     p.set_defaults(func=cmd_discovery_server)
 
     p = sub.add_parser("count", help="count messages and updates in a bag")
@@ -320,7 +422,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--observer-runs", nargs=3, metavar="BAG",
                    help="three bags differing only in observer.kind (rsdaso, ftdo, fdo) for "
                         "Figs. 31-33 (default: in-process engine runs of the bag's config)")
-    p.add_argument("--jobs", type=int, default=2, help="processes for the engine runs")
+    p.add_argument("--jobs", type=_bounded_int("--jobs", 1, 256, why=" (worker processes)"),
+                   default=2, help="processes for the engine runs")
     p.set_defaults(func=cmd_report)
 
     p = sub.add_parser("sweep", help="trigger modes x thresholds: messages against error")
@@ -328,7 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a config value of every run (repeatable)")
-    p.add_argument("--steps", type=int, default=10_000,
+    p.add_argument("--steps", type=_bounded_int("--steps", 1), default=10_000,
                    help="steps per run (default 10000 = 100 s; the paper's horizon is 30000)")
     p.add_argument("--grid", metavar="FACTORS",
                    help="comma-separated scale factors for the thresholds (default "
@@ -339,7 +442,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--modes", action="append", metavar="MODES",
                    help="trigger modes to sweep (default: switching, relative, fixed, "
                         "synchronous and one time-triggered run)")
-    p.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("--jobs", type=_bounded_int("--jobs", 1, 256, why=" (worker processes)"),
+                   default=2, help="worker processes (default 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
     return parser
@@ -347,9 +451,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "only", None):
-        args.only = [x for item in args.only for x in item.split(",") if x]
+    try:
+        args = parser.parse_args(argv)
+    except ConfigError as exc:
+        print(f"config error: {exc}", file=sys.stderr)
+        return EXIT_CONFIG
     func: Callable[[argparse.Namespace], int] = args.func
     try:
         return func(args)

@@ -13,9 +13,14 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-import yaml
 
-from auv_formation.config_loader import ConfigError, load_dataclass
+from auv_formation.config_loader import (
+    NO_VALUE,
+    ConfigError,
+    load_dataclass,
+    parse_yaml,
+    read_yaml_file,
+)
 from plant_sim.model import THETA_LIMIT, AUVParams
 
 __all__ = [
@@ -200,6 +205,14 @@ class ScenarioConfig:
 # ----------------------------------------------------------------------------- rules
 
 _ROS_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+#: simulation.duration upper bound (s): ROS builtin_interfaces/Time counts seconds in int32
+MAX_DURATION_S = 2**31 - 1
+#: simulation.plant_substeps upper bound (-)
+MAX_SUBSTEPS = 1000
+#: ros.step_timeout / ros.discovery_timeout bounds (s)
+MIN_STEP_TIMEOUT_S = 0.1
+MIN_DISCOVERY_S = 1.0
+MAX_WAIT_S = 3600.0
 
 
 def _per_channel(value: float | tuple[float, ...]) -> np.ndarray:
@@ -221,22 +234,36 @@ def _check_each(key: str, value: PerChannel, ok: Any, rule: str) -> None:
 
 
 def _is_hurwitz(g: tuple[float, float, float]) -> bool:
-    from auv_formation.observers.rsdaso import hurwitz_matrix
-
-    return bool(np.all(np.linalg.eigvals(hurwitz_matrix(*g)).real < 0))
+    """Whether N = [[-g1,1,0],[-g2,0,1],[-g3,0,0]] is Hurwitz: its characteristic polynomial
+    s^3 + g1 s^2 + g2 s + g3 has all roots in the open left half-plane iff g1, g2, g3 > 0 and
+    g1 g2 > g3 (Routh-Hurwitz; exact, and no eigenvalue computation to overflow)."""
+    g1, g2, g3 = g
+    return g1 > 0 and g2 > 0 and g3 > 0 and g1 * g2 > g3
 
 
 def validate(cfg: ScenarioConfig) -> ScenarioConfig:
     """Check every rule of spec §§1-7 that a value must satisfy; return ``cfg`` unchanged."""
     s = cfg.simulation
     _require(s.dt > 0, "simulation.dt", s.dt, "must be > 0 (s)")
+    _require(s.dt >= 1e-9, "simulation.dt", s.dt,
+             "must be >= 1e-9 s: time stamps are whole nanoseconds")
     _require(s.duration > 0, "simulation.duration", s.duration, "must be > 0 (s)")
+    _require(s.duration <= MAX_DURATION_S, "simulation.duration", s.duration,
+             f"must be <= {MAX_DURATION_S} s (68 years): ROS time stamps count seconds in "
+             "32 bits")
+    _require(s.dt <= s.duration, "simulation.dt", s.dt,
+             f"must be <= simulation.duration = {s.duration!r} s (a run has at least one step)")
     ratio = s.duration / s.dt
     _require(abs(ratio - round(ratio)) < 1e-9 * max(1.0, ratio), "simulation.duration",
              s.duration, f"T/dt must be an integer (got {ratio:.6g} with dt = {s.dt!r})")
     _require(abs(s.dt * 1e9 - round(s.dt * 1e9)) < 1e-6, "simulation.dt", s.dt,
              "must be a whole number of nanoseconds")
     _require(s.plant_substeps >= 1, "simulation.plant_substeps", s.plant_substeps, "must be >= 1")
+    _require(s.plant_substeps <= MAX_SUBSTEPS, "simulation.plant_substeps", s.plant_substeps,
+             f"must be <= {MAX_SUBSTEPS}: each sub-step is one RK4 step of the whole model, so "
+             "the run time grows with it, and at dt/1000 RK4's error is already far below "
+             "double precision")
+    K = s.steps
 
     for name in ("m", "I_y", "I_z"):
         _require(getattr(cfg.model, name) > 0, f"model.{name}", getattr(cfg.model, name),
@@ -282,15 +309,32 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
     _require(0 <= tr.drop_probability < 1, "transport.drop_probability", tr.drop_probability,
              "must be in [0, 1)")
     _require(tr.delay_steps >= 0, "transport.delay_steps", tr.delay_steps, "must be >= 0")
+    _require(tr.delay_steps < K, "transport.delay_steps", tr.delay_steps,
+             f"must be < the run's {K} steps: a longer delay delivers nothing during the run")
+    _require(tr.seed >= 0, "transport.seed", tr.seed,
+             "must be a non-negative integer (the seed of the link's random loss)")
 
     m = cfg.metrics
     for k in ("observer_band_x", "observer_band_v"):
         _require(getattr(m, k) > 0, f"metrics.{k}", getattr(m, k), "must be > 0")
     _require(0 < m.tail_fraction <= 1, "metrics.tail_fraction", m.tail_fraction,
              "must be in (0, 1]")
-    _require(cfg.ros.step_timeout > 0, "ros.step_timeout", cfg.ros.step_timeout, "must be > 0 (s)")
-    _require(cfg.ros.discovery_timeout > 0, "ros.discovery_timeout", cfg.ros.discovery_timeout,
+    _require(m.tail_fraction * K >= 1, "metrics.tail_fraction", m.tail_fraction,
+             f"must be >= 1/K = {1 / K:.3g}: the tail (the last tail_fraction of the run's "
+             f"K = {K} steps) must hold at least one step")
+    r = cfg.ros
+    _require(r.step_timeout > 0, "ros.step_timeout", r.step_timeout, "must be > 0 (s)")
+    _require(r.step_timeout >= MIN_STEP_TIMEOUT_S, "ros.step_timeout", r.step_timeout,
+             f"must be >= {MIN_STEP_TIMEOUT_S:g} s: the watchdog looks every 0.1 s, and a "
+             "shorter wait fails on any scheduling hiccup")
+    _require(r.discovery_timeout > 0, "ros.discovery_timeout", r.discovery_timeout,
              "must be > 0 (s)")
+    _require(r.discovery_timeout >= MIN_DISCOVERY_S, "ros.discovery_timeout",
+             r.discovery_timeout, f"must be >= {MIN_DISCOVERY_S:g} s: starting the node "
+             "processes and DDS discovery of the graph take seconds")
+    for k in ("step_timeout", "discovery_timeout"):
+        _require(getattr(r, k) <= MAX_WAIT_S, f"ros.{k}", getattr(r, k),
+                 f"must be <= {MAX_WAIT_S:g} s: a longer wait is a hang, not a timeout")
 
     _require(len(cfg.followers) >= 1, "followers", [], "at least one follower is required")
     seen: set[str] = set()
@@ -314,7 +358,8 @@ def _check_initial_state(cfg: ScenarioConfig) -> None:
     from auv_formation.controller import BarrierGains, virtual_control
     from auv_formation.leader import leader_from_config
 
-    ref = leader_from_config(cfg.leader)(0.0)
+    with np.errstate(all="ignore"):
+        ref = leader_from_config(cfg.leader)(0.0)
     c = cfg.controller
     for i, f in enumerate(cfg.followers):
         key = f"followers[{i}]"
@@ -326,13 +371,15 @@ def _check_initial_state(cfg: ScenarioConfig) -> None:
                      f"|e1(0)| must be < kappa1 = {k1[j]:g} (barrier, Eq. (24))")
         theta0 = ref.x0[3] - f.offset[3] + e1[3]
         _require(abs(theta0) < THETA_LIMIT, f"{key}.initial_error[3]", float(e1[3]),
-                 f"theta(0) = {theta0:.4g} rad is within {math.pi / 2 - THETA_LIMIT:.3g} rad "
-                 "of +-pi/2, where R(eta) is singular")
+                 f"theta(0) = {theta0:.4g} rad must be inside +-{THETA_LIMIT:.4g} rad, "
+                 f"{math.pi / 2 - THETA_LIMIT:.3g} rad away from +-pi/2, where R(eta) is "
+                 "singular")
         one = np.ones((1, 5))
         gains = BarrierGains(kappa1=k1[None, :] * one, kappa2=k2[None, :] * one,
                              b1=c.b1 * one, c1=c.c1 * one, b2=c.b2 * one, c2=c.c2 * one,
                              alpha=c.alpha, beta=c.beta, margin=c.saturation_margin)
-        e20 = -virtual_control(e1[None, :], ref.x0_dot, gains)[0]  # v_hat(0) = 0
+        with np.errstate(all="ignore"):  # huge gains give inf here: the rule below says so
+            e20 = -virtual_control(e1[None, :], ref.x0_dot, gains)[0]  # v_hat(0) = 0
         for j in range(5):
             _require(abs(e20[j]) < k2[j], f"{key}.initial_error[{j}]", float(e1[j]),
                      f"gives |e2(0)| = {abs(e20[j]):.4g} >= kappa2 = {k2[j]:g} "
@@ -350,60 +397,82 @@ def parse_config(data: Any, source: str = "config") -> ScenarioConfig:
     return validate(cfg)
 
 
+_OVERRIDE_PART = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
+
+
 def _set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
-    parts = re.split(r"\.(?![^\[]*\])", dotted)
-    node: Any = data
-    for n, part in enumerate(parts):
-        m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?", part)
+    """Set ``section.key``, ``followers[0].key`` or ``trigger.ell[2]`` in a raw mapping; a path
+    that does not fit the data is one :class:`ConfigError` naming the override."""
+    rule_shape = "override keys look like section.key, followers[0].key or trigger.ell[2]"
+    parts = dotted.split(".")
+    steps: list[str | int] = []
+    for part in parts:
+        m = _OVERRIDE_PART.fullmatch(part)
         if not m:
-            raise ConfigError(dotted, value, "override keys look like section.key or "
-                              "followers[0].key")
-        name, index = m.group(1), m.group(2)
-        last = n == len(parts) - 1
-        if index is None:
+            raise ConfigError(dotted, value, rule_shape)
+        steps.append(m.group(1))
+        steps += [int(i) for i in re.findall(r"\[(\d+)\]", m.group(2))]
+    node: Any = data
+    walked = ""
+    for n, step in enumerate(steps):
+        last = n == len(steps) - 1
+        if isinstance(step, str):
+            here = f"{walked}.{step}" if walked else step
+            if not isinstance(node, dict):
+                raise ConfigError(dotted, value, f"{walked} is a {_kind(node)}, not a section "
+                                  f"with keys (cannot set {here})")
             if last:
-                node[name] = value
+                node[step] = value
             else:
-                node = node.setdefault(name, {})
-                if not isinstance(node, dict):
-                    raise ConfigError(dotted, value, f"{name} is not a section")
+                if step not in node or node[step] is None:
+                    node[step] = {} if isinstance(steps[n + 1], str) else []
+                node = node[step]
+            walked = here
         else:
-            seq = node.get(name)
-            if not isinstance(seq, list) or int(index) >= len(seq):
-                raise ConfigError(dotted, value, f"{name}[{index}] does not exist")
+            here = f"{walked}[{step}]"
+            if not isinstance(node, list):
+                raise ConfigError(dotted, value, f"{walked} is a {_kind(node)}, not a list "
+                                  f"(cannot set {here})")
+            if step >= len(node):
+                raise ConfigError(dotted, value, f"{here} does not exist ({walked} has "
+                                  f"{len(node)} item{'s' * (len(node) != 1)})")
             if last:
-                seq[int(index)] = value
+                node[step] = value
             else:
-                node = seq[int(index)]
+                node = node[step]
+            walked = here
+
+
+def _kind(node: Any) -> str:
+    if isinstance(node, dict):
+        return "section"
+    if isinstance(node, list):
+        return "list"
+    if isinstance(node, bool):
+        return "true/false value"
+    if isinstance(node, int | float):
+        return f"number ({node!r})"
+    return f"{type(node).__name__} ({node!r})"
 
 
 def apply_overrides(data: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
     """Apply ``key=value`` overrides (value parsed as YAML) to a raw config mapping."""
     for item in overrides:
         if "=" not in item:
-            raise ConfigError(item, None, "an override must look like key=value")
+            raise ConfigError(f"--set {item}", NO_VALUE, "an override must look like key=value")
         key, raw = item.split("=", 1)
-        try:
-            value = yaml.safe_load(raw)
-        except yaml.YAMLError as exc:
-            raise ConfigError(key, raw, f"not valid YAML ({exc.__class__.__name__})") from None
+        if not key.strip():
+            raise ConfigError(f"--set {item}", NO_VALUE, "an override must look like key=value "
+                              "(the key is empty)")
+        value = parse_yaml(raw, f"--set {key.strip()}")
         _set_dotted(data, key.strip(), value)
     return data
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping; problems become :class:`ConfigError`."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as exc:
-        raise ConfigError(str(path), None, f"cannot read the file ({exc.strerror})") from None
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}" if mark else ""
-        raise ConfigError(str(path), None, f"not valid YAML{where}") from None
+    """Read a YAML mapping; problems (unreadable, not a regular file, not UTF-8, not YAML,
+    duplicate keys) become :class:`ConfigError`."""
+    data = read_yaml_file(path)
     if data is None:
         data = {}
     if not isinstance(data, dict):
