@@ -175,6 +175,13 @@ def cmd_launch(args: argparse.Namespace) -> int:
                     executor=args.executor)
     print(f"launch: {result.message}; wall {result.wall_s:.2f} s; exit codes "
           + ", ".join(f"{k}={v}" for k, v in result.returncodes.items()), file=sys.stderr)
+    for node, lines in result.stderr_tail.items():
+        if lines:
+            print(f"launch: last lines {node} wrote to stderr:", file=sys.stderr)
+            for line in lines:
+                print(f"  {node}| {line}", file=sys.stderr)
+        else:
+            print(f"launch: {node} wrote nothing to stderr", file=sys.stderr)
     code = result.code
     if args.bag and Path(args.bag, "metadata.yaml").exists() and not args.no_count:
         counted = _print_count(args.bag, None, args.count_json)

@@ -8,14 +8,16 @@ still leaves a finished bag; the exit status says how the run ended.
 
 from __future__ import annotations
 
+import collections
 import os
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from auv_formation.config import ScenarioConfig
@@ -30,16 +32,78 @@ EXIT_OK, EXIT_FAILED, EXIT_INTERRUPTED = 0, 1, 130
 GRACE_S = 30.0
 #: after a signal, how long nodes get before SIGKILL (s)
 KILL_AFTER_S = 8.0
+#: stderr lines kept per node, shown when it fails
+TAIL_LINES = 12
+#: what the plant logs when every node is ready and the run starts (plant_node.py)
+RUN_STARTED = "nodes ready: running"
 
 
 @dataclass
 class LaunchResult:
-    """Exit status and what each process returned (``None``: killed by the launcher)."""
+    """Exit status and what each process returned (``None``: killed by the launcher);
+    ``stderr_tail``: the last error lines of each node that failed (processes mode)."""
 
     code: int
     returncodes: dict[str, int | None]
     wall_s: float
     message: str
+    stderr_tail: dict[str, list[str]] = field(default_factory=dict)
+
+
+class _StderrTail:
+    """Forwards a child's stderr to ours as it comes and keeps its last lines. Through a
+    pseudo-terminal when our stderr is a terminal (the child's progress bar still shows)."""
+
+    def __init__(self, label: str, on_line: Callable[[str, str], None]) -> None:
+        self.label, self.on_line = label, on_line
+        self.lines: collections.deque[str] = collections.deque(maxlen=TAIL_LINES)
+        self._partial = b""
+        self.muted = False  # keep the lines but stop forwarding them
+        self.tty = sys.stderr.isatty()
+        if self.tty:
+            import pty
+
+            self.read_fd, self.child_fd = pty.openpty()
+        else:
+            self.read_fd, self.child_fd = os.pipe()
+        self.thread = threading.Thread(target=self._pump, daemon=True,
+                                       name=f"stderr:{label}")
+
+    def start(self) -> None:
+        os.close(self.child_fd)  # the child holds its own copy now
+        self.thread.start()
+
+    def _pump(self) -> None:
+        out = getattr(sys.stderr, "buffer", None)
+        while True:
+            try:
+                chunk = os.read(self.read_fd, 65536)
+            except OSError:  # EIO: the pty's other side closed
+                chunk = b""
+            if not chunk:
+                break
+            if out is not None and not self.muted:
+                try:
+                    out.write(chunk)
+                    out.flush()
+                except (OSError, ValueError):
+                    out = None
+            self._keep(chunk)
+        self._keep(b"\n")
+        os.close(self.read_fd)
+
+    def _keep(self, chunk: bytes) -> None:
+        text = self._partial + chunk
+        *done, self._partial = text.replace(b"\r", b"\n").split(b"\n")
+        for raw in done:
+            line = raw.decode("utf-8", "replace").rstrip()
+            if line.strip():
+                self.lines.append(line)
+                self.on_line(self.label, line)
+
+    def join(self, timeout: float = 2.0) -> list[str]:
+        self.thread.join(timeout)
+        return list(self.lines)
 
 
 def _select(cfg: ScenarioConfig, only: list[str] | None) -> list[tuple[str, str | None]]:
@@ -133,6 +197,13 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
     cfg_path = Path(tmp) / "config.yaml"
     cfg_path.write_text(config_to_yaml(cfg))
     procs: dict[str, subprocess.Popen[bytes]] = {}
+    tails: dict[str, _StderrTail] = {}
+    started = threading.Event()  # the plant logged that every node is ready
+
+    def on_line(label: str, line: str) -> None:
+        if label == "plant" and RUN_STARTED in line:
+            started.set()
+
     env = dict(os.environ)
     out = subprocess.DEVNULL if quiet else None
     for role, follower in nodes:
@@ -144,8 +215,10 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
             cmd.append("--floor")
         if role == "recorder":
             cmd += ["--bag", str(bag)]
-        procs[label] = subprocess.Popen(cmd, env=env, stdout=out, stderr=None,
+        tails[label] = _StderrTail(label, on_line)
+        procs[label] = subprocess.Popen(cmd, env=env, stdout=out, stderr=tails[label].child_fd,
                                         start_new_session=True)
+        tails[label].start()
     if on_started is not None:
         on_started(procs)
     interrupted: list[int] = []
@@ -153,28 +226,45 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
     def on_signal(signum: int, _frame: object) -> None:
         interrupted.append(signum)
 
-    import threading
-
     in_main = threading.current_thread() is threading.main_thread()
     old = ({s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
            if in_main else {})
     plant_exit: float | None = None
+    stopped: set[str] = set()  # children the launcher itself stopped
+
+    def stop() -> None:
+        stopped.update(k for k, p in procs.items() if p.poll() is None)
+        _stop_all(procs)
+
     message = "ok"
     try:
         while True:
             if interrupted:
                 message = f"interrupted by {signal.Signals(interrupted[0]).name}"
-                _stop_all(procs)
+                stop()
                 break
             alive = [k for k, p in procs.items() if p.poll() is None]
             if not alive:
+                break
+            dead = [k for k, p in procs.items() if p.returncode not in (None, 0)]
+            # before the run starts every node is needed: one that failed means the others
+            # would only wait for the discovery timeout. After the start the plant's lockstep
+            # timeout names a missing node (in the bag), and the recorder is not waited for.
+            if dead and not started.is_set() and ("plant" in procs or "plant" in dead):
+                message = (f"{dead[0]} failed before the run started; stopped the others "
+                           f"rather than let them wait {cfg.ros.discovery_timeout:g} s for "
+                           "discovery")
+                for k, p in procs.items():  # their interrupted start-up is only noise
+                    if p.poll() is None:
+                        tails[k].muted = True
+                stop()
                 break
             if "plant" in procs and procs["plant"].poll() is not None:
                 plant_exit = plant_exit or time.monotonic()
                 if time.monotonic() - plant_exit > GRACE_S:
                     message = f"still running {GRACE_S:g} s after the plant ended: " + \
                         ", ".join(alive)
-                    _stop_all(procs)
+                    stop()
                     break
             time.sleep(0.05)
     finally:
@@ -182,18 +272,21 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
             signal.signal(s, h)
         _stop_all(procs)
     rcs = {k: p.returncode for k, p in procs.items()}
+    lines = {k: t.join() for k, t in tails.items()}
     failed = {k: rc for k, rc in rcs.items() if rc != 0}
+    own = {k: rc for k, rc in failed.items() if k not in stopped}  # failed on their own
     if interrupted:
         code = 128 + interrupted[0]  # 130 for SIGINT, 143 for SIGTERM
     elif failed:
         code = EXIT_FAILED
-        if message == "ok":
-            message = "failed: " + ", ".join(
-                f"{k} ({'killed by ' + signal.Signals(-rc).name if rc and rc < 0 else rc})"
-                for k, rc in failed.items())
+        listed = "failed: " + ", ".join(
+            f"{k} ({'killed by ' + signal.Signals(-rc).name if rc and rc < 0 else rc})"
+            for k, rc in failed.items())
+        message = listed if message == "ok" else f"{listed}; {message}"
     else:
         code = EXIT_OK
-    return LaunchResult(code, rcs, time.monotonic() - t0, message)
+    tail = {k: lines.get(k, []) for k in (own or failed)} if code == EXIT_FAILED else {}
+    return LaunchResult(code, rcs, time.monotonic() - t0, message, tail)
 
 
 def _stop_all(procs: dict[str, subprocess.Popen[bytes]]) -> None:

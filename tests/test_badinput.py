@@ -1,0 +1,370 @@
+"""Bad input, tried as a new user would, by class: every case is one line naming the key, the
+value and the rule with exit status 2 (a run that cannot go on: exit 1 with its reason),
+never a traceback, never a hang. Ranges are property tests (any float, any bytes, any
+override path)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import typing
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from auv_formation.cli import main
+from auv_formation.config import ScenarioConfig, apply_overrides, load_config, parse_config
+from auv_formation.config_loader import ConfigError, parse_yaml
+
+PAPER = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
+EXE = Path(sys.executable).parent / "auv-formation"
+RAW = yaml.safe_load(PAPER.read_text())
+
+
+def _one_line(err: str) -> str:
+    lines = [x for x in err.strip().splitlines() if x.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def _cli(args: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    rc = main(args)
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def _float_keys() -> list[str]:
+    """Every dotted key of the schema that holds a number (per-channel lists: element 0)."""
+    keys: list[str] = []
+
+    def walk(cls: type, prefix: str) -> None:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            tp, key = hints[f.name], f"{prefix}{f.name}"
+            if dataclasses.is_dataclass(tp):
+                walk(tp, key + ".")
+            elif typing.get_origin(tp) is tuple and typing.get_args(tp)[0] is float:
+                keys.append(key + "[0]")
+            elif tp is float or float in typing.get_args(tp):
+                keys.append(key)
+
+    walk(ScenarioConfig, "")
+    fcls = typing.get_type_hints(ScenarioConfig)["followers"]
+    follower = typing.get_args(fcls)[0]
+    for f in dataclasses.fields(follower):
+        tp = typing.get_type_hints(follower)[f.name]
+        if tp is not str:
+            keys.append(f"followers[0].{f.name}")
+    return keys
+
+
+FLOAT_KEYS = _float_keys()
+
+
+def _load(overrides: list[str]) -> ScenarioConfig | None:
+    """The config with overrides, or None if it was refused with a ConfigError (any other
+    exception fails the test)."""
+    data = yaml.safe_load(PAPER.read_text())
+    try:
+        return parse_config(apply_overrides(data, overrides))
+    except ConfigError as exc:
+        assert "\n" not in str(exc)
+        return None
+
+
+# ----------------------------------------------------------------------------- numbers
+
+
+def test_the_schema_has_the_number_keys() -> None:
+    assert {"simulation.dt", "simulation.duration", "controller.c2", "disturbance.scale",
+            "ros.discovery_timeout", "metrics.tail_fraction", "trigger.ell",
+            "observer.mu[0]", "followers[0].kappa1"} <= set(FLOAT_KEYS)
+
+
+@settings(max_examples=300, deadline=None)
+@given(key=st.sampled_from(FLOAT_KEYS),
+       value=st.one_of(st.floats(allow_nan=True, allow_infinity=True),
+                       st.floats(min_value=1e300, max_value=1.7e308),
+                       st.integers(min_value=10**300, max_value=10**400)))
+def test_any_number_in_any_key_is_accepted_or_one_config_error(key: str, value: float) -> None:
+    text = repr(value) if not isinstance(value, float) or math.isfinite(value) else \
+        {"nan": ".nan", "inf": ".inf", "-inf": "-.inf"}[repr(value)]
+    cfg = _load([f"{key}={text}"])
+    if cfg is not None:  # an accepted value leaves a config whose derived sizes are finite
+        assert 1 <= cfg.simulation.steps <= 2**62 and cfg.simulation.dt_ns >= 1
+
+
+@pytest.mark.parametrize(("override", "key", "rule"), [
+    ("simulation.dt=1e308", "simulation.dt", "<= simulation.duration"),
+    ("simulation.duration=1e308", "simulation.duration", "32 bits"),
+    ("simulation.dt=1e-300", "simulation.dt", "whole nanoseconds"),
+    ("simulation.duration=1e400", "simulation.duration", "finite"),
+    ("followers[0].kappa1=.nan", "followers[0].kappa1", "must be finite"),
+    ("followers[0].kappa2=[1, 1, .inf, 1, 1]", "followers[0].kappa2[2]", "must be finite"),
+    ("trigger.s1=.nan", "trigger.s1", "must be finite"),
+    ("ros.discovery_timeout=1e308", "ros.discovery_timeout", "<= 3600"),
+    ("ros.discovery_timeout=1e-3", "ros.discovery_timeout", ">= 1"),
+    ("ros.step_timeout=1e-300", "ros.step_timeout", ">= 0.1"),
+    ("simulation.plant_substeps=1000000000000", "simulation.plant_substeps", "<= 1000"),
+    ("metrics.tail_fraction=1e-300", "metrics.tail_fraction", "at least one step"),
+    ("transport.seed=-1", "transport.seed", "non-negative integer"),
+    ("transport.delay_steps=30000", "transport.delay_steps", "delivers nothing"),
+    ("observer.mu=[1e308, 1e308, 1e308]", None, None),  # Hurwitz by Routh: accepted
+    ("trigger.ell[0].x=3", "trigger.ell[0].x", "not a section"),
+    ("followers[0].offset[7]=1", "followers[0].offset[7]", "does not exist"),
+    ("followers[9].name=x", "followers[9].name", "does not exist"),
+    ("simulation.dt.x=1", "simulation.dt.x", "not a section"),
+    ("followers.name=x", "followers.name", "not a section"),
+    ("a..b=1", "a..b", "override keys look like"),
+])
+def test_values_that_cannot_work_are_one_line(override: str, key: str | None, rule: str | None,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, err = _cli(["simulate", str(PAPER), "--set", override, "--steps", "3",
+                         "--no-progress"], capsys)
+    if key is None:
+        assert rc in (0, 1) and "config error" not in err
+        return
+    line = _one_line(err)
+    assert rc == 2 and out == ""
+    assert line.startswith(f"config error: {key} = "), line
+    assert rule in line, line
+
+
+@settings(max_examples=200, deadline=None)
+@given(mantissa=st.integers(min_value=-999, max_value=999),
+       dot=st.sampled_from(["", ".", ".5"]), mark=st.sampled_from("eE"),
+       sign=st.sampled_from(["", "+", "-"]), exponent=st.integers(min_value=0, max_value=30))
+def test_exponent_literals_are_numbers(mantissa: int, dot: str, mark: str, sign: str,
+                                       exponent: int) -> None:
+    text = f"{mantissa}{dot}{mark}{sign}{exponent}"
+    assert parse_yaml(f"x: {text}") == {"x": float(text)}
+
+
+def test_exponent_literals_in_a_file_and_in_set(tmp_path: Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    text = PAPER.read_text().replace("dt: 0.01", "dt: 1e-2")
+    assert "dt: 1e-2" in text
+    p = tmp_path / "c.yaml"
+    p.write_text(text)
+    cfg = load_config(p, ["controller.c2=2e0", "trigger.s1=1E-2"])
+    assert cfg.simulation.dt == 0.01 and cfg.controller.c2 == 2.0 and cfg.trigger.s1 == 0.01
+    rc, _, err = _cli(["simulate", str(p), "--set", "controller.c2=1e4", "--steps", "2",
+                       "--no-progress"], capsys)
+    assert "must be a number" not in err and rc in (0, 1)
+
+
+# ----------------------------------------------------------------------------- files
+
+
+@settings(max_examples=60, deadline=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(junk=st.binary(min_size=1, max_size=200))
+def test_any_non_utf8_file_is_one_line(junk: bytes, capsys: pytest.CaptureFixture[str]) -> None:
+    try:
+        junk.decode("utf-8")
+        is_text = True
+    except UnicodeDecodeError:
+        is_text = False
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "c.yaml"
+        p.write_bytes(b"name: x\n" + junk)
+        rc, _out, err = _cli(["simulate", str(p), "--no-progress"], capsys)
+    line = _one_line(err)
+    assert rc == 2 and line.startswith("config error: ")
+    if not is_text:
+        assert "is not UTF-8 text" in line
+
+
+@settings(max_examples=100, deadline=None)
+@given(path=st.lists(st.sampled_from(["simulation", "dt", "ros", "a", "followers", "x"]),
+                     min_size=1, max_size=3))
+def test_a_key_given_twice_is_named(path: list[str]) -> None:
+    doc = dict(RAW)
+    node = doc
+    for part in path[:-1]:
+        node[part] = dict(node.get(part)) if isinstance(node.get(part), dict) else {}
+        node = node[part]
+    node[path[-1]] = 1
+    text = yaml.safe_dump(doc, sort_keys=False)
+    # repeat the innermost key right after itself
+    indent = "  " * (len(path) - 1)
+    line = f"{indent}{path[-1]}: 1\n"
+    assert line in text
+    text = text.replace(line, line + line, 1)
+    with pytest.raises(ConfigError) as exc:
+        parse_yaml(text, "c.yaml")
+    dotted = ".".join(path)
+    assert str(exc.value).startswith(f"{dotted}: given twice in one mapping"), exc.value
+
+
+@pytest.mark.parametrize("kind", ["fifo", "directory", "device", "empty", "nul"])
+def test_config_that_is_not_a_regular_text_file_never_blocks(tmp_path: Path, kind: str) -> None:
+    if kind == "fifo":
+        target = tmp_path / "fifo.yaml"
+        os.mkfifo(target)
+        word = "FIFO"
+    elif kind == "directory":
+        target, word = tmp_path, "directory"
+    elif kind == "device":
+        target, word = Path("/dev/zero"), "character device"
+    elif kind == "empty":
+        target, word = tmp_path / "e.yaml", "followers"
+        target.write_text("")
+    else:
+        target, word = tmp_path / "n.yaml", "NUL"
+        target.write_bytes(b"name: a\x00b\n")
+    proc = subprocess.run([str(EXE), "simulate", str(target)], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2
+    assert word in _one_line(proc.stderr)
+
+
+# ----------------------------------------------------------------------------- overrides
+
+
+@settings(max_examples=300, deadline=None)
+@given(key=st.text(alphabet="abfilmnorstw0129[].=_ ", min_size=0, max_size=30),
+       value=st.sampled_from(["1", "x", "[1, 2]", "{a: 1}", "", ".nan", "1e4", "[", "null"]))
+def test_any_override_is_applied_or_one_config_error(key: str, value: str) -> None:
+    _load([f"{key}={value}"])
+
+
+def test_override_without_equals_and_with_empty_key(capsys: pytest.CaptureFixture[str]) -> None:
+    for bad, rule in (("x", "key=value"), ("=3", "the key is empty")):
+        rc, _, err = _cli(["simulate", str(PAPER), "--set", bad], capsys)
+        line = _one_line(err)
+        assert rc == 2 and line == f"config error: --set {bad}: an override must look like " \
+            f"key=value" + (" (the key is empty)" if bad == "=3" else "")
+        assert rule in line
+
+
+# ----------------------------------------------------------------------------- flags
+
+
+@pytest.mark.parametrize(("argv", "flag", "rule"), [
+    (["report", "BAG", "--jobs", "0"], "--jobs", "[1, 256]"),
+    (["report", "BAG", "--jobs", "-1"], "--jobs", "[1, 256]"),
+    (["sweep", "CFG", "--out", "OUT", "--jobs", "0"], "--jobs", "[1, 256]"),
+    (["sweep", "CFG", "--out", "OUT", "--scale", ","], "--scale", "empty item"),
+    (["sweep", "CFG", "--out", "OUT", "--scale", "s1,,s2"], "--scale", "empty item"),
+    (["sweep", "CFG", "--out", "OUT", "--modes", ","], "--modes", "empty item"),
+    (["sweep", "CFG", "--out", "OUT", "--grid", ","], "--grid", "empty item"),
+    (["sweep", "CFG", "--out", "OUT", "--grid", "1,inf"], "--grid", "finite and > 0"),
+    (["sweep", "CFG", "--out", "OUT", "--steps", "0"], "--steps", ">= 1"),
+    (["launch", "CFG", "--only", ","], "--only", "empty item"),
+    (["launch", "CFG", "--only", "plant,"], "--only", "empty item"),
+    (["bench", "--repeats", "0"], "--repeats", "[1, 100]"),
+    (["discovery-server", "--port", "99999"], "--port", "[1, 65535]"),
+    (["discovery-server", "--port", "0"], "--port", "[1, 65535]"),
+    (["discovery-server", "--id", "300"], "--id", "[0, 255]"),
+    (["discovery-server", "--address", "somewhere"], "--address", "IPv4"),
+    (["simulate", "CFG", "--steps", "0"], "--steps", ">= 1"),
+    (["simulate", "CFG", "--steps", "many"], "--steps", "integer"),
+])
+def test_flags_out_of_range_are_one_line(argv: list[str], flag: str, rule: str, tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    argv = [{"CFG": str(PAPER), "BAG": str(tmp_path), "OUT": str(tmp_path / "o")}.get(a, a)
+            for a in argv]
+    rc, _out, err = _cli(argv, capsys)
+    line = _one_line(err)
+    assert rc == 2 and line.startswith(f"config error: {flag} = "), line
+    assert rule in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_run_too_large_for_memory_is_refused_up_front(capsys: pytest.CaptureFixture[str]
+                                                        ) -> None:
+    for argv in (["--set", "simulation.dt=1e-6", "--steps", str(10**15)],
+                 ["--set", "simulation.duration=2e9"]):
+        rc, out, err = _cli(["simulate", str(PAPER), *argv, "--no-progress"], capsys)
+        line = _one_line(err)
+        assert rc == 2 and out == ""
+        assert "of memory" in line and "is available" in line, line
+        assert line.split(":")[1].strip().startswith(("--steps", "simulation.duration"))
+
+
+# ----------------------------------------------------------------------------- outputs
+
+
+def test_output_paths_are_checked_before_the_work(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    a_file = tmp_path / "file"
+    a_file.write_text("x")
+    a_dir = tmp_path / "dir"
+    a_dir.mkdir()
+    bag = tmp_path / "nobag"
+    cases = [
+        (["simulate", str(PAPER), "--summary-json", str(a_dir)], "--summary-json",
+         "is a directory"),
+        (["simulate", str(PAPER), "--summary-json", str(a_file / "s.json")], "--summary-json",
+         "is a file, not a directory"),
+        (["count", str(bag), "--json", str(a_dir)], "--json", "is a directory"),
+        (["count", str(bag), "--json", str(a_file / "x" / "c.json")], "--json",
+         "is a file"),
+        (["report", str(bag), "--out", str(a_file)], "--out", "not a directory"),
+        (["sweep", str(PAPER), "--out", str(a_file)], "--out", "not a directory"),
+        (["launch", str(PAPER), "--bag", str(a_file / "b")], "--bag", "is a file"),
+        (["launch", str(PAPER), "--bag", str(a_dir)], "--bag", "already exists"),
+        (["launch", str(PAPER), "--bag", str(tmp_path / "b"), "--count-json", str(a_dir)],
+         "--count-json", "is a directory"),
+        (["bench", "--json", str(a_dir)], "--json", "is a directory"),
+    ]
+    for argv, flag, rule in cases:
+        rc, out, err = _cli(argv, capsys)
+        line = _one_line(err)
+        assert rc == 2 and out == "", (argv, out)  # nothing ran: no table, no counts
+        assert line.startswith(f"config error: {flag} = ") and rule in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["dir", "file"]
+
+
+# ----------------------------------------------------------------------------- runs
+
+
+@pytest.mark.parametrize("override", ["controller.c2=1e308", "disturbance.scale=1e308"])
+def test_a_run_that_stops_at_step_0_says_why_and_exits_1(
+        override: str, tmp_path: Path) -> None:
+    summary = tmp_path / "s.json"
+    proc = subprocess.run([str(EXE), "simulate", str(PAPER), "--set", override,
+                           "--summary-json", str(summary), "--no-progress"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1, proc.stderr
+    line = _one_line(proc.stderr)
+    assert line.startswith("run stopped at step 0: ") and len(line) > 30
+    assert "0 of 30000 steps" in proc.stdout
+    doc = yaml.safe_load(summary.read_text())
+    assert doc["steps"] == 0 and doc["followers"] == [] and doc["stop_reason"]
+
+
+# ----------------------------------------------------------------------------- bags
+
+
+def test_count_and_report_on_files_that_are_not_mcap(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]
+                                                      ) -> None:
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"garbage\n")
+    bag = tmp_path / "bag"
+    bag.mkdir()
+    (bag / "bag_0.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 5)  # magic, then nothing
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    (empty / "empty_0.mcap").write_bytes(b"")
+    for argv, words in (
+        (["count", str(junk)], "is not an MCAP file"),
+        (["count", str(bag)], "auv-formation recover"),
+        (["count", str(empty)], "is not an MCAP file (it is empty)"),
+        (["count", str(PAPER.parent)], "need exactly 1"),
+        (["report", str(junk), "--out", str(tmp_path / "r")], "is not an MCAP file"),
+    ):
+        rc, _, err = _cli(argv, capsys)
+        line = [x for x in err.splitlines() if x.strip()][-1]
+        assert rc == 2 and "Traceback" not in err and words in line, err
+    assert not (tmp_path / "r").exists()
