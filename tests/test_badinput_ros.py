@@ -1,0 +1,199 @@
+"""Bad input and lost tails on real ROS runs: ``count`` on a bag cut short (by a truncated
+copy, or where a killed recorder stops), the refused-message counts ``count`` shows, and a
+node that fails before the run starts in processes mode.
+
+Real nodes over real DDS in their own domain; bags are cut from real recordings and read
+back with ``rosbags``.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import SeekingReader
+from rosbags.highlevel import AnyReader
+
+from auv_formation.cli import main
+from auv_formation.counting import count_bag, table1_text
+from auv_formation.ros import launch as launch_mod
+from auv_formation.ros.launch import launch
+from tests.conftest import paper_config
+from tests.ros_helpers import Injector, isolated_ros_env
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
+
+FAST = ("ros.step_timeout=2", "ros.discovery_timeout=30")
+
+
+@pytest.fixture(scope="module")
+def short_bag(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A finished 3 s composed run."""
+    bag = tmp_path_factory.mktemp("runs") / "b3"
+    with isolated_ros_env():
+        res = launch(paper_config("simulation.duration=3.0", *FAST), str(bag), composed=True,
+                     quiet=True)
+    assert res.code == 0, res
+    return bag
+
+
+def _mcap(bag: Path) -> Path:
+    return next(bag.glob("*.mcap"))
+
+
+def _cut_copy(src: Path, dst: Path, size: int) -> Path:
+    dst.mkdir()
+    data = _mcap(src).read_bytes()[:size]
+    (dst / f"{dst.name}_0.mcap").write_bytes(data)
+    return dst
+
+
+def test_a_run_cut_inside_any_chunk_is_recovered_and_counted(
+        short_bag: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with AnyReader([short_bag]) as reader:
+        total = sum(c.msgcount for c in reader.connections)
+    with open(_mcap(short_bag), "rb") as fh:
+        summary = SeekingReader(fh).get_summary()
+    assert summary is not None
+    end_record = next(m.offset for m in summary.metadata_indexes
+                      if m.name == "auv_formation_recording")
+    chunks = sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset)
+    assert len(chunks) >= 3  # closed during the run, by size (256 KiB) or by age (0.5 s)
+    for i, chunk in enumerate(chunks):
+        at = chunk.chunk_start_offset + chunk.chunk_length // 2
+        cut = _cut_copy(short_bag, tmp_path / f"cut{i}", at)
+        assert main(["recover", str(cut)]) == 0
+        said = capsys.readouterr().out
+        kept = int(said.split("recovered ", 1)[1].split(" ", 1)[0])
+        assert 0 < kept < total
+        assert "lost: the rest of the chunk" in said
+        with AnyReader([cut]) as reader:
+            assert sum(c.msgcount for c in reader.connections) == kept
+        assert main(["count", str(cut)]) == 0  # what can be compared agrees
+        out = capsys.readouterr().out
+        assert "-> agree" in out and "DISAGREE" not in out and "problem:" not in out
+        if at > end_record:  # the recorder's end-of-run record survived: it says what is lost
+            assert f"the bag holds {kept} of the {total} messages the recorder wrote" in out
+            assert "cannot be compared" in out
+        else:
+            assert "were lost with the tail of the recording" in out
+        rep = count_bag(cut)
+        assert rep.problems == [] and all(f.counts_agree for f in rep.followers)
+        assert all(f.controller_count is None and f.bag_count == f.acked_count
+                   for f in rep.followers)
+
+
+def test_a_bag_ending_where_a_killed_recorder_stops(short_bag: Path, tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    # a killed recorder's file ends after its last complete chunk, before the end-of-run
+    # record and the final counters: cut the finished file exactly there
+    with open(_mcap(short_bag), "rb") as fh:
+        summary = SeekingReader(fh).get_summary()
+    assert summary is not None
+    end_record = next(m.offset for m in summary.metadata_indexes
+                      if m.name == "auv_formation_recording")
+    chunks = [c for c in summary.chunk_indexes if c.chunk_start_offset < end_record]
+    assert chunks, "the recorder closes chunks during the run (by size or by age)"
+    cut = _cut_copy(short_bag, tmp_path / "killed", end_record)
+    assert main(["recover", str(cut)]) == 0
+    capsys.readouterr()
+    assert main(["count", str(cut)]) == 0
+    out = capsys.readouterr().out
+    assert "were lost with the tail of the recording" in out
+    assert "refused messages: unknown" in out and "DISAGREE" not in out
+
+
+def test_count_shows_the_refused_messages(tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    cfg = paper_config("simulation.duration=8.0", *FAST)
+    bag = tmp_path / "bag"
+    with isolated_ros_env():
+        inj = Injector(cfg.simulation.dt_ns, every=40)
+        try:
+            res = launch(cfg, str(bag), quiet=True)
+        finally:
+            inj.close()
+    assert res.code == 0, res
+    rep = count_bag(bag)
+    refused_wrench = rep.rejected["/plant"]
+    text = table1_text(rep)
+    assert "refused messages (counted by the receiving node, never used):" in text
+    n = sum(v for k, v in refused_wrench.items() if k.startswith("/auv2/wrench:"))
+    assert n >= inj.sent["wrench"] * 0.9 > 0
+    for what, count in refused_wrench.items():
+        assert f"/plant: {what}: {count}" in text
+
+
+def _failing(role: str):
+    real = launch_mod._script
+
+    def script(r: str) -> list[str]:
+        if r == role:  # a node that cannot start: says why on stderr, exits 3
+            return [sys.executable, "-c", "import sys, time; time.sleep(0.5); "
+                    "print('RuntimeError: the sonar driver is missing', file=sys.stderr); "
+                    "sys.exit(3)"]
+        return real(r)
+
+    return script
+
+
+@pytest.mark.parametrize("role", ["leader", "plant"])
+def test_a_node_that_fails_before_the_start_stops_the_others_and_says_why(
+        role: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(launch_mod, "_script", _failing(role))
+    cfg = paper_config("simulation.duration=3.0", "ros.discovery_timeout=120")
+    with isolated_ros_env():
+        res = launch(cfg, str(tmp_path / "bag"), quiet=True)
+    assert res.code == 1
+    assert res.returncodes[role] == 3
+    assert f"{role} failed before the run started" in res.message
+    assert res.stderr_tail == {role: ["RuntimeError: the sonar driver is missing"]}
+    assert res.wall_s < 60  # not the 120 s discovery timeout
+    assert all(rc is not None for rc in res.returncodes.values())  # nothing left running
+
+
+_CLI_WITH_FAILING_PLANT = """
+import sys
+from auv_formation.ros import launch as L
+real = L._script
+failing = [sys.executable, "-c", "import sys; print('line one', file=sys.stderr); "
+           "print('ValueError: bad seed', file=sys.stderr); sys.exit(1)"]
+L._script = lambda role: failing if role == "plant" else real(role)
+from auv_formation.cli import main
+sys.exit(main(["launch", sys.argv[1], "--bag", sys.argv[2],
+               "--set", "ros.discovery_timeout=120"]))
+"""
+
+
+def test_cli_shows_the_failing_nodes_last_lines(tmp_path: Path) -> None:
+    paper = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
+    with isolated_ros_env():
+        proc = subprocess.run([sys.executable, "-c", _CLI_WITH_FAILING_PLANT, str(paper),
+                               str(tmp_path / "b")], capture_output=True, text=True,
+                              timeout=120, env=dict(os.environ))
+    assert proc.returncode == 1, proc.stderr
+    assert "launch: failed: " in proc.stderr and "plant (1)" in proc.stderr
+    assert "launch: last lines plant wrote to stderr:" in proc.stderr
+    assert "  plant| line one\n  plant| ValueError: bad seed" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_node_killed_during_discovery_does_not_leave_the_others_waiting(
+        tmp_path: Path) -> None:
+    cfg = paper_config("simulation.duration=3.0", "ros.discovery_timeout=120")
+
+    def kill_leader(procs: dict) -> None:
+        time.sleep(0.3)
+        procs["leader"].send_signal(signal.SIGKILL)
+
+    with isolated_ros_env():
+        res = launch(cfg, str(tmp_path / "bag"), quiet=True, on_started=kill_leader)
+    assert res.code == 1 and res.returncodes["leader"] == -signal.SIGKILL
+    assert "leader failed before the run started" in res.message
+    assert "leader (killed by SIGKILL)" in res.message
+    assert res.wall_s < 60
