@@ -208,6 +208,15 @@ def cmd_report(args: argparse.Namespace) -> int:
 
     check_output_dir("--out", args.out)
     try:
+        from auv_formation.recording import read_run
+
+        run = read_run(args.bag, signals=False)
+        done = (run.run or {}).get("steps_done", run.steps)
+        if run.steps == 0 or done == 0:
+            print(f"report: {args.bag} holds no completed step (the run stopped at step 0: "
+                  f"{(run.run or {}).get('reason') or 'no reason recorded'}); nothing to plot",
+                  file=sys.stderr)
+            return EXIT_FAILED
         out = build_report(args.bag, args.out, args.baseline, args.observer_runs,
                            jobs=args.jobs)
     except BagError as exc:
@@ -231,6 +240,23 @@ def _floats(text: str) -> list[float]:
     return values
 
 
+def _stops_at_step_0(config: str, overrides: list[str], modes: Sequence[str]) -> str | None:
+    """The stop reason if the scenario's first step fails in one of ``modes`` (a run with no
+    completed step has no metrics), else None. One step per mode: milliseconds."""
+    import numpy as np
+
+    from auv_formation.config import load_config
+    from auv_formation.engine import simulate
+
+    for mode in modes:
+        cfg = load_config(config, [*overrides, f"trigger.mode={mode}"])
+        with np.errstate(all="ignore"):
+            r = simulate(cfg, progress=False, signals=())
+        if r.steps_done == 0:
+            return f"trigger {mode}: {r.stop_reason or 'no step completed'}"
+    return None
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Trigger modes x threshold factors: CSV and Pareto chart of messages against error."""
     from auv_formation.budget import check_memory, engine_bytes
@@ -246,6 +272,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                                     f"simulation.duration={args.steps * base.simulation.dt!r}"])
     check_memory(cfg, engine_bytes(cfg, signals=2), "each sweep run's record",
                  copies=args.jobs, key="--steps")
+    reason = _stops_at_step_0(args.config, [*args.overrides, f"simulation.duration="
+                                            f"{base.simulation.dt!r}"], modes or DEFAULT_MODES)
+    if reason:
+        print(f"sweep: runs would stop at step 0, with no step to take metrics of: {reason}",
+              file=sys.stderr)
+        return EXIT_FAILED
     res = sweep(args.config, args.out, args.overrides, modes=modes or DEFAULT_MODES,
                 factors=factors, scale=scale, steps=args.steps,
                 jobs=args.jobs, progress=False if args.no_progress else None)

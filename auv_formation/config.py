@@ -319,9 +319,10 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
         _require(getattr(m, k) > 0, f"metrics.{k}", getattr(m, k), "must be > 0")
     _require(0 < m.tail_fraction <= 1, "metrics.tail_fraction", m.tail_fraction,
              "must be in (0, 1]")
-    _require(m.tail_fraction * K >= 1, "metrics.tail_fraction", m.tail_fraction,
-             f"must be >= 1/K = {1 / K:.3g}: the tail (the last tail_fraction of the run's "
-             f"K = {K} steps) must hold at least one step")
+    _require(math.floor(K * (1.0 - m.tail_fraction)) < K, "metrics.tail_fraction",
+             m.tail_fraction, f"too small: the tail, steps floor(K (1 - tail_fraction)) to "
+             f"K = {K}, must hold at least one step (1 - tail_fraction rounds to 1 below "
+             "1.1e-16)")
     r = cfg.ros
     _require(r.step_timeout > 0, "ros.step_timeout", r.step_timeout, "must be > 0 (s)")
     _require(r.step_timeout >= MIN_STEP_TIMEOUT_S, "ros.step_timeout", r.step_timeout,

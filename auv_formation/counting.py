@@ -233,6 +233,9 @@ def count_bag(path: str | Path, baseline: str | Path | None = None) -> CountRepo
             controller_count=ctl_count, plant_count=plant_count, bag_count=bag_count,
             counts_agree=agree, compared=[*known, "bag", "acknowledgements"],
             acked_count=expected_msgs, not_compared=why))
+    if run.run is not None and not run.run.get("ok", True):
+        report.problems.append(f"the run did not finish: stopped at step "
+                               f"{run.run.get('steps_done', '?')}: {run.run.get('reason')}")
     if not final and not cut:
         report.problems.append("the bag has an end-of-run record but no final counters")
     return report

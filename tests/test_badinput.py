@@ -368,3 +368,28 @@ def test_count_and_report_on_files_that_are_not_mcap(tmp_path: Path,
         line = [x for x in err.splitlines() if x.strip()][-1]
         assert rc == 2 and "Traceback" not in err and words in line, err
     assert not (tmp_path / "r").exists()
+
+
+def test_a_fifo_among_bag_files_never_blocks(tmp_path: Path) -> None:
+    bag = tmp_path / "b"
+    bag.mkdir()
+    os.mkfifo(bag / "b_0.mcap")
+    for cmd in ("count", "recover", "report"):
+        proc = subprocess.run([str(EXE), cmd, str(bag)], capture_output=True, text=True,
+                              timeout=60)
+        assert proc.returncode == 2
+        assert "not regular files" in proc.stderr.strip().splitlines()[-1]
+    os.mkfifo(tmp_path / "f.mcap")
+    proc = subprocess.run([str(EXE), "count", str(tmp_path / "f.mcap")], capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2 and "is not a bag" in _one_line(proc.stderr)
+
+
+def test_a_sweep_whose_runs_stop_at_step_0_says_why_before_sweeping(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, _, err = _cli(["sweep", str(PAPER), "--out", str(tmp_path / "s"), "--steps", "20",
+                       "--set", "disturbance.scale=1e308", "--no-progress"], capsys)
+    assert rc == 1
+    assert _one_line(err).startswith("sweep: runs would stop at step 0, with no step to take "
+                                     "metrics of: trigger switching: ")
+    assert not (tmp_path / "s").exists()

@@ -197,3 +197,23 @@ def test_a_node_killed_during_discovery_does_not_leave_the_others_waiting(
     assert "leader failed before the run started" in res.message
     assert "leader (killed by SIGKILL)" in res.message
     assert res.wall_s < 60
+
+
+def test_a_ros_run_whose_first_step_is_not_finite(tmp_path: Path,
+                                                  capfd: pytest.CaptureFixture[str]) -> None:
+    capsys = capfd  # the EventsExecutor needs a real stderr file descriptor
+    bag = tmp_path / "bag"
+    with isolated_ros_env():
+        res = launch(paper_config("controller.c2=1e308", *FAST), str(bag), composed=True,
+                     quiet=True)
+    assert res.code == 1
+    assert main(["count", str(bag)]) == 1
+    out = capsys.readouterr().out
+    assert "problem: the run did not finish: stopped at step 0: " in out
+    # the plant refused the non-finite wrench of each controller, and count says so
+    assert "/plant: /auv1/wrench:not finite: 1" in out
+    assert "/plant: /auv2/wrench:not finite: 1" in out
+    assert main(["report", str(bag), "--out", str(tmp_path / "r")]) == 1
+    err = capsys.readouterr().err
+    assert "holds no completed step (the run stopped at step 0: " in err
+    assert "Traceback" not in err and not (tmp_path / "r").exists()

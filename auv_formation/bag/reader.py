@@ -134,6 +134,8 @@ def open_bag(path: BagLike) -> Bag:
     p = Path(path)
     if p.is_file():
         return Bag(p, (p,), None)
+    if p.exists() and not p.is_dir():
+        raise BagError(f"{p} is not a bag: neither a directory nor a regular file")
     if not p.is_dir():
         raise BagError(f"no bag at {p}")
     meta_path = p / "metadata.yaml"
@@ -152,6 +154,9 @@ def open_bag(path: BagLike) -> Bag:
             raise BagError(f"{p}: files listed in metadata.yaml are missing: {missing}")
         return Bag(p, files, info)
     found = sorted(p.glob("*.mcap"))
+    odd = [str(f) for f in found if not f.is_file()]
+    if odd:  # a FIFO or a device would block the reader
+        raise BagError(f"{p}: not regular files: {odd}")
     if len(found) != 1:
         raise BagError(f"{p} has no metadata.yaml and {len(found)} .mcap files (need exactly 1)")
     return Bag(p, (found[0],), None)

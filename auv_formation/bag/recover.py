@@ -404,6 +404,8 @@ def _source_files(path: Path) -> tuple[Path, list[Path], dict | None]:
     """(bag directory, MCAP files, parsed metadata.yaml info or None)."""
     if path.is_file():
         return path.parent, [path], None
+    if path.exists() and not path.is_dir():
+        raise BagError(f"{path} is not a bag: neither a directory nor a regular file")
     if not path.is_dir():
         raise FileNotFoundError(f"no bag at {path}")
     info = None
@@ -417,6 +419,9 @@ def _source_files(path: Path) -> tuple[Path, list[Path], dict | None]:
         if listed and all(f.is_file() for f in listed):
             return path, listed, info
     found = sorted(path.glob("*.mcap"))
+    odd = [str(f) for f in found if not f.is_file()]
+    if odd:  # a FIFO or a device would block the reader
+        raise BagError(f"{path}: not regular files: {odd}")
     if not found:
         raise FileNotFoundError(f"no .mcap file in {path}")
     return path, found, info
