@@ -83,7 +83,7 @@ _Loader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT,
                               list("-+0123456789."))
 
 
-def _check_duplicates(node: yaml.Node, path: str) -> None:
+def _check_duplicates(node: yaml.Node, path: str, source: str) -> None:
     """Raise :class:`ConfigError` for a key given twice in one mapping (dotted path)."""
     if isinstance(node, yaml.MappingNode):
         seen: dict[str, int] = {}
@@ -92,13 +92,14 @@ def _check_duplicates(node: yaml.Node, path: str) -> None:
             where = f"{path}.{key}" if path else key
             line = key_node.start_mark.line + 1
             if key in seen and key != "<<":
-                raise ConfigError(where, NO_VALUE, f"given twice in one mapping (lines {seen[key]} "
-                                  f"and {line}); YAML would silently keep the last")
+                raise ConfigError(where, NO_VALUE, f"given twice in one mapping of {source} "
+                                  f"(lines {seen[key]} and {line}); YAML would silently keep "
+                                  "the last")
             seen[key] = line
-            _check_duplicates(value_node, where)
+            _check_duplicates(value_node, where, source)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _check_duplicates(item, f"{path}[{i}]")
+            _check_duplicates(item, f"{path}[{i}]", source)
 
 
 def parse_yaml(text: str, source: str = "config") -> Any:
@@ -108,7 +109,7 @@ def parse_yaml(text: str, source: str = "config") -> Any:
         node = yaml.compose(text, Loader=_Loader)
         if node is None:
             return None
-        _check_duplicates(node, "")
+        _check_duplicates(node, "", source)
         return _Loader(text).get_single_data()
     except ConfigError:
         raise

@@ -67,7 +67,14 @@ def test_a_run_cut_inside_any_chunk_is_recovered_and_counted(
     for i, chunk in enumerate(chunks):
         at = chunk.chunk_start_offset + chunk.chunk_length // 2
         cut = _cut_copy(short_bag, tmp_path / f"cut{i}", at)
-        assert main(["recover", str(cut)]) == 0
+        rc = main(["recover", str(cut)])
+        if i == 0 and rc == 1:
+            # the first chunk holds the channel records; a zstd block decodes only whole
+            # (up to 128 KiB), so a cut inside its first block saves nothing: said, untouched
+            assert "nothing could be saved" in capsys.readouterr().err
+            assert [p.name for p in cut.iterdir()] == [f"cut{i}_0.mcap"]
+            continue
+        assert rc == 0
         said = capsys.readouterr().out
         kept = int(said.split("recovered ", 1)[1].split(" ", 1)[0])
         assert 0 < kept < total
