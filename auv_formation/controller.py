@@ -24,7 +24,7 @@ from functools import cached_property
 import numpy as np
 
 from auv_formation.sig import TINY, sgn
-from plant_sim.jit import kernel
+from plant_sim.jit import inline_kernel, kernel
 
 __all__ = [
     "BarrierGains",
@@ -50,21 +50,31 @@ LAW_SIZE = 4
 L_E1, L_E2, L_VD, L_VDD, L_EBAR, L_UBAR = range(6)
 
 
-@kernel
-def _pair_sum(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float) -> float:
-    """``g0 sig^p0(e)/(k^2-e^2)^((p0-1)/2) + g1 sig^p1(e)/(k^2-e^2)^((p1-1)/2)``: the two
-    barrier terms of (19) and of (23), one log per base."""
+@inline_kernel
+def _pair_terms(e: float, kappa_sq: float, g0: float, p0: float, g1: float,
+                p1: float) -> tuple[float, float, float]:
+    """The two barrier terms ``g_i |e|^p_i / (k^2-e^2)^((p_i-1)/2)`` of (19) and (23) (without
+    the sign of e) and ``D = k^2 - e^2``: one log per base, one exp per term."""
     le = np.log(np.abs(e) + TINY)
-    ld = np.log(kappa_sq - e * e)
-    total = g0 * np.exp(p0 * le + (0.5 * (1.0 - p0)) * ld)
-    total = total + g1 * np.exp(p1 * le + (0.5 * (1.0 - p1)) * ld)
-    return sgn(e) * total
+    D = kappa_sq - e * e
+    ld = np.log(D)
+    t0 = g0 * np.exp(p0 * le + (0.5 * (1.0 - p0)) * ld)
+    t1 = g1 * np.exp(p1 * le + (0.5 * (1.0 - p1)) * ld)
+    return t0, t1, D
+
+
+@inline_kernel
+def _pair_sum(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float) -> float:
+    """``g0 sig^p0(e)/(k^2-e^2)^((p0-1)/2) + g1 sig^p1(e)/(k^2-e^2)^((p1-1)/2)``."""
+    t0, t1, _ = _pair_terms(e, kappa_sq, g0, p0, g1, p1)
+    return sgn(e) * (t0 + t1)
 
 
 @kernel
-def _pair_slope(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float) -> float:
-    """d/de of :func:`_pair_sum`: ``sum_i g_i |e|^(p_i-1) (k^2-e^2)^(-(p_i+1)/2)
-    [p_i (k^2-e^2) + (p_i-1) e^2]``, with ``|e| >= E_FLOOR`` inside ``|e|^(p_i-1)``."""
+def _pair_slope_floored(e: float, kappa_sq: float, g0: float, p0: float, g1: float,
+                        p1: float) -> float:
+    """d/de of :func:`_pair_sum` with ``|e| >= E_FLOOR`` inside ``|e|^(p_i-1)``:
+    ``sum_i g_i |e|^(p_i-1) (k^2-e^2)^(-(p_i+1)/2) [p_i (k^2-e^2) + (p_i-1) e^2]``."""
     D = kappa_sq - e * e
     e2 = e * e
     le = np.log(max(np.abs(e), E_FLOOR))
@@ -75,7 +85,27 @@ def _pair_slope(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: 
     return total
 
 
+@inline_kernel
+def _pair_sum_and_slope(e: float, kappa_sq: float, g0: float, p0: float, g1: float,
+                        p1: float) -> tuple[float, float]:
+    """:func:`_pair_sum` and its slope together: for ``|e| >= E_FLOOR`` each slope term is the
+    term itself times ``[p_i D + (p_i - 1) e^2] / (|e| D)`` (no further log or exp)."""
+    t0, t1, D = _pair_terms(e, kappa_sq, g0, p0, g1, p1)
+    a = np.abs(e)
+    if a < E_FLOOR:
+        return sgn(e) * (t0 + t1), _pair_slope_floored(e, kappa_sq, g0, p0, g1, p1)
+    e2 = e * e
+    slope = (t0 * (p0 * D + (p0 - 1.0) * e2) + t1 * (p1 * D + (p1 - 1.0) * e2)) / (a * D)
+    return sgn(e) * (t0 + t1), slope
+
+
 @kernel
+def _pair_slope(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float) -> float:
+    """d/de of :func:`_pair_sum` (the same numbers the law uses)."""
+    return _pair_sum_and_slope(e, kappa_sq, g0, p0, g1, p1)[1]
+
+
+@inline_kernel
 def _inside(e: float, kappa: float, margin: float) -> tuple[float, bool]:
     """(e used in the laws, violated): inside the barrier e is unchanged; outside it is
     ``sgn(e) (1 - margin) kappa``."""
@@ -111,11 +141,11 @@ def law_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
         k1sq, k2sq = k1 * k1, k2 * k2
         e1_raw = x[j] - x0[j] + offset[j]
         e1, bad1 = _inside(e1_raw, k1, margin)
-        v_d = x0d[j] - _pair_sum(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j], alpha)
+        bs1, slope = _pair_sum_and_slope(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j], alpha)
+        v_d = x0d[j] - bs1
         e2_raw = vh[j] - v_d
         e2, bad2 = _inside(e2_raw, k2, margin)
         if not backward:
-            slope = _pair_slope(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j], alpha)
             vdd = x0dd[j] - slope * (vh[j] - x0d[j])
         elif has_prev:
             vdd = (v_d - vd_prev[j]) / dt

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from plant_sim.jit import kernel
+from plant_sim.jit import inline_kernel
 
 __all__ = ["TINY", "log_abs", "sgn", "sig", "sig_from_log", "sig_pow"]
 
@@ -18,7 +18,7 @@ __all__ = ["TINY", "log_abs", "sgn", "sig", "sig_from_log", "sig_pow"]
 TINY = 1e-300
 
 
-@kernel
+@inline_kernel
 def sgn(a: float) -> float:
     """sgn(a) in {-1, 0, 1} (0 at a = 0)."""
     if a > 0.0:
@@ -28,19 +28,19 @@ def sgn(a: float) -> float:
     return 0.0 * a  # 0, or NaN for NaN
 
 
-@kernel
+@inline_kernel
 def log_abs(a: float) -> float:
     """``log(|a| + TINY)``, shared by every exponent of :func:`sig_from_log`."""
     return np.log(np.abs(a) + TINY)
 
 
-@kernel
+@inline_kernel
 def sig_from_log(la: float, s: float, p: float) -> float:
     """``sig^p(a) = exp(p log|a|) sgn(a)`` given ``la = log_abs(a)`` and ``s = sgn(a)``."""
     return np.exp(p * la) * s
 
 
-@kernel
+@inline_kernel
 def sig_pow(a: float, p: float) -> float:
     """``sig^p(a) = |a|^p sgn(a)`` with a power (the baselines' form)."""
     return np.abs(a) ** p * sgn(a)

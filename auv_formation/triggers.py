@@ -28,7 +28,7 @@ from typing import Literal
 
 import numpy as np
 
-from plant_sim.jit import kernel
+from plant_sim.jit import inline_kernel, kernel
 
 __all__ = ["MODE_CODES", "TRIGGER_MODES", "TriggerDecision", "TriggerParams", "decide",
            "decide_row", "varpi_fixed", "varpi_relative"]
@@ -46,14 +46,14 @@ TRIGGER_CONSTANTS = 5
 TRIGGER_STATE = 8
 
 
-@kernel
+@inline_kernel
 def varpi_relative_scalar(u_bar: float, e2: float, ell: float, delta: float) -> float:
     """Eq. (21), first case: ``-(1+l)[u_bar tanh(e2 u_bar/delta) + e2/(2(1-l)^2)]``."""
     one_m = 1.0 - ell
     return -(1.0 + ell) * (u_bar * np.tanh(e2 * u_bar / delta) + e2 / (2.0 * one_m * one_m))
 
 
-@kernel
+@inline_kernel
 def varpi_fixed_scalar(u_bar: float, e2: float) -> float:
     """Eq. (21), second case: ``u_bar - e2 / 2``."""
     return u_bar - 0.5 * e2

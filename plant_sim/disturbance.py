@@ -24,13 +24,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from plant_sim.jit import kernel
+from plant_sim.jit import inline_kernel
 
 __all__ = ["Disturbance", "disturbance_from_trig", "paper_disturbance", "trig_at",
            "zero_disturbance"]
 
 
-@kernel
+@inline_kernel
 def trig_at(freqs: np.ndarray, t: float, out: np.ndarray) -> None:
     """``out[f] = (sin(w_f t), cos(w_f t))`` for every frequency (rad/s) at time t (s)."""
     for f in range(freqs.shape[0]):
@@ -39,7 +39,7 @@ def trig_at(freqs: np.ndarray, t: float, out: np.ndarray) -> None:
         out[f, 1] = np.cos(wt)
 
 
-@kernel
+@inline_kernel
 def disturbance_from_trig(const: np.ndarray, a_sin: np.ndarray, a_cos: np.ndarray,
                           trig: np.ndarray, out: np.ndarray) -> None:
     """``out_j = c_j + sum_f (A_sin[f, j] sin_f + A_cos[f, j] cos_f)`` (N, N m)."""

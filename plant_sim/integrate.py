@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from plant_sim.disturbance import Disturbance, disturbance_from_trig, trig_at
-from plant_sim.jit import kernel
+from plant_sim.jit import inline_kernel, kernel
 from plant_sim.model import M_, AUVParams, attitude, derivatives_into, rotate_inverse
 
 __all__ = ["RK4_WORK", "rk4_row", "rk4_step", "stage_trig"]
@@ -34,7 +34,7 @@ def stage_trig(freqs: np.ndarray, t: float, dt: float, substeps: int, out: np.nd
         trig_at(freqs, t0 + h, out[s, 2])
 
 
-@kernel
+@inline_kernel
 def _stage(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray,
            earth_input: bool, dist: np.ndarray, w: np.ndarray, eta_dot: np.ndarray,
            sigma_dot: np.ndarray) -> None:

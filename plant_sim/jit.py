@@ -23,7 +23,8 @@ from typing import Any, TypeVar
 
 import numba
 
-__all__ = ["KERNEL_MODULES", "cache_dir", "jit_enabled", "kernel", "parallel_kernel", "prange"]
+__all__ = ["KERNEL_MODULES", "cache_dir", "inline_kernel", "jit_enabled", "kernel",
+           "parallel_kernel", "prange"]
 
 _ROOT = Path(__file__).resolve().parents[1]
 
@@ -99,6 +100,13 @@ F = TypeVar("F", bound=Callable[..., Any])
 def kernel(fn: F) -> F:
     """Compile ``fn`` with numba (cached on disk, numpy's floating-point error model)."""
     return numba.njit(cache=True, error_model="numpy")(fn)
+
+
+def inline_kernel(fn: F) -> F:
+    """:func:`kernel` for a small helper of a hot loop, inlined into its callers (numba IR):
+    numba does not inline across separately compiled functions, and a call that passes array
+    views costs more than the helper's arithmetic."""
+    return numba.njit(cache=True, error_model="numpy", inline="always")(fn)
 
 
 def parallel_kernel(fn: F) -> F:

@@ -20,7 +20,7 @@ from functools import cached_property
 
 import numpy as np
 
-from plant_sim.jit import kernel
+from plant_sim.jit import inline_kernel, kernel
 
 __all__ = [
     "DOF_NAMES",
@@ -173,13 +173,13 @@ def check_attitude(eta: np.ndarray) -> None:
 # ----------------------------------------------------------------------------- kernels
 
 
-@kernel
+@inline_kernel
 def attitude(eta: np.ndarray) -> tuple[float, float, float, float]:
     """(cos theta, sin theta, cos psi, sin psi) of a pose."""
     return np.cos(eta[THETA]), np.sin(eta[THETA]), np.cos(eta[PSI]), np.sin(eta[PSI])
 
 
-@kernel
+@inline_kernel
 def rotate(ct: float, st: float, cp: float, sp: float, sigma: np.ndarray,
            out: np.ndarray) -> None:
     """``out = R(eta) sigma`` (Eq. (10)) from the attitude's trigonometry: a pitch rotation of
@@ -193,7 +193,7 @@ def rotate(ct: float, st: float, cp: float, sp: float, sigma: np.ndarray,
     out[PSI] = sigma[R_] / ct
 
 
-@kernel
+@inline_kernel
 def rotate_inverse(ct: float, st: float, cp: float, sp: float, rate: np.ndarray,
                    out: np.ndarray) -> None:
     """``out = R(eta)^-1 rate``: the linear block of R is a rotation (inverse = transpose)."""
@@ -205,7 +205,7 @@ def rotate_inverse(ct: float, st: float, cp: float, sp: float, rate: np.ndarray,
     out[R_] = ct * rate[PSI]
 
 
-@kernel
+@inline_kernel
 def coriolis(mv: np.ndarray, sigma: np.ndarray, out: np.ndarray) -> None:
     """``out = C(sigma) sigma``, the added-mass Coriolis terms (docs/equations.md, Eq. (10))::
 
@@ -220,7 +220,7 @@ def coriolis(mv: np.ndarray, sigma: np.ndarray, out: np.ndarray) -> None:
     out[PSI] = (m22 - m11) * (u * v)
 
 
-@kernel
+@inline_kernel
 def net_force(mv: np.ndarray, ct: float, st: float, sigma: np.ndarray, tau: np.ndarray,
               dist: np.ndarray, scratch: np.ndarray, out: np.ndarray) -> None:
     """``out = tau + psi_d - C(sigma) sigma - D(sigma) sigma - g(eta)`` (N, N m), Eq. (10),
@@ -237,7 +237,7 @@ def net_force(mv: np.ndarray, ct: float, st: float, sigma: np.ndarray, tau: np.n
     out[THETA] -= gm * st
 
 
-@kernel
+@inline_kernel
 def derivatives_into(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, tau: np.ndarray,
                      dist: np.ndarray, scratch: np.ndarray, eta_dot: np.ndarray,
                      sigma_dot: np.ndarray) -> None:
@@ -250,7 +250,7 @@ def derivatives_into(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, tau: np
         sigma_dot[j] *= mv[MINV + j]
 
 
-@kernel
+@inline_kernel
 def singular(eta: np.ndarray) -> bool:
     """True when |theta| >= THETA_LIMIT or the pose is not finite (R(eta) unusable)."""
     for j in range(5):

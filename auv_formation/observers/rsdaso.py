@@ -8,8 +8,15 @@
 
 with ``x~ = x - x_hat``, ``a_i = i a_bar - (i - 1)`` and ``b_i = i b_bar - (i - 1)``.
 ``N1`` and ``N2`` of Theorem 1 must be Hurwitz (checked by the configuration loader).
-The kernel :func:`rsdaso_rates` evaluates one vehicle; parameters are packed by
-:meth:`RSDASO.vector` (layout :data:`P_EXP`, :data:`P_GAIN`, :data:`P_GAMMA`, :data:`P_WIDTH`).
+The kernel :func:`rsdaso_rates` evaluates one vehicle. Because ``a_i = 1 - i (1 - a_bar)`` and
+``b_i = 1 + i (b_bar - 1)``, every power is ``x~`` times a power of two numbers::
+
+    sig^a_i(x~) = x~ r^i,   r = |x~|^-(1 - a_bar);     sig^b_i(x~) = x~ q^i,   q = |x~|^(b_bar - 1)
+
+so the six signed powers of a channel cost one log and two exps (at x~ = 0, r is large but
+finite, r^3 < 1e300 for the admissible a_bar > 2/3, and every term is exactly 0). Parameters are
+packed by :meth:`RSDASO.vector` (layout :data:`P_RB`, :data:`P_GAIN`, :data:`P_GAMMA`,
+:data:`P_WIDTH`).
 """
 
 from __future__ import annotations
@@ -25,14 +32,14 @@ from auv_formation.observers.base import (
     OBS_SIZE,
     KernelObserver,
 )
-from auv_formation.sig import log_abs, sgn, sig_from_log
+from auv_formation.sig import log_abs, sgn
 from plant_sim.jit import kernel
 
 __all__ = ["RSDASO", "exponents", "hurwitz_matrix", "rsdaso_rates"]
 
-#: Layout of the parameter vector: exponents (a1, b1, a2, b2, a3, b3), their gains
-#: (mu1, eps1, mu2, eps2, mu3, eps3), gamma, the tanh width (m).
-P_EXP, P_GAIN, P_GAMMA, P_WIDTH = 0, 6, 12, 13
+#: Layout of the parameter vector: -(1 - a_bar) and b_bar - 1 (the exponents of r and q), the
+#: gains (mu1, eps1, mu2, eps2, mu3, eps3), gamma, the tanh width (m).
+P_RB, P_GAIN, P_GAMMA, P_WIDTH = 0, 6, 12, 13
 
 
 def exponents(a_bar: float, b_bar: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -55,21 +62,22 @@ def rsdaso_rates(op: np.ndarray, smooth: bool, xh: np.ndarray, vh: np.ndarray,
     ``x_hat_dot`` and ``d_hat_dot``, and ``drift = v_hat_dot - u_eq``. ``smooth`` replaces
     ``sgn(x~)`` with ``tanh(x~ / width)``."""
     gamma = op[P_GAMMA]
+    mu1, eps1, mu2, eps2, mu3, eps3 = (op[P_GAIN], op[P_GAIN + 1], op[P_GAIN + 2],
+                                       op[P_GAIN + 3], op[P_GAIN + 4], op[P_GAIN + 5])
     for j in range(5):
         e = x[j] - xh[j]
         xt[j] = e
         la = log_abs(e)
-        s = sgn(e)
-        t0 = op[P_GAIN] * sig_from_log(la, s, op[P_EXP])
-        t1 = op[P_GAIN + 1] * sig_from_log(la, s, op[P_EXP + 1])
-        t2 = op[P_GAIN + 2] * sig_from_log(la, s, op[P_EXP + 2])
-        t3 = op[P_GAIN + 3] * sig_from_log(la, s, op[P_EXP + 3])
-        t4 = op[P_GAIN + 4] * sig_from_log(la, s, op[P_EXP + 4])
-        t5 = op[P_GAIN + 5] * sig_from_log(la, s, op[P_EXP + 5])
-        robust = np.tanh(e / op[P_WIDTH]) if smooth else s
-        xhd[j] = vh[j] + t0 + t1
-        drift[j] = dh[j] + t2 + t3
-        dhd[j] = t4 + t5 + gamma * robust
+        r = np.exp(op[P_RB] * la)  # |x~|^-(1 - a_bar)
+        q = np.exp(op[P_RB + 1] * la)  # |x~|^(b_bar - 1)
+        ea1 = e * r  # sig^a1(x~)
+        eb1 = e * q  # sig^b1(x~)
+        ea2 = ea1 * r
+        eb2 = eb1 * q
+        robust = np.tanh(e / op[P_WIDTH]) if smooth else sgn(e)
+        xhd[j] = vh[j] + mu1 * ea1 + eps1 * eb1
+        drift[j] = dh[j] + mu2 * ea2 + eps2 * eb2
+        dhd[j] = mu3 * (ea2 * r) + eps3 * (eb2 * q) + gamma * robust
 
 
 @dataclass(frozen=True)
@@ -96,9 +104,8 @@ class RSDASO(KernelObserver):
 
     @cached_property
     def vector(self) -> np.ndarray:
-        a, b = exponents(self.a_bar, self.b_bar)
         v = np.zeros(OBS_SIZE)
-        v[P_EXP:P_EXP + 6] = [a[0], b[0], a[1], b[1], a[2], b[2]]
+        v[P_RB:P_RB + 2] = [-(1.0 - self.a_bar), self.b_bar - 1.0]
         v[P_GAIN:P_GAIN + 6] = [self.mu[0], self.eps[0], self.mu[1], self.eps[1],
                                 self.mu[2], self.eps[2]]
         v[P_GAMMA] = self.gamma
