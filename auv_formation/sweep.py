@@ -8,7 +8,8 @@ one time-triggered run. Each run is scored by its wrench-topic messages (x) and 
 of e1 (y); the Pareto chart and a CSV are written to the output directory.
 
 The default horizon is 10,000 steps (100 s at dt = 0.01 s), not the paper's 30,000, so the
-default sweep finishes in about a minute on 2 cores; ``--steps 30000`` gives the full run.
+default sweep is quick; ``--steps 30000`` gives the full run (every run is a row of one batch
+of the compiled engine).
 
 CSV columns (one row per run; ``sweep.md`` repeats them):
 
@@ -40,7 +41,6 @@ stop_reason             why the run stopped early, if it did
 from __future__ import annotations
 
 import csv
-import multiprocessing as mp
 import sys
 import time
 from collections.abc import Sequence
@@ -165,62 +165,48 @@ def build_points(config: str | Path, overrides: Sequence[str] = (),
     return points
 
 
-def _run_point(args: tuple[int, SweepPoint]) -> SweepRow:
-    from auv_formation.engine import simulate
-    from auv_formation.metrics import run_metrics
-
-    idx, p = args
+def _row(idx: int, p: SweepPoint, followers: list, steps_done: int, stop_reason: str | None,
+         wall: float) -> SweepRow:
+    """The CSV row of one run from its accumulated figures of merit."""
     cfg = p.config
-    t0 = time.perf_counter()
-    r = simulate(cfg, progress=False, signals=("e1", "e2"))
-    wall = time.perf_counter() - t0
-    m = run_metrics(r, cfg.metrics.observer_band_x, cfg.metrics.observer_band_v,
-                    cfg.metrics.tail_fraction)
-    k = r.steps_done
-    sent = r.sent[:k]
-    fired = r.fired[:k]
-    rms = [v for fm in m for v in fm.tail_rms_e1]
-    gaps = [v for fm in m for v in fm.min_inter_event_s if v is not None]
+    steps = cfg.simulation.steps
+    rms = [v for fm in followers for v in fm.tail_rms_e1]
+    gaps = [v for fm in followers for v in fm.min_inter_event_s if v is not None]
     tr = cfg.trigger
     return SweepRow(
         run=idx, mode=p.mode, factor=p.factor, scaled="+".join(p.scaled), s1=_fmt(tr.s1),
-        s2=_fmt(tr.s2), chi=_fmt(tr.chi), ell=_fmt(tr.ell), steps=r.steps, steps_done=k,
-        completed=int(k == r.steps and r.stop_reason is None),
-        wrench={n: int(sent[:, i].sum()) for i, n in enumerate(r.names)},
-        updates=[int(v) for v in fired.sum(axis=(0, 1))],
-        tail_rms_e1_max=float(max(rms)) if rms else float("nan"),
-        tail_rms_e1_mean=float(np.mean(rms)) if rms else float("nan"),
+        s2=_fmt(tr.s2), chi=_fmt(tr.chi), ell=_fmt(tr.ell), steps=steps, steps_done=steps_done,
+        completed=int(steps_done == steps and stop_reason is None),
+        wrench={f.name: int(fm.wrench_messages)
+                for f, fm in zip(cfg.followers, followers, strict=True)},
+        updates=[int(sum(fm.channel_updates[j] for fm in followers)) for j in range(5)],
+        tail_rms_e1_max=float(max(rms)) if rms and steps_done else float("nan"),
+        tail_rms_e1_mean=float(np.mean(rms)) if rms and steps_done else float("nan"),
         max_abs_e_over_kappa=float(max(max(fm.max_abs_e1_over_kappa + fm.max_abs_e2_over_kappa)
-                                       for fm in m)) if k else float("nan"),
-        violations=len(r.violations),
+                                       for fm in followers)) if steps_done else float("nan"),
+        violations=int(sum(fm.constraint_violations for fm in followers)),
         min_inter_event_s=min(gaps) if gaps else None, wall_s=wall,
-        stop_reason=r.stop_reason or "")
+        stop_reason=stop_reason or "")
 
 
 def run_sweep(points: Sequence[SweepPoint], jobs: int = 2,
               progress: bool | None = None) -> list[SweepRow]:
-    """Run every point (on ``jobs`` processes) with a tqdm progress bar; rows in grid order
-    with the Pareto flag set."""
-    from tqdm import tqdm
+    """Run every point as one batch of the compiled engine (scenarios as rows, parallel over
+    ``jobs`` threads), keeping only the accumulated figures of merit; rows in grid order with
+    the Pareto flag set. ``wall_s`` of a row is the batch's wall time shared equally."""
+    import numba
 
-    work = list(enumerate(points))
+    from auv_formation.engine import simulate_metrics
+
+    if not points:
+        return []
+    numba.set_num_threads(max(1, min(jobs, numba.config.NUMBA_NUM_THREADS)))
     if progress is None:
         progress = sys.stderr.isatty()
-    bar = tqdm(total=len(work), desc="sweep", unit="run", disable=not progress)
-    rows: list[SweepRow] = []
-    try:
-        if jobs <= 1:
-            for w in work:
-                rows.append(_run_point(w))
-                bar.update(1)
-        else:
-            with mp.get_context("spawn").Pool(min(jobs, len(work))) as pool:
-                for row in pool.imap_unordered(_run_point, work):
-                    rows.append(row)
-                    bar.update(1)
-    finally:
-        bar.close()
-    rows.sort(key=lambda r: r.run)
+    bm = simulate_metrics([p.config for p in points], progress=progress)
+    share = bm.wall_s / len(points)
+    rows = [_row(i, p, bm.followers[i], bm.steps_done[i], bm.stop_reasons[i], share)
+            for i, p in enumerate(points)]
     for i in pareto_front(rows):
         rows[i].pareto = 1
     return rows
