@@ -39,6 +39,7 @@ def compile_kernels() -> float:
     from auv_formation.engine import simulate, simulate_metrics
     from auv_formation.event_controller import control_step, initial_hold
     from auv_formation.scenario import build_scenario
+    from auv_formation.stepper import ControllerStepper, ObserverStepper
     from plant_sim.link import Link
     from plant_sim.plant import Plant
 
@@ -62,6 +63,11 @@ def compile_kernels() -> float:
             plant.offer_wrench(0, cs.tau[0])
             plant.offer_channel(0, 1, float(cs.applied[0, 1]))
             plant.step()
+        o, c = ObserverStepper(sc.rows(0)), ControllerStepper(sc.rows(0))
+        for k in range(2):
+            o.output(plant.eta[0])
+            c.step(k, plant.eta[0], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], o.v_hat, o.drift)
+            o.advance(c.applied)
     from plant_sim.model import kinematics, kinematics_inverse
 
     kinematics_inverse(np.zeros((1, 5)), kinematics(np.zeros((1, 5)), np.ones((1, 5))))

@@ -18,7 +18,7 @@ from plant_sim.jit import kernel
 from plant_sim.link import Link, link_deliver, link_offer
 from plant_sim.model import AUVParams, check_attitude, singular
 
-__all__ = ["Plant", "advance_row", "offer_row"]
+__all__ = ["Plant", "advance_row", "advance_rows", "offer_row"]
 
 
 @kernel
@@ -54,6 +54,26 @@ def advance_row(ideal: bool, wrench: bool, delay: int, k: int, mv: np.ndarray,
         n = link_deliver(delay, k, wrench, ring_val, ring_mask, held)
     rk4_row(mv, eta, sigma, held, not wrench, trig, const, a_sin, a_cos, dt, substeps, w)
     return n, singular(eta)
+
+
+@kernel
+def advance_rows(ideal: bool, wrench: bool, delay: int, k: int, t: float, freqs: np.ndarray,
+                 models: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray,
+                 ring_val: np.ndarray, ring_mask: np.ndarray, trig: np.ndarray,
+                 const: np.ndarray, a_sin: np.ndarray, a_cos: np.ndarray, dt: float,
+                 substeps: int, w: np.ndarray, delivered: np.ndarray) -> int:
+    """:func:`advance_row` for every vehicle (one call per step for the plant node); returns
+    the first vehicle whose new pose is singular, or -1."""
+    stage_trig(freqs, t, dt, substeps, trig)
+    bad = -1
+    for i in range(eta.shape[0]):
+        n, sing = advance_row(ideal, wrench, delay, k, models[i], eta[i], sigma[i], held[i],
+                              ring_val[i], ring_mask[i], trig, const[i], a_sin[i], a_cos[i],
+                              dt, substeps, w)
+        delivered[i] += n
+        if sing and bad < 0:
+            bad = i
+    return bad
 
 
 class Plant:
@@ -143,17 +163,10 @@ class Plant:
     def step(self) -> None:
         """Integrate from t_k to t_{k+1} with the held inputs (RK4, zero-order hold)."""
         L = self.link
-        stage_trig(self.freqs, self.t, self.dt, self.substeps, self._trig)
-        bad = -1
-        for i in range(self.eta.shape[0]):
-            n, sing = advance_row(L.ideal, self.transport == "wrench", L.delay_steps, self.k,
-                                  self.models[i], self.eta[i], self.sigma[i], self.held[i],
-                                  self.ring_val[i], self.ring_mask[i], self._trig,
-                                  self.d_const[i], self.d_sin[i], self.d_cos[i], self.dt,
-                                  self.substeps, self._work)
-            self.delivered[i] += n
-            if sing and bad < 0:
-                bad = i
+        bad = advance_rows(L.ideal, self.transport == "wrench", L.delay_steps, self.k, self.t,
+                           self.freqs, self.models, self.eta, self.sigma, self.held,
+                           self.ring_val, self.ring_mask, self._trig, self.d_const, self.d_sin,
+                           self.d_cos, self.dt, self.substeps, self._work, self.delivered)
         self.k += 1
         if bad >= 0:
             check_attitude(self.eta)

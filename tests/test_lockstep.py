@@ -18,6 +18,7 @@ from auv_formation.engine import simulate, simulate_metrics
 from auv_formation.event_controller import control_step, initial_hold
 from auv_formation.metrics import run_metrics
 from auv_formation.scenario import build_scenario
+from auv_formation.stepper import ControllerStepper, ObserverStepper
 from plant_sim.jit import KERNEL_MODULES
 from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError
@@ -25,9 +26,10 @@ from plant_sim.plant import Plant
 from tests.conftest import ROOT, paper_config
 
 
-def node_path(cfg) -> dict[str, np.ndarray]:
-    """The run as the graph computes it: one observer, one controller call and one plant step
-    per step, through the same Python wrappers the nodes use (no compiled loop)."""
+def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
+    """The run as the graph computes it: per follower an observer and a controller called once
+    per step, then the plant, with no compiled loop. ``steppers``: the per-follower objects
+    the nodes use (auv_formation.stepper); otherwise the array wrappers (all rows at once)."""
     sc = build_scenario(cfg)
     tr = cfg.transport
     plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
@@ -35,24 +37,42 @@ def node_path(cfg) -> dict[str, np.ndarray]:
                   Link(tr.drop_probability, tr.delay_steps, tr.seed))
     obs, hold, ref = sc.observer, initial_hold(sc.n), sc.references()
     state = obs.initial_state(plant.eta)
+    ostep = [ObserverStepper(sc.rows(i)) for i in range(sc.n)]
+    cstep = [ControllerStepper(sc.rows(i)) for i in range(sc.n)]
     etas, fired, u_eq = [plant.eta.copy()], [], []
     for k in range(sc.steps):
-        out = obs.output(state, plant.eta)
-        cs = control_step(sc, hold, plant.eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
-                          out.state.v_hat, out.drift)
-        fired.append(cs.decision.fired.copy())
-        u_eq.append(cs.applied.copy())
-        if cs.control.violated1.any() or cs.control.violated2.any():
-            if cfg.controller.on_violation == "stop":
-                break
-        state, hold = obs.advance(out, cs.applied, sc.dt), cs.state
+        if steppers:
+            for i in range(sc.n):
+                ostep[i].output(plant.eta[i])
+                cstep[i].step(k, plant.eta[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+                              ostep[i].v_hat, ostep[i].drift)
+            f = np.array([c.fired for c in cstep])
+            applied = np.array([c.applied for c in cstep])
+            tau = np.array([c.tau for c in cstep])
+            send = f.any(axis=1)
+            violated = any(c.violated for c in cstep)
+        else:
+            out = obs.output(state, plant.eta)
+            cs = control_step(sc, hold, plant.eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+                              out.state.v_hat, out.drift)
+            f, applied, tau, send = cs.decision.fired, cs.applied, cs.tau, cs.send
+            violated = bool(cs.control.violated1.any() or cs.control.violated2.any())
+        fired.append(f.copy())
+        u_eq.append(applied.copy())
+        if violated and cfg.controller.on_violation == "stop":
+            break
+        if steppers:
+            for i in range(sc.n):
+                ostep[i].advance(cstep[i].applied)
+        else:
+            state, hold = obs.advance(out, cs.applied, sc.dt), cs.state
         for i in range(sc.n):
             if sc.transport == "wrench":
-                if cs.send[i]:
-                    plant.offer_wrench(i, cs.tau[i])
+                if send[i]:
+                    plant.offer_wrench(i, tau[i])
             else:
-                for j in np.flatnonzero(cs.decision.fired[i]):
-                    plant.offer_channel(i, int(j), float(cs.applied[i, j]))
+                for j in np.flatnonzero(f[i]):
+                    plant.offer_channel(i, int(j), float(applied[i, j]))
         try:
             plant.step()
         except SingularAttitudeError:
@@ -75,11 +95,12 @@ CASES = [
 ]
 
 
+@pytest.mark.parametrize("steppers", [True, False], ids=["steppers", "wrappers"])
 @pytest.mark.parametrize("overrides", CASES, ids=lambda c: ",".join(c[1:]) or "paper")
-def test_compiled_loop_equals_the_node_path(overrides: tuple[str, ...]) -> None:
+def test_compiled_loop_equals_the_node_path(overrides: tuple[str, ...], steppers: bool) -> None:
     cfg = paper_config(*overrides)
     r = simulate(cfg, progress=False)
-    ref = node_path(cfg)
+    ref = node_path(cfg, steppers)
     k = r.steps_done
     assert ref["fired"].shape[0] >= k
     np.testing.assert_array_equal(r.fired[:k], ref["fired"][:k])

@@ -10,11 +10,11 @@ from geometry_msgs.msg import AccelStamped, WrenchStamped
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import JointTrajectory
 
-from auv_formation.event_controller import control_step, initial_hold
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import REFERENCE, NodeSpec, channel_topic, controller_fqn
 from auv_formation.scenario import build_scenario
+from auv_formation.stepper import ControllerStepper
 from msgs_adapters import (
     Ack,
     ack_to_msg,
@@ -38,7 +38,7 @@ class ControllerNode(GraphNode):
         sc = build_scenario(cfg, validate_config=False)
         self.row = sc.rows(sc.names.index(follower))
         self.follower = follower
-        self.hold = initial_hold(1)
+        self.ctl = ControllerStepper(self.row)
         self.sent = 0  # wrench (or channel) messages sent
         self.updates = np.zeros(5, dtype=np.int64)  # trigger events per channel
         self.violations = 0
@@ -93,29 +93,26 @@ class ControllerNode(GraphNode):
                 ref: tuple[np.ndarray, ...]) -> list[tuple[Any, Any]]:
         """Law (23) and the trigger at step k: the messages to publish, in order."""
         x0, x0_dot, x0_ddot = ref
-        cs = control_step(self.row, self.hold, eta[None, :], x0, x0_dot, x0_ddot,
-                          v_hat[None, :], drift[None, :])
-        fired = cs.decision.fired[0]
+        c = self.ctl
+        send = c.step(k, eta, x0, x0_dot, x0_ddot, v_hat, drift)
+        fired = c.fired
         out: list[tuple[Any, Any]] = []
         if self.cfg.transport.mode == "wrench":
-            if cs.send[0]:
+            if send:
                 out.append((self.wrench_pub, wrench_to_msg(k, self.dt_ns, self.follower,
-                                                           cs.tau[0], self._wrench_msg)))
+                                                           c.tau, self._wrench_msg)))
                 self.sent += 1
         else:
             for j in np.flatnonzero(fired):
                 out.append((self.channel_pubs[j],
-                            channel_to_msg(k, self.dt_ns, int(j), cs.applied[0, j])))
+                            channel_to_msg(k, self.dt_ns, int(j), c.applied[j])))
                 self.sent += 1
         self.updates += fired
-        ctl = cs.control
-        violated = bool(ctl.violated1.any() or ctl.violated2.any())
-        self.violations += int(ctl.violated1.sum() + ctl.violated2.sum())
+        violated = c.violated
+        self.violations += int(c.bad.sum())
         ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
-                  cs.applied[0], ctl.u_bar[0], ctl.e1[0], ctl.e2[0], ctl.v_d[0],
-                  cs.decision.varpi[0])
+                  c.applied, c.u_bar, c.e1, c.e2, c.v_d, c.varpi)
         out.append((self.ack_pub, ack_to_msg(ack, self._ack_msg)))
-        self.hold = cs.state
         return out
 
     def waiting_for(self) -> str:

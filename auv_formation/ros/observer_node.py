@@ -16,6 +16,7 @@ from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import NodeSpec, observer_fqn
 from auv_formation.scenario import build_scenario
+from auv_formation.stepper import ObserverStepper
 from msgs_adapters import estimate_to_msg, msg_to_ack, msg_to_pose
 from msgs_adapters.trajectory import new_point_message
 
@@ -30,10 +31,8 @@ class ObserverNode(GraphNode):
                          **kwargs)
         sc = build_scenario(cfg, validate_config=False)
         self.row = sc.rows(sc.names.index(follower))
-        self.obs = self.row.observer
+        self.obs = ObserverStepper(self.row)
         self.follower = follower
-        self.state = None
-        self.prev_out = None
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
         self.acks: StepInbox[np.ndarray] = StepInbox(f"/{follower}/ack")
         self.inboxes[f"/{follower}/pose"] = self.poses
@@ -66,15 +65,11 @@ class ObserverNode(GraphNode):
 
     def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None) -> JointTrajectory:
         """Euler step with the input applied since step k-1, then the estimate of step k."""
-        if u_eq is None:
-            self.state = self.obs.initial_state(eta[None, :])
-        else:
-            self.state = self.obs.advance(self.prev_out, u_eq[None, :], self.row.dt)
-        out = self.obs.output(self.state, eta[None, :])
-        self.prev_out = out
-        s = out.state
-        return estimate_to_msg(k, self.dt_ns, s.x_hat[0], s.v_hat[0], out.drift[0],
-                               s.d_hat[0], self._msg)
+        o = self.obs
+        if u_eq is not None:
+            o.advance(u_eq)
+        o.output(eta)
+        return estimate_to_msg(k, self.dt_ns, o.x_hat, o.v_hat, o.drift, o.d_hat, self._msg)
 
     def waiting_for(self) -> str:
         k = self.step

@@ -1,0 +1,124 @@
+"""One follower's observer and controller, step by step: what the ROS nodes call.
+
+A node handles one follower and one step at a time, so the cost that matters is the call,
+not the arithmetic. :class:`ObserverStepper` and :class:`ControllerStepper` hold the
+follower's state and every work array preallocated and call the per-vehicle kernels directly
+(:func:`~auv_formation.observers.dispatch.observer_output`,
+:func:`~auv_formation.event_controller.control_row`): one compiled call per step and role, the
+same kernels the engine's loop calls, so a lockstep ROS run equals the engine.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auv_formation.controller import L_E1, L_E2, L_UBAR, L_VD
+from auv_formation.event_controller import H_TAU, W_NEW, W_VARPI, control_row
+from auv_formation.observers.dispatch import observer_advance, observer_output
+from auv_formation.scenario import Scenario
+from auv_formation.triggers import TRIGGER_STATE
+
+__all__ = ["ControllerStepper", "ObserverStepper"]
+
+
+class ObserverStepper:
+    """The observer of follower ``row`` of ``sc``: :meth:`output` at step k, then
+    :meth:`advance` with the input applied from t_k."""
+
+    def __init__(self, sc: Scenario) -> None:
+        obs = sc.observer
+        self.kind, self.params, self.dt = int(obs.kind), obs.vector, float(sc.dt)
+        self.x_hat, self.v_hat, self.d_hat = np.zeros(5), np.zeros(5), np.zeros(5)
+        self.x = np.zeros(5)
+        self.x_tilde, self.x_hat_dot = np.zeros(5), np.zeros(5)
+        self.drift, self.d_hat_dot = np.zeros(5), np.zeros(5)
+        self.started = False
+
+    def output(self, x: np.ndarray) -> None:
+        """Estimate and rates at the measured pose ``x`` (m, rad); the first call starts the
+        observer at x_hat = x, v_hat = d_hat = 0. Results in the attributes."""
+        self.x[:] = x
+        if not self.started:
+            self.x_hat[:], self.v_hat[:], self.d_hat[:] = self.x, 0.0, 0.0
+            self.started = True
+        observer_output(self.kind, self.params, self.x_hat, self.v_hat, self.d_hat, self.x,
+                        self.x_tilde, self.x_hat_dot, self.drift, self.d_hat_dot)
+
+    def advance(self, u_eq: np.ndarray) -> None:
+        """Step to k+1 with the applied input ``u_eq`` (m/s^2, rad/s^2)."""
+        observer_advance(self.kind, self.params, self.x_hat, self.v_hat, self.d_hat, self.x,
+                         self.x_tilde, self.x_hat_dot, self.drift, self.d_hat_dot,
+                         np.ascontiguousarray(u_eq, dtype=float), self.dt)
+
+
+class ControllerStepper:
+    """Law (23) and the trigger of the single follower of ``sc`` (a ``Scenario.rows`` view).
+    After :meth:`step`: ``applied`` (the input from t_k, what the observer integrates),
+    ``tau`` (the body wrench held), ``fired``, and the law's signals."""
+
+    def __init__(self, sc: Scenario) -> None:
+        assert sc.n == 1, "a stepper runs one follower"
+        self.sc = sc
+        self.offset = np.ascontiguousarray(sc.offsets[0])
+        self.gains = np.ascontiguousarray(sc.gains.stacked[0])
+        self.options = sc.law_options
+        self.mode = int(sc.trigger.codes(1)[0])
+        self.tc = np.ascontiguousarray(sc.trigger.stacked[0])
+        self.mass = sc.params.mass_diag
+        self.wrench = sc.transport == "wrench"
+        self.dt = float(sc.dt)
+        self.hold = np.zeros((3, 5))
+        self.tstate = np.zeros(TRIGGER_STATE)
+        self.lout = np.zeros((6, 5))
+        self.bad = np.zeros((2, 5), dtype=np.bool_)
+        self.work = np.zeros((3, 5))
+        self.flags = np.zeros((2, 5), dtype=np.bool_)
+        self._x = np.zeros(5)
+        self._in = np.zeros((5, 5))  # x0, x0_dot, x0_ddot, v_hat, drift
+
+    def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,
+             x0_ddot: np.ndarray, v_hat: np.ndarray, drift: np.ndarray) -> bool:
+        """The decision at step k; True when a message goes out (any channel fired)."""
+        self._x[:] = x
+        i = self._in
+        i[0], i[1], i[2], i[3], i[4] = x0, x0_dot, x0_ddot, v_hat, drift
+        return bool(control_row(self._x, i[0], i[1], i[2], self.offset, i[3], i[4], self.gains,
+                                self.options, self.mode, self.tc, self.tstate, self.mass,
+                                self.wrench, k, self.dt, self.hold, self.lout, self.bad,
+                                self.work, self.flags))
+
+    @property
+    def applied(self) -> np.ndarray:
+        return self.work[W_NEW]
+
+    @property
+    def varpi(self) -> np.ndarray:
+        return self.work[W_VARPI]
+
+    @property
+    def tau(self) -> np.ndarray:
+        return self.hold[H_TAU]
+
+    @property
+    def fired(self) -> np.ndarray:
+        return self.flags[0]
+
+    @property
+    def e1(self) -> np.ndarray:
+        return self.lout[L_E1]
+
+    @property
+    def e2(self) -> np.ndarray:
+        return self.lout[L_E2]
+
+    @property
+    def v_d(self) -> np.ndarray:
+        return self.lout[L_VD]
+
+    @property
+    def u_bar(self) -> np.ndarray:
+        return self.lout[L_UBAR]
+
+    @property
+    def violated(self) -> bool:
+        return bool(self.bad.any())
