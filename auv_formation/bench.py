@@ -45,21 +45,75 @@ def _timed(fn: Callable[[], float], repeats: int) -> list[float]:
     return [fn() for _ in range(repeats)]
 
 
-def bench_engine(repeats: int, quick: bool, log: Callable[[str], None]) -> dict[str, Any]:
-    from auv_formation.engine import simulate, simulate_batch
+def calibration(log: Callable[[str], None]) -> dict[str, float]:
+    """Figures that need no project code, to set every absolute figure against: the same
+    machine runs these several-fold faster or slower from one day to the next."""
+    def python_loop() -> float:
+        t = time.perf_counter()
+        acc = 0.0
+        for i in range(2_000_000):
+            acc += (i % 7) * 0.5
+        return time.perf_counter() - t
 
+    def numpy_exp() -> float:
+        x = np.linspace(0.0, 1.0, 1_000_000)
+        t = time.perf_counter()
+        for _ in range(20):
+            np.exp(x)
+        return time.perf_counter() - t
+
+    out = {"python_loop_s": min(python_loop() for _ in range(3)),
+           "numpy_exp_s": min(numpy_exp() for _ in range(3))}
+    log(f"calibration: a 2e6-iteration Python loop {out['python_loop_s']:.3f} s, 2e7 numpy "
+        f"exp {out['numpy_exp_s']:.3f} s")
+    return out
+
+
+_COLD = ("import time, sys; t = time.perf_counter(); "
+         "from auv_formation.compile import compile_kernels; c = compile_kernels(); "
+         "print(time.perf_counter() - t, c)")
+
+
+def cold_start(log: Callable[[str], None]) -> dict[str, float]:
+    """Compiling every kernel into an empty cache, then loading them from it, each in a new
+    process (the wall time of the import and of :func:`compile_kernels`)."""
+    import subprocess
+    import sys
+
+    tmp = tempfile.mkdtemp(prefix="auv-numba-")
+    env = {**os.environ, "NUMBA_CACHE_DIR": tmp}
+    try:
+        runs = []
+        for _ in range(2):
+            out = subprocess.run([sys.executable, "-c", _COLD], env=env, capture_output=True,
+                                 text=True, check=True, timeout=1800)
+            runs.append(float(out.stdout.split()[0]))
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    log(f"engine: compiling every kernel {runs[0]:.1f} s (empty cache), loading them "
+        f"{runs[1]:.2f} s (warm cache)")
+    return {"cold_start_s": runs[0], "warm_start_s": runs[1]}
+
+
+def bench_engine(repeats: int, quick: bool, log: Callable[[str], None]) -> dict[str, Any]:
+    from auv_formation.compile import compile_kernels
+    from auv_formation.engine import simulate, simulate_metrics
+
+    compile_kernels()
     out: dict[str, Any] = {}
+    if not quick:
+        out.update(cold_start(log))
     paper = load_config(PAPER, ["simulation.duration=60.0"] if quick else [])
     walls = _timed(lambda: simulate(paper, progress=False).wall_s, repeats)
     scale = 30000 / paper.simulation.steps
     out["paper_wall_s"] = statistics.median(walls) * scale
     out["paper_wall_s_stats"] = {k: v * scale for k, v in _stats(walls).items()}
     out["paper_wall_s_note"] = "30,000 steps" + (" (scaled from 6,000: --quick)" if quick else "")
-    log(f"engine: paper scenario {out['paper_wall_s']:.2f} s (median of {repeats})")
+    log(f"engine: paper scenario {out['paper_wall_s']:.3f} s (median of {repeats})")
     rates: dict[str, float] = {}
     details: dict[str, Any] = {}
     for n in (2, 8, 32, 128):
-        steps = (500 if quick else 3000) if n <= 32 else (300 if quick else 1500)
+        steps = (1000 if quick else 6000) if n <= 32 else (500 if quick else 3000)
         cfg = formation_config(n, steps)
         r = [steps / simulate(cfg, progress=False, signals=("e1", "e2")).wall_s
              for _ in range(repeats)]
@@ -69,16 +123,25 @@ def bench_engine(repeats: int, quick: bool, log: Callable[[str], None]) -> dict[
         log(f"engine: N = {n:3d}: {rates[str(n)]:8.0f} steps/s")
     out["steps_per_s"] = rates
     out["steps_per_s_stats"] = details
-    rows_cfgs = [formation_config(2, 200 if quick else 1000,
-                                  [f"trigger.s1={0.005 * (1 + i % 7)!r}"]) for i in range(256)]
+    scenarios, steps = (128, 500) if quick else (512, 2000)
+    rows_cfgs = [formation_config(2, steps, [f"trigger.s1={0.005 * (1 + i % 7)!r}"])
+                 for i in range(scenarios)]
     b = []
     for _ in range(repeats):
-        res, _ = simulate_batch(rows_cfgs, progress=False)
-        b.append(res.fired.shape[1] * res.steps_done / res.wall_s)
+        bm = simulate_metrics(rows_cfgs)
+        b.append(2 * scenarios * steps / bm.wall_s)
     out["batch_follower_steps_per_s"] = statistics.median(b)
-    out["batch_stats"] = {**_stats(b), "rows": 512, "steps": res.steps_done}
-    log(f"engine: batch of 512 rows: {out['batch_follower_steps_per_s']:.3g} follower-steps/s")
+    out["batch_stats"] = {**_stats(b), "rows": 2 * scenarios, "steps": steps,
+                          "threads": _threads()}
+    log(f"engine: batch of {2 * scenarios} rows: {out['batch_follower_steps_per_s']:.3g} "
+        f"follower-steps/s on {_threads()} threads")
     return out
+
+
+def _threads() -> int:
+    import numba
+
+    return int(numba.get_num_threads())
 
 
 def _ros_run(cfg: ScenarioConfig, composed: bool, floor: bool) -> dict[str, Any]:
@@ -103,6 +166,7 @@ def _ros_run(cfg: ScenarioConfig, composed: bool, floor: bool) -> dict[str, Any]
             "peak_rss_kb": {**{n: int(v["peak_rss_kb"]) for n, v in finals.items()},
                             "/recorder": int(summary.get("recorder_peak_rss_kb", 0))},
             "messages": sum(summary["recorded"].values()),
+            "startup_s": {n: float(v.get("startup_s", 0.0)) for n, v in finals.items()},
         }
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -129,6 +193,7 @@ def bench_ros(repeats: int, quick: bool, log: Callable[[str], None]) -> dict[str
                 "steps": steps, "latency_us": best["latency_us"],
                 "floor_latency_us": floor[int(np.argmax(f))]["latency_us"],
                 "peak_rss_kb": best["peak_rss_kb"], "messages": best["messages"],
+                "startup_s": best["startup_s"],
             }
             r = out[mode][str(n)]
             log(f"ros {mode:9s} N = {n}: {r['steps_per_s']:6.0f} steps/s, floor "
@@ -142,7 +207,7 @@ def run_bench(repeats: int = 3, quick: bool = False, ros: bool = True,
     """All figures of the benchmark issue, in its JSON shape (more keys than asked)."""
     t0 = time.monotonic()
     doc: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "repeats": repeats,
-                                       "quick": quick}}
+                                       "quick": quick, "calibration": calibration(log)}}
     doc["engine"] = bench_engine(repeats, quick, log)
     if ros:
         doc["ros"] = bench_ros(max(1, repeats - 1), quick, log)

@@ -10,6 +10,7 @@ its topics are matched; the plant starts when every node is ready; the plant pub
 from __future__ import annotations
 
 import json
+import os
 import resource
 import time
 from collections import Counter
@@ -43,6 +44,18 @@ def peak_rss_kb() -> int:
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 
 
+def process_age_s() -> float:
+    """Seconds since this process started (from /proc; 0 where it is not available)."""
+    try:
+        with open("/proc/self/stat") as fh:
+            start_ticks = int(fh.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as fh:
+            uptime = float(fh.read().split()[0])
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 class RunOutcome:
     """How a node's part of the run ended."""
 
@@ -73,6 +86,7 @@ class GraphNode(Node):
         self.substituted: Counter[str] = Counter()
         self._expected: list[tuple[Any, str, int]] = []  # (endpoint, kind, peers)
         self._ready_sent = False
+        self.startup_s = 0.0  # process start -> every topic matched (s)
         self._stalled_at: int | None = None
         self._created = time.monotonic()
         self._last_progress = time.monotonic()
@@ -142,6 +156,7 @@ class GraphNode(Node):
             return
         missing = self._missing_peers()
         if not missing:
+            self.startup_s = process_age_s()
             self._ready_sent = True
             self._ready_timer.cancel()
             self._ready_pub.publish(String(data=self.spec.fqn))
@@ -225,6 +240,7 @@ class GraphNode(Node):
                   **{f"rejected:{t}:{r}": str(n) for (t, r), n in sorted(self.rejected.items())},
                   **{f"substituted:{t}": str(n) for t, n in sorted(self.substituted.items())},
                   "peak_rss_kb": str(peak_rss_kb()),
+                  "startup_s": f"{self.startup_s:.3f}",
                   **self.extra_diagnostics()}
         arr = DiagnosticArray()
         arr.header.stamp.sec, arr.header.stamp.nanosec = divmod(self.step * self.dt_ns,
