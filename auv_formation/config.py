@@ -91,7 +91,8 @@ class LeaderConfig:
 @dataclass(frozen=True)
 class ObserverConfig:
     """Observer choice and gains. RSDASO (11): a_bar, b_bar, mu, eps, gamma, switch.
-    Baselines (spec §6): L (bound on the disturbance rate), fdo_lambda, ftdo_k, ftdo_h."""
+    Baselines (docs/equations.md §6): L (bound on the disturbance rate), fdo_lambda, ftdo_k,
+    ftdo_h."""
 
     kind: Literal["rsdaso", "fdo", "ftdo"] = "rsdaso"
     a_bar: float = 0.8
@@ -186,7 +187,7 @@ class RosConfig:
 
 @dataclass(frozen=True)
 class ScenarioConfig:
-    """A whole scenario (spec §7 for ``config/paper.yaml``)."""
+    """A whole scenario (docs/equations.md §7 for ``config/paper.yaml``)."""
 
     followers: tuple[FollowerConfig, ...]
     name: str = "scenario"
@@ -242,7 +243,8 @@ def _is_hurwitz(g: tuple[float, float, float]) -> bool:
 
 
 def validate(cfg: ScenarioConfig) -> ScenarioConfig:
-    """Check every rule of spec §§1-7 that a value must satisfy; return ``cfg`` unchanged."""
+    """Check every rule of docs/equations.md §§1-7 that a value must satisfy; return ``cfg``
+    unchanged."""
     s = cfg.simulation
     _require(s.dt > 0, "simulation.dt", s.dt, "must be > 0 (s)")
     _require(s.dt >= 1e-9, "simulation.dt", s.dt,

@@ -1,6 +1,7 @@
 """Virtual-leader references ``x_0(t)`` with analytic ``x0_dot`` and ``x0_ddot``.
 
-The paper does not publish its leader path (spec §7 [choice]); the default is the spec's helix.
+The paper does not publish its leader path (docs/equations.md §7 [choice]); the default is the
+helix of that section.
 All references are 5-DOF ``[x, y, z, theta, psi]`` in the earth (NED) frame, SI units.
 """
 
@@ -36,7 +37,8 @@ def _stack(*cols: np.ndarray | float, like: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Helix:
-    """``x0 = [r sin(wt), r (1 - cos(wt)), c t, 0, w t]`` (spec §7): yaw along the tangent.
+    """``x0 = [r sin(wt), r (1 - cos(wt)), c t, 0, w t]`` (docs/equations.md §7): yaw along the
+    tangent.
 
     radius: m; omega: rad/s; climb_rate: m/s (positive = deeper in NED).
     """

@@ -1,6 +1,6 @@
 # Chen, Wang & Wang (2025), Section 4: two followers behind a virtual leader.
 # Values the paper gives are marked (paper); values it leaves open are marked [choice]
-# and explained in ../shared/spec/algorithm.md §7 (docs/choices.md in this repository).
+# and explained in docs/equations.md §7 and docs/choices.md.
 name: paper
 simulation:
   dt: 0.01            # s   [choice] Table 1's TTM count 30,000 = T/dt

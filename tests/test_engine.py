@@ -40,7 +40,7 @@ def test_paper_tail_error_is_inside_the_one_percent_band(paper_metrics) -> None:
 
 
 def test_paper_update_reduction_is_in_the_papers_neighbourhood(paper_metrics) -> None:
-    """Table 1 reports 72.9-82.4 % per channel; the spec's reference run gave 70-86 %."""
+    """Table 1 reports 72.9-82.4 % per channel; our reference run gives 70.1-83.0 %."""
     _, ms = paper_metrics
     for m in ms:
         for j, red in enumerate(m.reduction_pct):

@@ -1,4 +1,4 @@
-"""Theory checks of the 5-DOF AUV model (spec §1, Eq. (10), Table A1)."""
+"""Theory checks of the 5-DOF AUV model (docs/equations.md §1, Eq. (10), Table A1)."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ vec5 = arrays(np.float64, 5, elements=st.floats(-5.0, 5.0, allow_nan=False))
 
 
 def spec_R(eta: np.ndarray) -> np.ndarray:
-    """R(eta) of spec §1, built entry by entry."""
+    """R(eta) of docs/equations.md §1, built entry by entry."""
     th, ps = eta[3], eta[4]
     ct, st_, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
     return np.array(
@@ -50,7 +50,7 @@ def spec_R(eta: np.ndarray) -> np.ndarray:
 
 
 def skew_C(sigma: np.ndarray) -> np.ndarray:
-    """The added-mass Coriolis matrix C(sigma) of spec §1 written as a 5x5 skew matrix."""
+    """The added-mass Coriolis matrix C(sigma) of docs/equations.md §1 as a 5x5 skew matrix."""
     m11, m22, m33 = P.mass_diag[:3]
     u, v, w, _, _ = sigma
     return np.array(

@@ -1,4 +1,5 @@
-"""Observers (spec §2, §6): exponents, Hurwitz gains, explicit-Euler step, and convergence of
+"""Observers (docs/equations.md §2, §6): exponents, Hurwitz gains, explicit-Euler step, and
+convergence of
 RSDASO / FDO / FTDO on an open-loop plant run from a wrong initial estimate.
 
 Convergence set-up (one plant run shared by all observers): the Table A1 vehicle under the

@@ -149,7 +149,8 @@ def _observer(view: RunView, n: ReportNumbers) -> list[str]:
     lines = [f"Observer in this bag: `{o.kind}`. Settling time: the first time after which the "
              "error stays inside the band (`metrics.settling_time`, bands from the config's "
              "`metrics` section). In this scenario the observer starts on the measured pose "
-             "with v̂(0) = v(0) = 0 (spec §7), so x − x̂ and v − v̂ start at zero and the "
+             "with v̂(0) = v(0) = 0 (docs/equations.md §7), so x − x̂ and v − v̂ start at zero and "
+             "the "
              "closed-loop settling times only say that the errors never leave the bands; the "
              "replay below measures convergence from a real initial error.", "",
              *_table(head, rows), ""]

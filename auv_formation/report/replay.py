@@ -1,7 +1,7 @@
 """Observer convergence from a known initial error, replayed on a recording's measurements.
 
 In the paper scenario every observer starts on the measured pose with ``v_hat = v(0) = 0``
-(spec §7), so in closed loop there is almost nothing to converge from and Theorem 1's
+(docs/equations.md §7), so in closed loop there is almost nothing to converge from and Theorem 1's
 fixed-time claim cannot be seen. Here each observer is run *open loop* on the bag's recorded
 pose ``x_k`` and applied input ``u_eq,k`` (exactly what it saw in the run), started with
 ``x_hat(0) = x(0) + s`` for a few sizes ``s`` (m for x, y, z; rad for theta, psi), and its

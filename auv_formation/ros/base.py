@@ -1,7 +1,7 @@
 """What every node of the graph shares: the ready/done protocol, counters, diagnostics and
 the watchdog that makes sure no node waits forever.
 
-Protocol (spec ros-graph "Lockstep"): a node publishes its name on ``/lockstep/ready`` once all
+Protocol (docs/ros.md, "Lockstep"): a node publishes its name on ``/lockstep/ready`` once all
 its topics are matched; the plant starts when every node is ready; the plant publishes
 ``/lockstep/done`` when the run ends; each node then publishes its final counters on
 ``/diagnostics`` and stops. Every wait has a timeout that names what is missing.

@@ -1,4 +1,4 @@
-"""Named QoS profiles (spec ros-graph "QoS and counting")."""
+"""Named QoS profiles (docs/ros.md, "QoS and counting")."""
 
 from __future__ import annotations
 
