@@ -33,6 +33,7 @@ __all__ = [
     "ObserverConfig",
     "RosConfig",
     "ScenarioConfig",
+    "SensorsConfig",
     "SimulationConfig",
     "TransportConfig",
     "TriggerConfig",
@@ -176,6 +177,16 @@ class MetricsConfig:
 
 
 @dataclass(frozen=True)
+class SensorsConfig:
+    """What the vehicles measure: the pose, with seeded Gaussian noise of standard deviation
+    ``pose_noise_std`` per channel (m for x, y, z; rad for theta, psi), added where the plant
+    publishes it (docs/equations.md §9). 0 = exact measurements (the paper's simulation)."""
+
+    pose_noise_std: PerChannel = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
 class RosConfig:
     """ROS run settings: step_timeout (s) a lockstep wait may last; discovery_timeout (s);
     publish_truth: also publish the true state (for evaluation only)."""
@@ -200,6 +211,7 @@ class ScenarioConfig:
     trigger: TriggerConfig = field(default_factory=TriggerConfig)
     transport: TransportConfig = field(default_factory=TransportConfig)
     metrics: MetricsConfig = field(default_factory=MetricsConfig)
+    sensors: SensorsConfig = field(default_factory=SensorsConfig)
     ros: RosConfig = field(default_factory=RosConfig)
 
 
@@ -315,6 +327,13 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
              f"must be < the run's {K} steps: a longer delay delivers nothing during the run")
     _require(tr.seed >= 0, "transport.seed", tr.seed,
              "must be a non-negative integer (the seed of the link's random loss)")
+    _require(tr.seed < 2**63, "transport.seed", tr.seed, "must be < 2**63")
+
+    sn = cfg.sensors
+    _check_each("sensors.pose_noise_std", sn.pose_noise_std, lambda v: 0 <= v <= 10.0,
+                "must be in [0, 10] (m, rad): a standard deviation")
+    _require(0 <= sn.seed < 2**63, "sensors.seed", sn.seed,
+             "must be a non-negative integer below 2**63 (the seed of the pose noise)")
 
     m = cfg.metrics
     for k in ("observer_band_x", "observer_band_v"):

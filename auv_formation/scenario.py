@@ -59,6 +59,10 @@ class Scenario:
     sigma0: np.ndarray  # (N, 5) m/s, rad/s
     #: rows per group (a scenario of a batch: its followers stop together); None = one group
     groups: tuple[int, ...] | None = None
+    noise_std: np.ndarray | None = None  # (N, 5) pose noise (m, rad); None = none
+    noise_seed: np.ndarray | None = None  # (N,) seed of each row's noise
+    row_ids: np.ndarray | None = None  # (N,) index of each row in its scenario (draws)
+    link_seeds: np.ndarray | None = None  # (N,) seed of each row's link
 
     @property
     def n(self) -> int:
@@ -110,6 +114,10 @@ class Scenario:
             eta0=self.eta0[idx],
             sigma0=self.sigma0[idx],
             groups=None,
+            noise_std=self.noise_std[idx],
+            noise_seed=self.noise_seed[idx],
+            row_ids=self.row_ids[idx],
+            link_seeds=self.link_seeds[idx],
         )
 
 
@@ -148,6 +156,10 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
         offsets=offsets,
         eta0=eta0,
         sigma0=_rows([f.initial_velocity for f in fs]),
+        noise_std=_channels(cfg.sensors.pose_noise_std, n),
+        noise_seed=np.full(n, cfg.sensors.seed, dtype=np.int64),
+        row_ids=np.arange(n, dtype=np.int64),
+        link_seeds=np.full(n, cfg.transport.seed, dtype=np.int64),
     )
 
 
@@ -190,5 +202,9 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
     stacked = replace(first, names=names, gains=gains, trigger=trig,
                       offsets=cat(lambda sc: sc.offsets), eta0=cat(lambda sc: sc.eta0),
                       sigma0=cat(lambda sc: sc.sigma0),
-                      groups=tuple(sc.n for sc in scenarios))
+                      groups=tuple(sc.n for sc in scenarios),
+                      noise_std=cat(lambda sc: sc.noise_std),
+                      noise_seed=cat(lambda sc: sc.noise_seed),
+                      row_ids=cat(lambda sc: sc.row_ids),
+                      link_seeds=cat(lambda sc: sc.link_seeds))
     return stacked, slices

@@ -17,6 +17,7 @@ from plant_sim.integrate import RK4_WORK, rk4_row, stage_trig
 from plant_sim.jit import kernel
 from plant_sim.link import Link, link_deliver, link_offer
 from plant_sim.model import AUVParams, check_attitude, singular
+from plant_sim.noise import measure
 
 __all__ = ["Plant", "advance_row", "advance_rows", "offer_row"]
 
@@ -76,12 +77,21 @@ def advance_rows(ideal: bool, wrench: bool, delay: int, k: int, t: float, freqs:
     return bad
 
 
+@kernel
+def measure_rows(eta: np.ndarray, std: np.ndarray, seeds: np.ndarray, row_ids: np.ndarray,
+                 k: int, out: np.ndarray) -> None:
+    """Every vehicle's measured pose at step k (:func:`plant_sim.noise.measure`)."""
+    for i in range(eta.shape[0]):
+        measure(eta[i], std[i], seeds[i], row_ids[i], k, out[i])
+
+
 class Plant:
     """N vehicles' pose ``eta`` and body velocity ``sigma`` (each ``(N, 5)``) at step ``k``.
 
     ``params`` is one model for every vehicle or a list of one per vehicle (model error);
     ``disturbance`` likewise. ``row_ids`` are the vehicles' indices in their scenario (they fix
-    the link's random draws).
+    the link's and the noise's random draws); ``noise_std`` (N, 5) and ``noise_seed`` the pose
+    noise (m, rad) that :meth:`measured` adds.
     """
 
     def __init__(
@@ -95,6 +105,8 @@ class Plant:
         transport: str = "wrench",
         link: Link | None = None,
         row_ids: np.ndarray | None = None,
+        noise_std: np.ndarray | None = None,
+        noise_seed: int | np.ndarray = 0,
     ) -> None:
         check_attitude(np.asarray(eta0))
         self.eta = np.array(eta0, dtype=float)
@@ -112,7 +124,13 @@ class Plant:
         self.substeps = substeps
         self.transport = transport
         self.link = link if link is not None else Link()
-        self.row_ids = np.arange(n) if row_ids is None else np.asarray(row_ids)
+        self.row_ids = np.arange(n, dtype=np.int64) if row_ids is None else \
+            np.asarray(row_ids, dtype=np.int64)
+        self.noise_std = np.zeros((n, 5)) if noise_std is None else \
+            np.ascontiguousarray(np.broadcast_to(noise_std, (n, 5)), dtype=float)
+        self.noise_seed = np.ascontiguousarray(np.broadcast_to(np.asarray(noise_seed,
+                                                                          dtype=np.int64), n))
+        self._measured = np.zeros((n, 5))
         self.k = 0
         d = self.link.delay_steps
         self.held = np.zeros((n, 5))  # tau (N, N m) or u_eq (m/s^2, rad/s^2)
@@ -127,6 +145,13 @@ class Plant:
     @property
     def t(self) -> float:
         return self.k * self.dt
+
+    def measured(self) -> np.ndarray:
+        """Every vehicle's measured pose at the current step (m, rad): the true pose plus the
+        sensor noise of this step (exactly the true pose without noise). Reused buffer."""
+        measure_rows(self.eta, self.noise_std, self.noise_seed, self.row_ids, self.k,
+                     self._measured)
+        return self._measured
 
     @property
     def tau(self) -> np.ndarray:

@@ -34,17 +34,19 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
     tr = cfg.transport
     plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
                   cfg.simulation.plant_substeps, sc.transport,
-                  Link(tr.drop_probability, tr.delay_steps, tr.seed))
+                  Link(tr.drop_probability, tr.delay_steps, tr.seed),
+                  noise_std=sc.noise_std, noise_seed=sc.noise_seed)
     obs, hold, ref = sc.observer, initial_hold(sc.n), sc.references()
-    state = obs.initial_state(plant.eta)
+    state = obs.initial_state(plant.measured())
     ostep = [ObserverStepper(sc.rows(i)) for i in range(sc.n)]
     cstep = [ControllerStepper(sc.rows(i)) for i in range(sc.n)]
     etas, fired, u_eq = [plant.eta.copy()], [], []
     for k in range(sc.steps):
+        x = plant.measured().copy()
         if steppers:
             for i in range(sc.n):
-                ostep[i].output(plant.eta[i])
-                cstep[i].step(k, plant.eta[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+                ostep[i].output(x[i])
+                cstep[i].step(k, x[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
                               ostep[i].v_hat, ostep[i].drift)
             f = np.array([c.fired for c in cstep])
             applied = np.array([c.applied for c in cstep])
@@ -52,8 +54,8 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
             send = f.any(axis=1)
             violated = any(c.violated for c in cstep)
         else:
-            out = obs.output(state, plant.eta)
-            cs = control_step(sc, hold, plant.eta, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+            out = obs.output(state, x)
+            cs = control_step(sc, hold, x, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
                               out.state.v_hat, out.drift)
             f, applied, tau, send = cs.decision.fired, cs.applied, cs.tau, cs.send
             violated = bool(cs.control.violated1.any() or cs.control.violated2.any())
@@ -91,6 +93,8 @@ CASES = [
      "transport.delay_steps=2", "simulation.plant_substeps=3", "observer.kind=ftdo"),
     ("simulation.duration=1.0", "trigger.mode=synchronous", "observer.kind=fdo",
      "controller.vd_dot=backward"),
+    ("simulation.duration=2.0", "sensors.pose_noise_std=[0.01, 0.01, 0.01, 0.0087, 0.0087]",
+     "sensors.seed=5"),
     ("simulation.duration=2.0", "followers[1].initial_velocity=[6, 0, 0, 0, 0]"),  # stops
 ]
 
@@ -110,6 +114,9 @@ def test_compiled_loop_equals_the_node_path(overrides: tuple[str, ...], steppers
     assert r.link_dropped == ref["dropped"]
     if "transport.drop_probability=0.3" in overrides:
         assert 0 < r.link_dropped < r.link_offered  # the link really drops
+    if any(o.startswith("sensors.pose_noise_std") for o in overrides):
+        noise = r.signals["x_tilde"][1:] + r.x_hat[1:] - r.eta[1:-1]  # measured - true
+        assert 0.005 < np.std(noise[..., 0]) < 0.02  # 1 cm noise really reaches the graph
 
 
 def test_a_barrier_crossing_stops_at_the_same_step_on_both_paths() -> None:

@@ -64,7 +64,8 @@ class PlantNode(GraphNode):
         tr = cfg.transport
         self.plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
                            cfg.simulation.plant_substeps, sc.transport,
-                           Link(tr.drop_probability, tr.delay_steps, tr.seed))
+                           Link(tr.drop_probability, tr.delay_steps, tr.seed),
+                           noise_std=sc.noise_std, noise_seed=sc.noise_seed)
         self.names = sc.names
         self.K = sc.steps
         self.clock_pub = self.lockstep_publisher(Clock, CLOCK)
@@ -154,7 +155,8 @@ class PlantNode(GraphNode):
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
         """Every vehicle's measured pose (and true state) at step k."""
         eta, sigma = self.plant.eta, self.plant.sigma
-        out = [(pub, pose_to_msg(k, self.dt_ns, eta[i], self._pose_msgs[i]))
+        measured = self.plant.measured()
+        out = [(pub, pose_to_msg(k, self.dt_ns, measured[i], self._pose_msgs[i]))
                for i, pub in enumerate(self.pose_pubs)]
         if self.truth_pubs is not None:
             rate = kinematics(eta, sigma)
