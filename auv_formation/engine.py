@@ -80,13 +80,10 @@ def _inputs(sc: Scenario, row_ids: np.ndarray | None = None,
     )
     sizes = sc.group_sizes
     ends = np.cumsum(sizes)
-    d = sc.disturbance
+    d_const, d_sin, d_cos = sc.row_disturbances()
     acc = Accumulators(n)
     rows = Rows(
-        model=np.ascontiguousarray(np.broadcast_to(sc.params.vector, (n, sc.params.vector.size))),
-        d_const=np.ascontiguousarray(np.broadcast_to(d.const, (n, 5))),
-        d_sin=np.ascontiguousarray(np.broadcast_to(d.a_sin, (n, *d.a_sin.shape))),
-        d_cos=np.ascontiguousarray(np.broadcast_to(d.a_cos, (n, *d.a_cos.shape))),
+        model=sc.row_models(), d_const=d_const, d_sin=d_sin, d_cos=d_cos,
         offsets=np.ascontiguousarray(sc.offsets), gains=sc.gains.stacked,
         modes=sc.trigger.codes(n), tc=sc.trigger.stacked,
         row_id=np.asarray(sc.row_ids if row_ids is None else row_ids, dtype=np.int64),

@@ -19,7 +19,7 @@ from auv_formation.triggers import TriggerParams
 from plant_sim.disturbance import Disturbance
 from plant_sim.model import AUVParams
 
-__all__ = ["SHARED_SECTIONS", "Scenario", "build_observer", "build_scenario",
+__all__ = ["SHARED_KEYS", "SHARED_SECTIONS", "Scenario", "build_observer", "build_scenario",
            "stack_scenarios"]
 
 
@@ -63,6 +63,28 @@ class Scenario:
     noise_seed: np.ndarray | None = None  # (N,) seed of each row's noise
     row_ids: np.ndarray | None = None  # (N,) index of each row in its scenario (draws)
     link_seeds: np.ndarray | None = None  # (N,) seed of each row's link
+    #: the plant's model of each row, (N, MODEL_SIZE) (model error: the controller keeps
+    #: ``params``); None = ``params`` for every row
+    plant_models: np.ndarray | None = None
+    #: each row's disturbance coefficients (plant_sim.disturbance): const (N, 5), sin and cos
+    #: (N, F, 5) on the frequencies of ``disturbance``; None = ``disturbance`` for every row
+    dist_rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def row_models(self) -> np.ndarray:
+        """(N, MODEL_SIZE) the plant's model vector of every row."""
+        if self.plant_models is not None:
+            return np.ascontiguousarray(self.plant_models)
+        v = self.params.vector
+        return np.ascontiguousarray(np.broadcast_to(v, (self.n, v.size)))
+
+    def row_disturbances(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every row's disturbance coefficients (const, sin, cos)."""
+        if self.dist_rows is not None:
+            return tuple(np.ascontiguousarray(a) for a in self.dist_rows)  # type: ignore
+        d, n = self.disturbance, self.n
+        return (np.ascontiguousarray(np.broadcast_to(d.const, (n, 5))),
+                np.ascontiguousarray(np.broadcast_to(d.a_sin, (n, *d.a_sin.shape))),
+                np.ascontiguousarray(np.broadcast_to(d.a_cos, (n, *d.a_cos.shape))))
 
     @property
     def n(self) -> int:
@@ -118,6 +140,8 @@ class Scenario:
             noise_seed=self.noise_seed[idx],
             row_ids=self.row_ids[idx],
             link_seeds=self.link_seeds[idx],
+            plant_models=None if self.plant_models is None else self.plant_models[idx],
+            dist_rows=None if self.dist_rows is None else tuple(a[idx] for a in self.dist_rows),
         )
 
 
@@ -164,13 +188,18 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
 
 
 #: Configuration sections that every scenario of a batch must share.
-SHARED_SECTIONS = ("simulation", "model", "disturbance", "leader", "observer", "transport")
+SHARED_SECTIONS = ("simulation", "model", "leader", "observer")
+#: Keys of other sections that must be equal too (what the loop shares: the disturbance's
+#: frequencies, the link); the rest of those sections may differ per scenario.
+SHARED_KEYS = (("disturbance", "kind"), ("transport", "mode"), ("transport", "drop_probability"),
+               ("transport", "delay_steps"))
 
 
 def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice]]:
     """Many scenarios as the rows of one (batch run): followers are concatenated; trigger
-    constants, gains, offsets and initial states stay per row. Everything in
-    :data:`SHARED_SECTIONS`, the controller's exponents and options must be equal.
+    constants, gains, offsets, initial states, noise, seeds, the plant's model and the
+    disturbance coefficients stay per row. Everything in :data:`SHARED_SECTIONS` and
+    :data:`SHARED_KEYS`, the controller's exponents and options must be equal.
     Returns the stacked scenario and, per input, the slice of its rows."""
     first = scenarios[0]
     c0 = first.config
@@ -178,6 +207,9 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
         for sec in SHARED_SECTIONS:
             if getattr(sc.config, sec) != getattr(c0, sec):
                 raise ValueError(f"scenario {i} differs from scenario 0 in '{sec}'")
+        for sec, key in SHARED_KEYS:
+            if getattr(getattr(sc.config, sec), key) != getattr(getattr(c0, sec), key):
+                raise ValueError(f"scenario {i} differs from scenario 0 in '{sec}.{key}'")
         a, b = sc.config.controller, c0.controller
         if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin) != (
                 b.alpha, b.beta, b.vd_dot, b.on_violation, b.saturation_margin):
@@ -206,5 +238,8 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
                       noise_std=cat(lambda sc: sc.noise_std),
                       noise_seed=cat(lambda sc: sc.noise_seed),
                       row_ids=cat(lambda sc: sc.row_ids),
-                      link_seeds=cat(lambda sc: sc.link_seeds))
+                      link_seeds=cat(lambda sc: sc.link_seeds),
+                      plant_models=cat(lambda sc: sc.row_models()),
+                      dist_rows=tuple(np.concatenate([sc.row_disturbances()[i]
+                                                      for sc in scenarios]) for i in range(3)))
     return stacked, slices

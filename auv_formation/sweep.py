@@ -32,7 +32,7 @@ tail_rms_e1_mean        mean of the same ten numbers
 max_abs_e_over_kappa    max over followers, channels and time of abs(e1)/kappa1, abs(e2)/kappa2
 violations              (step, channel) pairs with abs(e) >= kappa
 min_inter_event_s       smallest interval between two events of one channel (s)
-wall_s                  wall time of the run (s)
+wall_s                  wall time of the batch divided by its runs (s)
 pareto                  1 if the run is on the Pareto front (fewest messages for its error)
 stop_reason             why the run stopped early, if it did
 ======================  ======================================================================
@@ -257,7 +257,7 @@ def write_csv(rows: Sequence[SweepRow], path: Path) -> Path:
                 f"{r.min_inter_event_s:.6g}"
             for k in ("tail_rms_e1_max", "tail_rms_e1_mean", "max_abs_e_over_kappa"):
                 d[k] = f"{d[k]:.6g}"
-            d["wall_s"] = f"{r.wall_s:.3f}"
+            d["wall_s"] = f"{r.wall_s:.6g}"
             w.writerow([d[c] for c in cols])
     return path
 
@@ -366,7 +366,7 @@ def summary_text(rows: Sequence[SweepRow], steps: int, dt: float) -> str:
         lines.append(f"{r.run:>4} {r.mode:<12}{f:>7}{r.wrench_total:>13}"
                      f"{r.tail_rms_e1_max:>17.3e}{r.tail_rms_e1_mean:>11.2e}"
                      f"{r.max_abs_e_over_kappa:>10.3f}{'yes' if r.completed else 'no':>6}"
-                     f"{r.wall_s:>8.2f}  {'*' if r.pareto else ''}")
+                     f"{r.wall_s:>8.4f}  {'*' if r.pareto else ''}")
     return "\n".join(lines)
 
 
