@@ -111,8 +111,9 @@ class ObserverConfig:
 
 @dataclass(frozen=True)
 class ControllerConfig:
-    """Gains of (19) and (23) (1/s), exponents 0 < alpha < 1 < beta, and what to do when a
-    barrier is crossed: ``stop`` the run, or ``saturate`` the error at (1 - margin) kappa."""
+    """Gains of (19) and (23) (1/s), exponents 0 < alpha < 1 < beta, which pose enters (18)
+    (``measured`` or the observer's ``estimate``), and what to do when a barrier is crossed:
+    ``stop`` the run, or ``saturate`` the error at (1 - margin) kappa."""
 
     alpha: float = 0.8
     beta: float = 1.2
@@ -121,6 +122,9 @@ class ControllerConfig:
     b2: float = 1.0
     c2: float = 2.0
     vd_dot: Literal["analytic", "backward"] = "analytic"
+    #: the pose the law's error e1 (18) and the input's rotation use: the raw measurement (the
+    #: paper), or the observer's estimate x_hat (filters sensor noise; docs/choices.md)
+    pose: Literal["measured", "estimate"] = "measured"
     on_violation: Literal["stop", "saturate"] = "stop"
     saturation_margin: float = 1e-3
 

@@ -75,6 +75,7 @@ def _inputs(sc: Scenario, row_ids: np.ndarray | None = None,
         substeps=int(cfg.simulation.plant_substeps), wrench=sc.transport == "wrench",
         drop_p=float(tr.drop_probability), delay=int(tr.delay_steps),
         stop_on_violation=cfg.controller.on_violation == "stop",
+        pose_estimate=cfg.controller.pose == "estimate",
         tail_start=int(np.floor(K * (1.0 - m.tail_fraction))), band_x=float(m.observer_band_x),
         band_v=float(m.observer_band_v),
     )

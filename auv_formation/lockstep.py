@@ -61,6 +61,7 @@ class Shared(NamedTuple):
     drop_p: float  # link loss probability (-)
     delay: int  # link delay (steps)
     stop_on_violation: bool
+    pose_estimate: bool  # the law uses the observer's x_hat instead of the measured pose
     tail_start: int  # first step of the metrics' tail
     band_x: float  # observer settling band, pose (m, rad)
     band_v: float  # observer settling band, velocity (m/s, rad/s)
@@ -183,7 +184,8 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                             log_sig[lg.slot[_VH], k, i, j] = r.vh[i, j]
                         if lg.slot[_DH] >= 0:
                             log_sig[lg.slot[_DH], k, i, j] = r.dh[i, j]
-                send[q] = control_row(x[q], sh.x0[k], sh.x0d[k], sh.x0dd[k], r.offsets[i],
+                pose = r.xh[i] if sh.pose_estimate else x[q]
+                send[q] = control_row(pose, sh.x0[k], sh.x0d[k], sh.x0dd[k], r.offsets[i],
                                       r.vh[i], drift[q], r.gains[i], sh.law_options,
                                       r.modes[i], r.tc[i], r.tstate[i], sh.mass, sh.wrench, k,
                                       sh.dt, r.hold[i], lout[q], bad[q], work[q], flags[q])

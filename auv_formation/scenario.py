@@ -211,8 +211,8 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
             if getattr(getattr(sc.config, sec), key) != getattr(getattr(c0, sec), key):
                 raise ValueError(f"scenario {i} differs from scenario 0 in '{sec}.{key}'")
         a, b = sc.config.controller, c0.controller
-        if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin) != (
-                b.alpha, b.beta, b.vd_dot, b.on_violation, b.saturation_margin):
+        if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin, a.pose) != (
+                b.alpha, b.beta, b.vd_dot, b.on_violation, b.saturation_margin, b.pose):
             raise ValueError(f"scenario {i} differs from scenario 0 in the controller options")
     slices, start = [], 0
     for sc in scenarios:

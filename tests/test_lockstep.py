@@ -46,7 +46,8 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
         if steppers:
             for i in range(sc.n):
                 ostep[i].output(x[i])
-                cstep[i].step(k, x[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+                pose = ostep[i].x_hat if cfg.controller.pose == "estimate" else x[i]
+                cstep[i].step(k, pose, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
                               ostep[i].v_hat, ostep[i].drift)
             f = np.array([c.fired for c in cstep])
             applied = np.array([c.applied for c in cstep])
@@ -55,7 +56,8 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
             violated = any(c.violated for c in cstep)
         else:
             out = obs.output(state, x)
-            cs = control_step(sc, hold, x, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+            pose = out.state.x_hat if cfg.controller.pose == "estimate" else x
+            cs = control_step(sc, hold, pose, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
                               out.state.v_hat, out.drift)
             f, applied, tau, send = cs.decision.fired, cs.applied, cs.tau, cs.send
             violated = bool(cs.control.violated1.any() or cs.control.violated2.any())
@@ -95,6 +97,7 @@ CASES = [
      "controller.vd_dot=backward"),
     ("simulation.duration=2.0", "sensors.pose_noise_std=[0.01, 0.01, 0.01, 0.0087, 0.0087]",
      "sensors.seed=5"),
+    ("simulation.duration=2.0", "sensors.pose_noise_std=0.01", "controller.pose=estimate"),
     ("simulation.duration=2.0", "followers[1].initial_velocity=[6, 0, 0, 0, 0]"),  # stops
 ]
 

@@ -43,7 +43,7 @@ class ControllerNode(GraphNode):
         self.updates = np.zeros(5, dtype=np.int64)  # trigger events per channel
         self.violations = 0
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
-        self.estimates: StepInbox[tuple[np.ndarray, np.ndarray]] = StepInbox(
+        self.estimates: StepInbox[tuple[np.ndarray, np.ndarray, np.ndarray]] = StepInbox(
             f"/{follower}/estimate")
         self.refs: StepInbox[tuple[np.ndarray, ...]] = StepInbox(REFERENCE)
         self.inboxes.update({f"/{follower}/pose": self.poses,
@@ -66,8 +66,8 @@ class ControllerNode(GraphNode):
         self._advance()
 
     def on_estimate(self, msg: JointTrajectory) -> None:
-        k, _x_hat, v_hat, drift, _d_hat = msg_to_estimate(msg, self.dt_ns)
-        self.estimates.put(k, (v_hat, drift))
+        k, x_hat, v_hat, drift, _d_hat = msg_to_estimate(msg, self.dt_ns)
+        self.estimates.put(k, (x_hat, v_hat, drift))
         self._advance()
 
     def on_reference(self, msg: JointTrajectory) -> None:
@@ -82,7 +82,9 @@ class ControllerNode(GraphNode):
         k = self.step
         while self.poses.has(k) and self.estimates.has(k) and self.refs.has(k):
             eta = self.poses.take(k)
-            v_hat, drift = self.estimates.take(k)
+            x_hat, v_hat, drift = self.estimates.take(k)
+            if self.cfg.controller.pose == "estimate":
+                eta = x_hat
             ref = self.refs.take(k)
             for pub, msg in self.compute(k, eta, v_hat, drift, ref):
                 self.publish(pub, msg)  # the wrench (if any) first, the ack last
