@@ -85,7 +85,7 @@ class FloorController(ControllerNode):
         self._advance()
 
     def on_estimate(self, msg: JointTrajectory) -> None:
-        self.estimates.put(_step_of(msg, self.dt_ns), (_ZERO, _ZERO))
+        self.estimates.put(_step_of(msg, self.dt_ns), (_ZERO, _ZERO, _ZERO))
         self._advance()
 
     def on_reference(self, msg: JointTrajectory) -> None:
