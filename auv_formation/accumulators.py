@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from auv_formation.metrics import FollowerMetrics
-from plant_sim.jit import kernel
+from plant_sim.jit import inline_kernel
 
 __all__ = ["Accumulators", "accumulate_row", "metrics_from_accumulators"]
 
@@ -48,7 +48,7 @@ class Accumulators:
         self.counts = np.zeros((n, N_COUNT), dtype=np.int64)
 
 
-@kernel
+@inline_kernel
 def accumulate_row(k: int, tail_start: int, fired: np.ndarray, send: bool, e1: np.ndarray,
                    e2: np.ndarray, kappa1: np.ndarray, kappa2: np.ndarray,
                    x_err: np.ndarray, v_err: np.ndarray, band_x: float, band_v: float,

@@ -114,7 +114,7 @@ def _inside(e: float, kappa: float, margin: float) -> tuple[float, bool]:
     return sgn(e) * (1.0 - margin) * kappa, True
 
 
-@kernel
+@inline_kernel
 def law_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
             offset: np.ndarray, vh: np.ndarray, drift: np.ndarray, gains: np.ndarray,
             opts: np.ndarray, vd_prev: np.ndarray, has_prev: bool, dt: float,

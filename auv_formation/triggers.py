@@ -59,7 +59,7 @@ def varpi_fixed_scalar(u_bar: float, e2: float) -> float:
     return u_bar - 0.5 * e2
 
 
-@kernel
+@inline_kernel
 def decide_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held: np.ndarray,
                u_bar: np.ndarray, e2: np.ndarray, new_held: np.ndarray, fired: np.ndarray,
                varpi: np.ndarray, relative: np.ndarray) -> None:

@@ -49,7 +49,7 @@ def _stage(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray,
         derivatives_into(mv, eta, sigma, held, dist, w[_SCR], eta_dot, sigma_dot)
 
 
-@kernel
+@inline_kernel
 def rk4_row(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray,
             earth_input: bool, trig: np.ndarray, const: np.ndarray, a_sin: np.ndarray,
             a_cos: np.ndarray, dt: float, substeps: int, w: np.ndarray) -> None:
