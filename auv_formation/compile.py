@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-__all__ = ["compile_kernels"]
+__all__ = ["cache_is_warm", "compile_kernels", "ensure_compiled"]
 
 
 def _tiny_configs() -> list:
@@ -33,26 +33,23 @@ def _tiny_configs() -> list:
                                                      delay_steps=1))]
 
 
-def compile_kernels() -> float:
-    """Compile (or load from the cache) every kernel the engine and the nodes call; return
-    the wall time it took (s)."""
+def _stages() -> list:
+    """The calls that compile every kernel, in order (each a no-argument function)."""
     from auv_formation.engine import simulate, simulate_metrics
     from auv_formation.event_controller import control_step, initial_hold
     from auv_formation.scenario import build_scenario
     from auv_formation.stepper import ControllerStepper, ObserverStepper
     from plant_sim.link import Link
+    from plant_sim.model import kinematics, kinematics_inverse
     from plant_sim.plant import Plant
 
-    t0 = time.perf_counter()
-    for cfg in _tiny_configs():
-        simulate(cfg, progress=False)
-        simulate_metrics([cfg, cfg])
+    def node_paths(cfg) -> None:
         sc = build_scenario(cfg)
         tr = cfg.transport
         plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt, 1, sc.transport,
                       Link(tr.drop_probability, tr.delay_steps, tr.seed))
         obs = sc.observer
-        state = obs.initial_state(plant.eta)
+        state = obs.initial_state(plant.measured())
         hold = initial_hold(sc.n)
         ref = sc.references()
         for k in range(2):
@@ -68,7 +65,67 @@ def compile_kernels() -> float:
             o.output(plant.eta[0])
             c.step(k, plant.eta[0], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], o.v_hat, o.drift)
             o.advance(c.applied)
-    from plant_sim.model import kinematics, kinematics_inverse
 
-    kinematics_inverse(np.zeros((1, 5)), kinematics(np.zeros((1, 5)), np.ones((1, 5))))
+    out = []
+    for cfg in _tiny_configs():
+        out += [lambda cfg=cfg: simulate(cfg, progress=False),
+                lambda cfg=cfg: simulate_metrics([cfg, cfg]),
+                lambda cfg=cfg: node_paths(cfg)]
+    out.append(lambda: kinematics_inverse(np.zeros((1, 5)),
+                                          kinematics(np.zeros((1, 5)), np.ones((1, 5)))))
+    return out
+
+
+def compile_kernels(progress: bool = False) -> float:
+    """Compile (or load from the cache) every kernel the engine and the nodes call; return
+    the wall time it took (s). ``progress`` shows a bar over the stages."""
+    t0 = time.perf_counter()
+    busy, _state["busy"] = _state["busy"], True
+    stages = _stages()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(stages), desc="compiling kernels (once per install)",
+                   unit="stage", leave=False)
+    try:
+        for stage in stages:
+            stage()
+            if bar is not None:
+                bar.update(1)
+    finally:
+        _state["busy"] = busy
+        if bar is not None:
+            bar.close()
     return time.perf_counter() - t0
+
+
+def cache_is_warm() -> bool:
+    """Whether compiled kernels for these sources are already in the cache (judged by the
+    engine's loop, the last and largest one to compile)."""
+    from plant_sim.jit import cache_dir
+
+    d = cache_dir()
+    return d.is_dir() and any(d.rglob("lockstep.run_steps-*.nbi"))
+
+
+_state = {"warm": False, "busy": False}
+
+
+def ensure_compiled() -> None:
+    """Called by the engine's entry points: when the cache is cold (the first run after an
+    install or an upgrade) compile every kernel now, with a note and a progress bar on stderr,
+    instead of a silent minute inside the first step."""
+    import sys
+
+    if _state["warm"] or _state["busy"]:
+        return
+    if not cache_is_warm():
+        print("compiling the numerical kernels: once after an install or an upgrade "
+              "(about a minute)", file=sys.stderr)
+        _state["busy"] = True
+        try:
+            compile_kernels(progress=sys.stderr.isatty())
+        finally:
+            _state["busy"] = False
+    _state["warm"] = True

@@ -156,9 +156,10 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
         if Path(bag).exists():
             raise ConfigError("--bag", bag, "already exists; choose a new directory")
     graph(cfg)  # validates the graph can be built
-    from auv_formation.compile import compile_kernels
+    from auv_formation.compile import compile_kernels, ensure_compiled
 
-    compile_kernels()  # the nodes then load the kernels from a warm cache
+    ensure_compiled()  # a note and a progress bar when the cache is cold
+    compile_kernels()  # loads them here too: the nodes then find a warm cache
     if composed:
         return _launch_composed(cfg, nodes, bag, executor or "events", floor)
     return _launch_processes(cfg, nodes, bag, executor or "events", quiet, floor, on_started)
