@@ -14,7 +14,6 @@ import signal
 import subprocess
 import sys
 import textwrap
-import time
 import warnings
 from pathlib import Path
 
@@ -390,7 +389,9 @@ def test_metadata_yaml_and_records(written_bag) -> None:
     assert decode(ours[3].type_name, ours[3].data).wrench.force.x == 0.5 * 6
 
 
-def test_writer_rules_and_speed(tmp_path: Path) -> None:
+def test_writer_rules(tmp_path: Path) -> None:
+    """Topic and time rules of the writer, and every message of a long write is in the bag
+    (its speed is measured by ``auv-formation bench``, not asserted here)."""
     bag = BagWriter(tmp_path / "b")
     bag.add_topic("/a", "std_msgs/msg/String", QOS)
     assert bag.add_topic("/a", "std_msgs/String", QOS) == bag.topics["/a"].channel_id
@@ -402,14 +403,11 @@ def test_writer_rules_and_speed(tmp_path: Path) -> None:
         bag.write("/a", b"\x00\x01\x00\x00\x01\x00\x00\x00\x00", -1)
     payload = b"\x00\x01\x00\x00\x06\x00\x00\x00hello\x00\x00\x00"
     n = 20_000
-    t = time.perf_counter()
     for i in range(n):
         bag.write("/a", payload, i)
-    rate = n / (time.perf_counter() - t)
     bag.close()
     with pytest.raises(ValueError, match="closed"):
         bag.write("/a", payload, 0)
-    assert rate > 20_000, f"{rate:.0f} msg/s"
     assert topic_stats(tmp_path / "b")["/a"].count == n
     with pytest.raises(FileExistsError):
         BagWriter(tmp_path / "b")

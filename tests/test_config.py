@@ -44,7 +44,6 @@ BAD = [
     ("followers[1].kappa2=-1", "followers[1].kappa2", "> 0"),
     ("followers[0].initial_error=[2.0, 0, 0, 0, 0]", "followers[0].initial_error[0]", "kappa1"),
     ("followers[1].initial_error=[0, 0, -1.2, 0, 0]", "followers[1].initial_error[2]", "kappa1"),
-    ("followers[0].initial_error=[0, 0, 0, 0, 0]", None, None),  # valid: placeholder, skipped
     ("followers[0].name=auv-1", "followers[0].name", "ROS name"),
     ("followers[1].name=auv1", "followers[1].name", "unique"),
     ("followers[0].offset=[0, 3, 0]", "followers[0].offset", "list of 5"),
@@ -57,7 +56,7 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize(("override", "key", "rule"), [b for b in BAD if b[1]])
+@pytest.mark.parametrize(("override", "key", "rule"), BAD)
 def test_bad_value_is_one_line_naming_key_value_and_rule(
     override: str, key: str, rule: str, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -77,6 +76,15 @@ def test_theta0_near_singularity_is_rejected(capsys: pytest.CaptureFixture[str])
     assert rc == 2
     # either barrier on e2 (large pitch error demands a large v_d) or the singularity rule
     assert "followers[0].initial_error[3]" in err
+
+
+def test_zero_initial_error_is_valid(capsys: pytest.CaptureFixture[str]) -> None:
+    """The boundary the kappa1 rule must not refuse: starting exactly on the formation."""
+    cfg = load_config(PAPER, ["followers[0].initial_error=[0, 0, 0, 0, 0]"])
+    assert tuple(cfg.followers[0].initial_error) == (0, 0, 0, 0, 0)
+    assert main(["simulate", str(PAPER), "--set", "followers[0].initial_error=[0, 0, 0, 0, 0]",
+                 "--steps", "10", "--no-progress"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def test_theta0_singularity_rule_itself(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

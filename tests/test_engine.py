@@ -1,4 +1,18 @@
-"""Closed loop: the paper scenario against the paper's claims and the theory's invariants."""
+"""Closed loop: the paper scenario against the paper's claims and the theory's invariants.
+
+The paper scenario is deterministic, so its results are pinned exactly: every count, and the
+continuous figures to ``PIN_RTOL``. Why that tolerance: the same run with the observer's
+signed powers evaluated another way (``|a|**p sgn(a)`` instead of ``exp(p log|a|)``, a pure
+reordering of the floating-point work) fires on exactly the same steps and moves the tail RMS
+values by at most 2e-13 relative; the closest trigger decision of the 300 s run is 6.4e-6
+(relative) away from its threshold, and the closest branch decision 1.1e-3, so no rounding
+change flips a count. A real change moves them far more: raising c2 by 1 % (2 -> 2.02)
+already changes the counts of the first 20 s, and so does a 20-30 % change of any other gain
+or threshold of config/paper.yaml (b1, c1, b2, c2, alpha, delta, ell, chi, s1, s2, gamma).
+1e-6 sits far from both. A new numerical core (e.g. compiled kernels) must reproduce these numbers;
+if a deliberate change of the model or the scheme moves them, re-measure and say so in the
+commit.
+"""
 
 from __future__ import annotations
 
@@ -10,10 +24,110 @@ import pytest
 
 from auv_formation.cli import main
 from auv_formation.config import load_config
+from auv_formation.counting import paper_table1
 from auv_formation.engine import simulate
 from auv_formation.metrics import run_metrics
 from auv_formation.scenario import build_scenario
 from tests.conftest import PAPER, paper_config, paper_run
+
+PIN_RTOL = 1e-6
+PIN_ATOL = 1e-12  # for the few pinned values near zero (final pitch)
+
+#: ``auv-formation simulate config/paper.yaml`` (300 s, dt = 0.01 s), per follower
+PAPER_PINS = {
+    "auv1": dict(
+        channel_updates=[5977, 6025, 5098, 8537, 5767], wrench_messages=19690,
+        tail_rms_e1=[0.002581721514, 0.002733049787, 0.002002940729, 0.004158438277,
+                     0.000469284724],
+        min_margin_e1=[1.4, 1.5, 1.6, 1.9, 1.85],
+        min_margin_e2=[1.167739037, 0.9631076856, 1.209258713, 1.763047367, 1.678926248],
+        observer_tail_rms_v=[0.009585677615, 0.009585027386, 0.009588137053, 0.009575225098,
+                             0.01104540936],
+        final_eta=[-5.593343226, -2.202281973, 14.99615036, 0.00363014698, 6.00024675]),
+    "auv2": dict(
+        channel_updates=[6252, 5827, 5262, 8974, 5097], wrench_messages=21258,
+        tail_rms_e1=[0.00319472053, 0.00340295912, 0.002526916938, 0.004396371721,
+                     0.0003253626434],
+        min_margin_e1=[0.7, 0.7, 0.7993686347, 0.95, 0.9496325046],
+        min_margin_e2=[0.7838695183, 0.3838695183, 0.5296293567, 0.8815236835, 0.8615236835],
+        observer_tail_rms_v=[0.009584434177, 0.009583923893, 0.009589839326, 0.01101151956,
+                             0.0096028431],
+        final_eta=[-5.594703204, 3.797905401, 14.99534306, 0.003605610032, 6.000227305]),
+}
+#: the same with ``--trigger time`` (time-triggered, the nominal law (23) every step)
+TTM_PINS = {
+    "auv1": dict(
+        channel_updates=[30000] * 5, wrench_messages=30000,
+        tail_rms_e1=[0.0002368907485, 0.0002367644084, 0.0002373955804, 0.000236392436,
+                     0.0001776213004],
+        min_margin_e1=[1.4, 1.5, 1.6, 1.9, 1.85],
+        min_margin_e2=[1.167739037, 0.9631076856, 1.209258713, 1.763047367, 1.678926248],
+        observer_tail_rms_v=[0.006407295936, 0.006405273641, 0.006433053424, 0.006406321544,
+                             0.005322680497],
+        final_eta=[-5.588434178, -2.20349723, 14.99970082, 0.000254907907, 6.000135859]),
+    "auv2": dict(
+        channel_updates=[30000] * 5, wrench_messages=30000,
+        tail_rms_e1=[0.0002355271564, 0.0001767067836, 0.0002336274804, 0.0001751619776,
+                     0.0002351814284],
+        min_margin_e1=[0.7, 0.7, 0.7992403956, 0.95, 0.9496228537],
+        min_margin_e2=[0.7838695183, 0.3838695183, 0.5296293567, 0.8815236835, 0.8615236835],
+        observer_tail_rms_v=[0.006440199264, 0.005333369309, 0.006398587829, 0.00530398947,
+                             0.006441317166],
+        final_eta=[-5.58850153, 3.796341072, 14.99966821, 6.209910377e-05, 5.999690805]),
+}
+#: the first 20 s of the paper scenario (cheap: the mutation run uses these)
+SHORT_PINS = {
+    "auv1": dict(
+        channel_updates=[666, 419, 469, 650, 593], wrench_messages=1377,
+        tail_rms_e1=[0.00474322203, 0.00080101831, 0.001075843606, 0.00522673641,
+                     6.894342822e-05],
+        min_margin_e1=[1.4, 1.5, 1.6, 1.9, 1.85],
+        min_margin_e2=[1.167739037, 0.9631076856, 1.209258713, 1.763047367, 1.678926248],
+        observer_tail_rms_v=[0.009561689435, 0.009599190024, 0.00959751087, 0.009565809335,
+                             0.0110577968],
+        final_eta=[7.781970294, -1.422751867, 0.9989433076, 0.00520164349, 0.4001008461]),
+    "auv2": dict(
+        channel_updates=[656, 411, 406, 692, 386], wrench_messages=1560,
+        tail_rms_e1=[0.00586058657, 0.0008601129775, 0.001139392979, 0.00625502951,
+                     0.0002301310148],
+        min_margin_e1=[0.7, 0.7, 0.7993686347, 0.95, 0.9496325046],
+        min_margin_e2=[0.7838695183, 0.3838695183, 0.5296293567, 0.8815236835, 0.8615236835],
+        observer_tail_rms_v=[0.009560497724, 0.009602619012, 0.009596846139, 0.01096962264,
+                             0.009601524453],
+        final_eta=[7.780730064, 4.577166518, 0.9988904978, 0.006199207661, 0.400172577]),
+}
+SHORT_TTM_PINS = {
+    "auv1": dict(
+        channel_updates=[2000] * 5, wrench_messages=2000,
+        tail_rms_e1=[0.0002362995011, 0.0002370347548, 0.0002375138133, 0.000236354628,
+                     0.000177848598],
+        observer_tail_rms_v=[0.006405436829, 0.006405975183, 0.006429740172, 0.006407014653,
+                             0.005328862102],
+        final_eta=[7.788690709, -1.421548792, 0.999899049, -0.000248658093, 0.4001415702]),
+    "auv2": dict(
+        channel_updates=[2000] * 5, wrench_messages=2000,
+        tail_rms_e1=[0.0002342272203, 0.0001770775325, 0.0002336534894, 0.0001752559912,
+                     0.0002331568447],
+        observer_tail_rms_v=[0.006412538054, 0.005329353231, 0.006393579973, 0.00530773028,
+                             0.006382527849],
+        final_eta=[7.788101073, 4.578518466, 1.000081136, 6.047966666e-05, 0.4001671977]),
+}
+
+
+def _check_pins(r, pins: dict[str, dict]) -> None:
+    """Counts exactly, continuous figures to PIN_RTOL (the printed pins carry 10 digits)."""
+    assert r.steps_done == r.steps and r.stop_reason is None and r.violations == []
+    ms = {m.name: m for m in run_metrics(r)}
+    assert list(ms) == list(pins)
+    for i, (name, want) in enumerate(pins.items()):
+        m = ms[name]
+        for key, value in want.items():
+            got = r.eta[-1, i] if key == "final_eta" else getattr(m, key)
+            if key in ("channel_updates", "wrench_messages"):
+                assert got == value, (name, key, got)
+            else:
+                np.testing.assert_allclose(got, value, rtol=max(PIN_RTOL, 5e-10),
+                                           atol=PIN_ATOL, err_msg=f"{name} {key}")
 
 
 @pytest.fixture(scope="module")
@@ -22,6 +136,26 @@ def paper_metrics():
     return r, run_metrics(r)
 
 
+@pytest.mark.slow
+def test_paper_scenario_results_are_pinned(paper_metrics) -> None:
+    r, _ = paper_metrics
+    _check_pins(r, PAPER_PINS)
+
+
+@pytest.mark.slow
+def test_time_triggered_paper_run_is_pinned() -> None:
+    _check_pins(paper_run("trigger.mode=time"), TTM_PINS)
+
+
+def test_first_20_s_of_the_paper_scenario_are_pinned() -> None:
+    _check_pins(paper_run("simulation.duration=20.0"), SHORT_PINS)
+
+
+def test_first_20_s_time_triggered_are_pinned() -> None:
+    _check_pins(paper_run("simulation.duration=20.0", "trigger.mode=time"), SHORT_TTM_PINS)
+
+
+@pytest.mark.slow
 def test_paper_scenario_completes_without_constraint_violation(paper_metrics) -> None:
     r, ms = paper_metrics
     assert r.steps_done == 30000 and r.stop_reason is None
@@ -33,37 +167,85 @@ def test_paper_scenario_completes_without_constraint_violation(paper_metrics) ->
     assert np.isfinite(r.eta).all() and np.isfinite(r.signals["u_eq"]).all()
 
 
+@pytest.mark.slow
 def test_paper_tail_error_is_inside_the_one_percent_band(paper_metrics) -> None:
-    _, ms = paper_metrics
-    for m in ms:
-        assert all(v < 0.01 for v in m.tail_rms_e1), (m.name, m.tail_rms_e1)
-
-
-def test_paper_update_reduction_is_in_the_papers_neighbourhood(paper_metrics) -> None:
-    """Table 1 reports 72.9-82.4 % per channel; the spec's reference run gave 70-86 %."""
-    _, ms = paper_metrics
-    for m in ms:
-        for j, red in enumerate(m.reduction_pct):
-            assert 60.0 <= red <= 92.0, (m.name, j, red)
-        # a wrench carries all five channels: it is sent more often than any one channel
-        assert m.wrench_messages >= max(m.channel_updates)
-        assert m.wrench_messages <= sum(m.channel_updates)
-
-
-def test_no_zeno_inter_event_interval_never_below_one_step(paper_metrics) -> None:
+    """The paper's claim (Figs. 2-6): e1 inside 1 % of kappa1 in steady state."""
     r, ms = paper_metrics
+    for i, m in enumerate(ms):
+        band = 0.01 * r.kappa1[i]
+        assert np.all(np.asarray(m.tail_rms_e1) < band), (m.name, m.tail_rms_e1)
+
+
+def _table1_reductions() -> list[float]:
+    doc = paper_table1()
+    tt = doc["time_triggered_updates_per_channel"]
+    return [100.0 * (1.0 - u / tt) for f in doc["followers"].values()
+            for u in f["channel_updates"]]
+
+
+@pytest.mark.slow
+def test_paper_update_reduction_against_table1(paper_metrics) -> None:
+    """The band is the claim here: Table 1's per-channel savings span 72.9-82.4 % (mean
+    78.3 %). Ours span 70.1-83.0 % (mean 79.1 %): the mean is inside the paper's band and
+    within 1 point of the paper's mean; every channel is inside it except both pitch
+    channels (71.5 %, 70.1 %, up to 2.8 points below) and one yaw and one z channel (83.0 %,
+    0.6 points above). The paper does not publish its leader path, offsets, initial state
+    or s1, s2, chi (docs/choices.md), so its exact counts cannot be reproduced; the exact
+    counts of *our* scenario are pinned above."""
+    paper = _table1_reductions()
+    lo, hi = min(paper), max(paper)
+    assert (round(lo, 1), round(hi, 1)) == (72.9, 82.4)
+    _, ms = paper_metrics
+    ours = [red for m in ms for red in m.reduction_pct]
+    assert lo <= float(np.mean(ours)) <= hi
+    assert abs(float(np.mean(ours)) - float(np.mean(paper))) < 1.0
+    outside = {(m.name, j): red for m in ms for j, red in enumerate(m.reduction_pct)
+               if not lo <= red <= hi}
+    assert all(lo - 3.0 < red < hi + 1.0 for red in outside.values()), outside
+    assert sorted(k for k, red in outside.items() if red < lo) == [("auv1", 3), ("auv2", 3)]
     for m in ms:
-        assert all(v is not None and v >= r.dt - 1e-12 for v in m.min_inter_event_s)
-        assert all(v is not None and v >= r.dt for v in m.median_inter_event_s)
+        # a wrench carries all five channels: it is sent more often than any one channel
+        assert max(m.channel_updates) <= m.wrench_messages <= sum(m.channel_updates)
 
 
-def test_time_triggered_baseline_updates_every_step() -> None:
-    r = simulate(paper_config("trigger.mode=time", "simulation.duration=20.0"), progress=False)
-    for m in run_metrics(r):
-        assert m.channel_updates == [2000] * 5
-        assert m.wrench_messages == 2000
-        assert m.reduction_pct == [0.0] * 5
-    assert r.violations == []
+def test_no_zeno_on_a_grid_finer_than_dt() -> None:
+    """Zeno-freeness is a claim about the continuous-time rule (docs/choices.md, "Why no Zeno
+    behaviour"): within one branch of (20) a new event needs |m| to grow from 0 to at least
+    min(s1, s2), so t_{k+1} - t_k >= min(s1, s2) / L with L the largest rate of m. At the
+    paper's dt the minimum inter-event interval is one step in every channel, so the rule is
+    evaluated here on grids 40x and 100x finer over the stiffest part of the run (the first
+    0.2 s, where u_bar moves at up to ~30 m/s^3):
+
+    * the event count converges as the grid is refined (Zeno behaviour would make it grow
+      like 1/dt): within 20 % between dt = 2.5e-4 s and 1e-4 s, per channel;
+    * at dt = 1e-4 s no two consecutive events of a channel in the same branch are closer
+      than 0.3 ms (3 steps; measured 0.4 ms), above min(s1, s2) / L for the rate L of the
+      candidate measured on the same grid;
+    * the only closer pairs are an event that moves |u_eq| across chi followed at once by
+      the other branch's candidate (the rule switches formula), a bounded handful.
+    """
+    runs = {}
+    for dt in (2.5e-4, 1e-4):
+        runs[dt] = simulate(paper_config(f"simulation.dt={dt}", "simulation.duration=0.2"),
+                            progress=False, signals=("varpi", "u_eq"))
+    coarse, fine = runs[2.5e-4], runs[1e-4]
+    n_coarse, n_fine = coarse.fired.sum(axis=0), fine.fired.sum(axis=0)
+    assert np.all(np.abs(n_fine - n_coarse) <= 0.2 * n_coarse), (n_coarse, n_fine)
+    assert n_fine.min() > 50  # the window is busy: the claim is tested where it is hard
+    dt = 1e-4
+    # the candidate's largest rate between events, on the fine grid (m/s^3)
+    varpi = fine.signals["varpi"]
+    same_branch = fine.relative[1:] == fine.relative[:-1]
+    rate = np.abs(np.diff(varpi, axis=0))[same_branch].max() / dt
+    s_min = min(paper_config().trigger.s1, paper_config().trigger.s2)
+    assert 5.0 < rate < 100.0, rate  # bounded: it does not grow like 1/dt
+    for i in range(fine.fired.shape[1]):
+        for j in range(5):
+            ks = np.flatnonzero(fine.fired[:, i, j])
+            gaps = np.diff(ks) * dt
+            switch = fine.relative[ks[1:], i, j] != fine.relative[ks[:-1], i, j]
+            assert gaps[~switch].min() >= max(3 * dt, s_min / rate) - 1e-12, (i, j)
+            assert switch.sum() <= 10, (i, j, int(switch.sum()))
 
 
 def test_first_step_fires_every_channel() -> None:
@@ -97,6 +279,7 @@ def test_sixty_four_followers_are_practical() -> None:
     assert r.fired.shape == (500, 64, 5)
 
 
+@pytest.mark.slow
 def test_channels_transport_is_close_to_wrench_transport() -> None:
     """Holding u_eq instead of the body wrench changes counts and errors only slightly."""
     w = run_metrics(paper_run("simulation.duration=60.0"))

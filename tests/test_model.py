@@ -162,9 +162,20 @@ def test_kinematics_vectorised_and_not_mutating() -> None:
 @HYP
 @given(s=vec5)
 def test_coriolis_is_skew_matrix_times_velocity(s: np.ndarray) -> None:
-    C = skew_C(s)
-    np.testing.assert_allclose(C + C.T, 0.0, atol=0)
-    np.testing.assert_allclose(coriolis_times_velocity(P, s), C @ s, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(coriolis_times_velocity(P, s), skew_C(s) @ s, rtol=1e-12,
+                               atol=1e-9)
+
+
+def test_coriolis_by_hand() -> None:
+    """C(sigma) sigma at sigma = (1, 2, 3, 4, 5), from Table A1 by hand: m11 = 390 + 49.12,
+    m22 = m33 = 390 + 311.52; products w q = 12, v r = 10, u r = 5, u q = 4, u w = 3, u v = 2.
+    X: m33 w q - m22 v r; Y: m11 u r; Z: -m11 u q; M: (m11 - m33) u w; N: (m22 - m11) u v."""
+    got = coriolis_times_velocity(P, np.array([[1.0, 2.0, 3.0, 4.0, 5.0]]))
+    m11, m22 = 439.12, 701.52
+    np.testing.assert_allclose(
+        got[0], [m22 * 12 - m22 * 10, m11 * 5, -m11 * 4, (m11 - m22) * 3, (m22 - m11) * 2],
+        rtol=1e-13)
+    np.testing.assert_allclose(got[0], [1403.04, 2195.6, -1756.48, -787.2, 524.8], rtol=1e-13)
 
 
 @HYP

@@ -40,16 +40,37 @@ def scalar_params(delta: float, ell: float, s1: float, s2: float = 0.01,
 # --- Lemma 3 and Appendix C ---------------------------------------------------------------
 
 
+def _lemma3_gap(u_bar: np.ndarray, e2: np.ndarray, p: TriggerParams) -> np.ndarray:
+    """``|e2 u_bar| - e2 u_bar tanh(e2 u_bar / delta)`` recovered from the project's relative
+    candidate (21): ``e2 u_bar tanh(.) = -e2 varpi / (1 + l) - e2^2 / (2 (1 - l)^2)``."""
+    varpi = varpi_relative(u_bar, e2, p)
+    one_m = 1.0 - p.ell
+    return np.abs(e2 * u_bar) + e2 * varpi / (1.0 + p.ell) + e2 * e2 / (2.0 * one_m * one_m)
+
+
 @HYP
-@given(x=st.floats(-1e3, 1e3), y=st.floats(1e-3, 10.0))
-def test_lemma3(x: float, y: float) -> None:
-    gap = abs(x) - x * np.tanh(x / y)
-    assert -1e-12 * max(1.0, abs(x)) <= gap <= LEMMA3 * y
+@given(u_bar=st.floats(-50.0, 50.0), e2=st.floats(-5.0, 5.0), delta=st.floats(1e-3, 10.0),
+       ell=st.floats(1e-3, 0.5))
+def test_lemma3_in_the_relative_candidate(u_bar: float, e2: float, delta: float,
+                                          ell: float) -> None:
+    """Lemma 3, 0 <= |x| - x tanh(x / delta) <= 0.2785 delta, for the x = e2 u_bar that (21)
+    passes to tanh (the step of Appendix C that needs it)."""
+    p = scalar_params(delta, ell, 0.01)
+    gap = _lemma3_gap(np.array([u_bar]), np.array([e2]), p)[0]
+    scale = 1.0 + abs(e2 * u_bar) + e2 * e2 / (1.0 - ell) ** 2
+    assert -1e-12 * scale <= gap <= LEMMA3 * delta + 1e-12 * scale
 
 
-def test_lemma3_constant_is_tight() -> None:
-    x = np.linspace(0.0, 5.0, 200001)
-    assert 0.2784 < np.max(x - x * np.tanh(x)) <= LEMMA3
+def test_lemma3_constant_is_tight_in_the_relative_candidate() -> None:
+    """The bound is attained (x / delta ~ 0.639): the 0.2785 of Lemma 3 is not loose, and the
+    candidate's tanh argument is e2 u_bar / delta (any other scaling moves the maximum)."""
+    delta = 0.1
+    u_bar = np.linspace(0.0, 0.5, 200001)
+    e2 = np.ones_like(u_bar)
+    p = scalar_params(delta, 0.05, 0.01)
+    gap = _lemma3_gap(u_bar, e2, p)
+    assert 0.2784 * delta < gap.max() <= LEMMA3 * delta
+    assert u_bar[gap.argmax()] / delta == pytest.approx(0.6392, abs=1e-3)
 
 
 @HYP
