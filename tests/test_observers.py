@@ -3,32 +3,35 @@ RSDASO / FDO / FTDO on an open-loop plant run from a wrong initial estimate.
 
 Convergence set-up (one plant run shared by all observers): the Table A1 vehicle under the
 Section 4 disturbance and a smooth known wrench tau(t), RK4 at dt = 0.01 s for 20 s. The
-observers see only the pose eta_k and the applied u_eq = R(eta_k) M^-1 tau_k. Four observer
-rows start from different wrong estimates (0.5 m / 0.1 rad and 0.3 m/s off, both signs; 3 m /
-1 rad and 2 m/s off; almost right).
+observers see only the pose eta_k and an input u_eq = R(eta_k) M^-1 tau_k - b_k, where b is a
+known extra lumped disturbance of 0.2-1 m/s^2 (the plant's own psi_bar peaks at 0.046 here,
+too small for d_hat = 0 to fail any band the discrete residual allows); they must estimate
+psi_bar + b. Four observer rows start from different wrong estimates (0.5 m / 0.1 rad and
+0.3 m/s off, both signs; 3 m / 1 rad and 2 m/s off; almost right).
 
-Bands (Delta t = 0.01 s; measured tail maxima over t in [10, 20] s in brackets):
+Bands, the same for the three observers (Delta t = 0.01 s; measured tail maxima over
+t in [10, 20] s in brackets, RSDASO / FDO / FTDO):
 
-=========  =================  ================  =====================
-observer   |x - x_hat|        |v - v_hat|       |psi_bar - d_hat|
-=========  =================  ================  =====================
-RSDASO     1e-3 (2.5e-4)      0.03 (0.016)      0.6 (0.39)
-FDO        1e-3 (1.4e-5)      0.03 (0.0021)     0.3 (0.12)
-FTDO       1e-3 (1.4e-5)      0.03 (0.0023)     0.3 (0.12)
-=========  =================  ================  =====================
+* |x - x_hat| < 1e-3 m (2.9e-4 / 1.4e-5 / 1.4e-5)
+* |v - v_hat| < 0.03 m/s (0.017 / 0.0023 / 0.0023)
+* the 1 s running mean of psi_bar + b - d_hat < gamma dt = 0.05 m/s^2 (0.039 / 0.016 /
+  0.016). d_hat itself chatters (tail max 0.41 / 0.12 / 0.12) around the value it tracks.
 
 The residual is the explicit-Euler limit cycle of the discontinuous gamma sgn(x~) term (scale
 gamma dt = 0.05 m/s^2 in d_hat, propagated through the low-power a_i branches of (11)); it
-shrinks with dt (RSDASO tail |x~|: 7e-5 at dt = 1e-3, 2.5e-4 at 1e-2, 5.2e-4 at 2e-2).
+shrinks with dt (RSDASO tail |x~|: 7e-5 at dt = 1e-3, 2.5e-4 at 1e-2, 5.2e-4 at 2e-2; the 1 s
+mean of the d_hat error: 0.01 at dt = 2.5e-3).
 Measured settling times into these bands (worst channel; rows 0.5 m / 3 m / almost right):
-RSDASO x 1.10 / 1.98 / 0.16 s, v 1.12 / 2.17 / 0.33 s; FDO x 1.51 / 3.17 s, v 1.57 / 3.25 s;
-FTDO x 1.35 / 2.72 s, v 1.32 / 2.69 s. The tests assert < 5 s and staying in the band to the end.
+RSDASO x 1.10 / 1.97 / 0.24 s, v 1.13 / 2.15 / 0.41 s, d 2.10 / 2.99 / 1.01 s; FDO x 1.58 /
+3.21 s, v 1.63 / 3.28 s, d 2.38 / 3.98 s; FTDO x 1.44 / 2.73 s, v 1.41 / 2.70 s, d 2.24 /
+3.51 s. The tests assert < 5 s and staying in the band to the end.
 """
 
 from __future__ import annotations
 
 import inspect
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 import pytest
@@ -237,8 +240,8 @@ class OpenLoopRun:
     t: np.ndarray  # (K,)
     eta: np.ndarray  # (K, 5) measured pose at t_k
     v: np.ndarray  # (K, 5) true earth-frame rate R(eta_k) sigma_k
-    u_eq: np.ndarray  # (K, 5) applied R(eta_k) M^-1 tau_k
-    psi_bar: np.ndarray  # (K, 5) true lumped disturbance v_dot - u_eq at t_k
+    u_eq: np.ndarray  # (K, 5) input the observers are told: R(eta_k) M^-1 tau_k - b_k
+    psi_bar: np.ndarray  # (K, 5) lumped disturbance they must estimate: v_dot - u_eq at t_k
 
 
 def _wrench(t: float) -> np.ndarray:
@@ -264,8 +267,24 @@ def _psi_bar(eta: np.ndarray, sigma: np.ndarray, tau: np.ndarray, t: float) -> n
     return r_dot_sigma + kinematics(eta, sigma_dot) - kinematics(eta, tau / M)
 
 
+def _lumped_bias(t: np.ndarray) -> np.ndarray:
+    """A known extra lumped disturbance (m/s^2, rad/s^2), (K, 5), an order of magnitude above
+    the plant's own psi_bar (max 0.046 here): the observers are fed ``u_eq - b`` while the
+    plant receives ``u_eq``, so what they must estimate is ``psi_bar + b``. Without it the
+    plant's psi_bar is so small that ``d_hat = 0`` would sit inside any band the discrete
+    residual allows."""
+    return np.stack([0.5 * np.sin(0.3 * t) + 0.5, np.full_like(t, -0.4),
+                     0.4 * np.cos(0.2 * t) + 0.2, 0.3 * np.sin(0.25 * t) - 0.2,
+                     -0.3 + 0.01 * t], axis=-1)
+
+
 @pytest.fixture(scope="module")
 def open_loop() -> OpenLoopRun:
+    return _open_loop_run()
+
+
+@cache
+def _open_loop_run() -> OpenLoopRun:
     K = round(T_END / DT)
     plant = Plant(P, np.array([[0.0, 0.0, 5.0, 0.05, 0.3]]), np.array([[0.3, 0, 0, 0, 0]]),
                   paper_disturbance, DT)
@@ -279,7 +298,9 @@ def open_loop() -> OpenLoopRun:
         plant.offer_wrench(0, tau)
         plant.step()
     assert np.abs(eta[:, 3]).max() < 0.5  # the run stays far from the pitch singularity
-    return OpenLoopRun(np.arange(K) * DT, eta, v, u_eq, psi)
+    t = np.arange(K) * DT
+    b = _lumped_bias(t)
+    return OpenLoopRun(t, eta, v, u_eq - b, psi + b)
 
 
 def _run_observer(obs: Observer, run: OpenLoopRun) -> tuple[np.ndarray, ...]:
@@ -313,18 +334,29 @@ def _settling(err: np.ndarray, t: np.ndarray, band: float) -> np.ndarray:
     return out
 
 
-#: (observer, band on x~, band on v - v_hat, band on psi_bar - d_hat)
+#: (observer, band on x~, band on v - v_hat): the same for the three observers
 CONVERGENCE_CASES = [
-    (RSDASO(), 1e-3, 0.03, 0.6),
-    (FDO(), 1e-3, 0.03, 0.3),
-    (FTDO(), 1e-3, 0.03, 0.3),
+    (RSDASO(), 1e-3, 0.03),
+    (FDO(), 1e-3, 0.03),
+    (FTDO(), 1e-3, 0.03),
 ]
+#: d_hat is judged by its 1 s running mean against that of psi_bar (the gamma sgn term makes
+#: d_hat itself chatter by ~gamma dt per step around the value it tracks), inside the scale of
+#: that residual, gamma dt = 0.05 m/s^2, for all three observers
+D_WINDOW = round(1.0 / DT)
+D_BAND = 5.0 * DT
 
 
-@pytest.mark.parametrize("obs,band_x,band_v,band_d", CONVERGENCE_CASES, ids=lambda c: getattr(
+def _running_mean(err: np.ndarray, w: int) -> np.ndarray:
+    """Mean of err over samples k-w+1..k, for k = w-1..K-1: (K - w + 1, ...)."""
+    c = np.cumsum(np.concatenate([np.zeros((1, *err.shape[1:])), err]), axis=0)
+    return (c[w:] - c[:-w]) / w
+
+
+@pytest.mark.parametrize("obs,band_x,band_v", CONVERGENCE_CASES, ids=lambda c: getattr(
     c, "name", None))
 def test_observer_converges_from_wrong_start(
-    obs: Observer, band_x: float, band_v: float, band_d: float, open_loop: OpenLoopRun,
+    obs: Observer, band_x: float, band_v: float, open_loop: OpenLoopRun,
     record_property: pytest.RecordProperty,
 ) -> None:
     ex, ev, ed = _run_observer(obs, open_loop)
@@ -333,15 +365,20 @@ def test_observer_converges_from_wrong_start(
     # the start really is wrong
     np.testing.assert_allclose(np.abs(ex[0, 0]), [0.5, 0.5, 0.5, 0.1, 0.1], atol=1e-12)
     np.testing.assert_allclose(np.abs(ev[0, 0]), 0.3, atol=1e-12)
+    # and there is a disturbance to estimate: d_hat = 0 would be far outside the band
+    assert np.abs(_running_mean(open_loop.psi_bar, D_WINDOW)[t[D_WINDOW - 1:] >= 10]).max(
+        axis=0).min() > 3 * D_BAND
+    ed_mean = _running_mean(ed, D_WINDOW)
     ts_x = _settling(ex, t, band_x)
     ts_v = _settling(ev, t, band_v)
-    ts_d = _settling(ed, t, band_d)
+    ts_d = _settling(ed_mean, t[D_WINDOW - 1:], D_BAND)
     record_property("settling_x_s", ts_x.tolist())
     record_property("settling_v_s", ts_v.tolist())
     record_property("settling_d_s", ts_d.tolist())
-    print(f"\n{obs.name}: settling x {ts_x} s, v {ts_v} s, d {ts_d} s; tail max "
+    print(f"\n{obs.name}: settling x {ts_x} s, v {ts_v} s, d (1 s mean) {ts_d} s; tail max "
           f"x {np.abs(ex[t >= 10]).max():.3g}, v {np.abs(ev[t >= 10]).max():.3g}, "
-          f"d {np.abs(ed[t >= 10]).max():.3g}")
+          f"d {np.abs(ed[t >= 10]).max():.3g}, d (1 s mean) "
+          f"{np.abs(ed_mean[t[D_WINDOW - 1:] >= 10]).max():.3g}")
     assert np.all(ts_x < SETTLE_LIMIT), ts_x
     assert np.all(ts_v < SETTLE_LIMIT), ts_v
     assert np.all(ts_d < SETTLE_LIMIT), ts_d
