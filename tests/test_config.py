@@ -140,7 +140,7 @@ def test_console_script_exit_status_and_no_traceback() -> None:
     assert proc.stdout == ""
 
 
-def test_paper_config_matches_spec_section_7() -> None:
+def test_paper_config_matches_the_paper_and_docs_choices() -> None:
     cfg = load_config(PAPER)
     assert cfg.simulation.steps == 30000 and cfg.simulation.dt == 0.01
     assert cfg.observer.mu == (11, 26, 16) and cfg.observer.eps == (11, 26, 16)

@@ -34,7 +34,7 @@ def test_x0_ddot_is_derivative_of_x0_dot(leader: LeaderReference) -> None:
     np.testing.assert_allclose(leader(T).x0_ddot, fd, rtol=0, atol=1e-7)
 
 
-def test_helix_is_the_spec_path() -> None:
+def test_helix_is_the_documented_path() -> None:
     ref = Helix()(T)
     w = 0.02
     expected = np.stack(

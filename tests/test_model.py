@@ -1,4 +1,4 @@
-"""Theory checks of the 5-DOF AUV model (spec §1, Eq. (10), Table A1)."""
+"""Theory checks of the 5-DOF AUV model (Eq. (10), Table A1)."""
 
 from __future__ import annotations
 
@@ -34,8 +34,8 @@ pose = st.tuples(finite, finite, finite, st.floats(-1.4, 1.4), st.floats(-10.0, 
 vec5 = arrays(np.float64, 5, elements=st.floats(-5.0, 5.0, allow_nan=False))
 
 
-def spec_R(eta: np.ndarray) -> np.ndarray:
-    """R(eta) of spec §1, built entry by entry."""
+def eq10_R(eta: np.ndarray) -> np.ndarray:
+    """R(eta) of Eq. (10), built entry by entry."""
     th, ps = eta[3], eta[4]
     ct, st_, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
     return np.array(
@@ -50,7 +50,7 @@ def spec_R(eta: np.ndarray) -> np.ndarray:
 
 
 def skew_C(sigma: np.ndarray) -> np.ndarray:
-    """The added-mass Coriolis matrix C(sigma) of spec §1 written as a 5x5 skew matrix."""
+    """The added-mass Coriolis matrix C(sigma) of Eq. (10) written as a 5x5 skew matrix."""
     m11, m22, m33 = P.mass_diag[:3]
     u, v, w, _, _ = sigma
     return np.array(
@@ -74,7 +74,7 @@ def energy(eta: np.ndarray, sigma: np.ndarray) -> np.ndarray:
 # --- Table A1 and disturbance -------------------------------------------------------------
 
 
-def test_mass_diag_matches_spec() -> None:
+def test_mass_diag_matches_table_a1() -> None:
     np.testing.assert_allclose(
         P.mass_diag, [439.12, 701.52, 701.52, 393.30, 393.30], rtol=0, atol=1e-9
     )
@@ -126,7 +126,7 @@ def test_kinematics_inverse_roundtrip(eta: np.ndarray, s: np.ndarray) -> None:
 @HYP
 @given(eta=pose, s=vec5)
 def test_kinematics_matches_explicit_R(eta: np.ndarray, s: np.ndarray) -> None:
-    R = spec_R(eta)
+    R = eq10_R(eta)
     np.testing.assert_allclose(kinematics(eta, s), R @ s, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(
         kinematics_inverse(eta, s), np.linalg.inv(R) @ s, rtol=1e-9, atol=1e-9
@@ -136,7 +136,7 @@ def test_kinematics_matches_explicit_R(eta: np.ndarray, s: np.ndarray) -> None:
 @HYP
 @given(eta=pose)
 def test_linear_block_is_a_rotation(eta: np.ndarray) -> None:
-    R3 = spec_R(eta)[:3, :3]
+    R3 = eq10_R(eta)[:3, :3]
     # the code's linear block, column by column
     cols = np.stack([kinematics(eta, np.eye(5)[k])[:3] for k in range(3)], axis=1)
     np.testing.assert_allclose(cols, R3, atol=1e-14)
@@ -151,7 +151,7 @@ def test_kinematics_vectorised_and_not_mutating() -> None:
     eta0, s0 = eta.copy(), s.copy()
     out = kinematics(eta, s)
     for i in range(4):
-        np.testing.assert_allclose(out[i], spec_R(eta[i]) @ s[i], atol=1e-14)
+        np.testing.assert_allclose(out[i], eq10_R(eta[i]) @ s[i], atol=1e-14)
     np.testing.assert_array_equal(eta, eta0)
     np.testing.assert_array_equal(s, s0)
 

@@ -1,5 +1,6 @@
-"""Observers (spec §2, §6): exponents, Hurwitz gains, explicit-Euler step, and convergence of
-RSDASO / FDO / FTDO on an open-loop plant run from a wrong initial estimate.
+"""Observers (Eq. (11); baselines in docs/choices.md): exponents, Hurwitz gains, explicit-Euler
+step, and convergence of RSDASO / FDO / FTDO on an open-loop plant run from a wrong initial
+estimate.
 
 Convergence set-up (one plant run shared by all observers): the Table A1 vehicle under the
 Section 4 disturbance and a smooth known wrench tau(t), RK4 at dt = 0.01 s for 20 s. The
