@@ -11,6 +11,8 @@ from auv_formation.config import ScenarioConfig, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "config" / "paper.yaml"
+#: reason prefix of the multi-host tests' skip (counted and reported loudly at the end)
+SKIP_PREFIX = "multi-host test skipped, no network namespaces:"
 
 
 @cache
@@ -30,3 +32,16 @@ def paper_run(*overrides: str):
 @pytest.fixture(scope="session")
 def paper_path() -> Path:
     return PAPER
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """Say loudly, at the end, how many multi-host tests were skipped and why: a green run
+    without them has not checked the cross-host claim (CI requires them instead)."""
+    skipped = [r for r in terminalreporter.stats.get("skipped", [])
+               if SKIP_PREFIX in str(getattr(r, "longrepr", ""))]
+    if skipped:
+        reason = str(skipped[0].longrepr[-1]) if isinstance(skipped[0].longrepr, tuple) else ""
+        terminalreporter.write_sep("!", f"{len(skipped)} MULTI-HOST TESTS SKIPPED", red=True)
+        terminalreporter.write_line(reason)
+        terminalreporter.write_line("set AUV_REQUIRE_MULTIHOST=1 to make this a failure "
+                                    "(CI does); they need root and iproute2")

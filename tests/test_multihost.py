@@ -23,12 +23,15 @@ from auv_formation.bag import read_metadata_records
 from auv_formation.counting import count_bag
 from auv_formation.engine import simulate
 from auv_formation.recording import read_run
-from tests.conftest import PAPER, paper_config
+from tests.conftest import PAPER, SKIP_PREFIX, paper_config
 from tests.netns import can_make_namespaces, hosts
 
 WHY_NOT = can_make_namespaces()
+#: CI sets this (.ci/run): there the tests must run, and fail rather than skip when they cannot
+REQUIRED = os.environ.get("AUV_REQUIRE_MULTIHOST") == "1"
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300),
-              pytest.mark.skipif(WHY_NOT is not None, reason=f"no namespaces: {WHY_NOT}")]
+              pytest.mark.skipif(WHY_NOT is not None and not REQUIRED,
+                                 reason=f"{SKIP_PREFIX} {WHY_NOT}")]
 
 STEPS = 1500
 
@@ -36,6 +39,8 @@ STEPS = 1500
 @pytest.mark.parametrize("discovery", ["multicast", "unicast", "server"])
 def test_followers_on_other_hosts_give_the_engine_numbers(tmp_path: Path,
                                                           discovery: str) -> None:
+    if WHY_NOT is not None:
+        pytest.fail(f"AUV_REQUIRE_MULTIHOST=1 but the multi-host test cannot run: {WHY_NOT}")
     exe = str(Path(sys.executable).parent / "auv-formation")
     bag = tmp_path / "bag"
     common = ["launch", str(PAPER), "--set", f"simulation.duration={STEPS * 0.01}",
