@@ -154,10 +154,33 @@ def _published_examples() -> list[tuple[object, str]]:
     ]
 
 
+def _as_tree(msg: object) -> object:
+    """An rclpy message as nested dicts / lists of Python values."""
+    if hasattr(msg, "get_fields_and_field_types"):
+        return {f: _as_tree(getattr(msg, f)) for f in msg.get_fields_and_field_types()}
+    if isinstance(msg, (list, tuple)) or hasattr(msg, "tolist"):
+        return [_as_tree(x) for x in (msg.tolist() if hasattr(msg, "tolist") else msg)]
+    return msg
+
+
+def _same_fields(tree: object, decoded: object, where: str = "") -> None:
+    """Every field of ``tree`` equals the same field of another library's decoded object."""
+    if isinstance(tree, dict):
+        for f, sub in tree.items():
+            _same_fields(sub, getattr(decoded, f), f"{where}.{f}")
+    elif isinstance(tree, list):
+        items = decoded.tolist() if hasattr(decoded, "tolist") else list(decoded)
+        assert len(items) == len(tree), where
+        for i, (a, b) in enumerate(zip(tree, items, strict=True)):
+            _same_fields(a, b, f"{where}[{i}]")
+    else:
+        assert decoded == tree, (where, decoded, tree)
+
+
 def test_every_published_message_is_readable_by_an_independent_cdr_decoder() -> None:
     v = np.arange(5.0) + 0.5
     for msg, type_name in _published_examples():
-        assert _mcap_ros2_decode(msg, type_name) is not None, type_name
+        _same_fields(_as_tree(msg), _mcap_ros2_decode(msg, type_name), type_name)
     pose = _mcap_ros2_decode(*_published_examples()[0])
     assert list(pose.points[0].positions) == v.tolist() and pose.points[0].velocities == []
     assert pose.header.stamp.nanosec == 20_000_000 and pose.joint_names == ma.DOF
@@ -178,4 +201,4 @@ def test_rosbags_reads_every_message_without_an_empty_float_array() -> None:
             with pytest.raises(Exception, match="size mismatch"):
                 TYPESTORE.deserialize_cdr(raw, type_name)
         else:
-            assert TYPESTORE.deserialize_cdr(raw, type_name) is not None
+            _same_fields(_as_tree(msg), TYPESTORE.deserialize_cdr(raw, type_name), type_name)

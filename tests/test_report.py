@@ -103,10 +103,23 @@ def test_table1_in_report_md_equals_an_independent_reader(report_dir) -> None:
 @pytest.mark.ros
 @pytest.mark.timeout(240)
 def test_report_states_both_reductions_and_the_theorem_bound(report_dir) -> None:
-    _, out = report_dir
+    """The numbers in the sentences, not just the words: the savings from the independent
+    counts of the bag, and Theorem 1's bound from the hand-solved Lyapunov matrix."""
+    from tests.test_theory import XI_PAPER, _t1_by_hand
+
+    bag, out = report_dir
     md = (out / "report.md").read_text()
-    assert "fewer wrench messages" in md
-    assert "T1 ≤" in md
+    wrench, updates = _independent_counts(bag)
+    per = [100.0 * (1 - u / STEPS) for ups in updates.values() for u in ups]
+    wr = [100.0 * (1 - n / STEPS) for n in wrench.values()]
+    m = re.search(r"Per channel we save ([\d.]+)-([\d.]+) % of the updates", md)
+    assert m and (m[1], m[2]) == (f"{min(per):.1f}", f"{max(per):.1f}"), m
+    m = re.search(r"\*\*On the wire that is ([\d.]+)-([\d.]+) % fewer wrench messages\*\*", md)
+    assert m and (m[1], m[2]) == (f"{min(wr):.1f}", f"{max(wr):.1f}"), m
+    assert max(wr) < min(per)  # the wire saves less than any one channel
+    printed, deriv, _ = _t1_by_hand(XI_PAPER, XI_PAPER, 0.8, 1.2, 1.0)
+    bounds = re.findall(r"\*\*T1 ≤ ([\d.e+-]+) s\*\*", md)
+    assert bounds == [f"{printed:.3g}", f"{deriv:.3g}"], bounds
     assert "Pareto" not in md  # the sweep is a separate command
     for name in FIGURES:
         assert f"({name})" in md, name
