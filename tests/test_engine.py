@@ -26,7 +26,7 @@ from auv_formation.cli import main
 from auv_formation.config import load_config
 from auv_formation.counting import paper_table1
 from auv_formation.engine import simulate
-from auv_formation.metrics import run_metrics
+from auv_formation.metrics import run_metrics, summary_dict
 from auv_formation.scenario import build_scenario
 from tests.conftest import PAPER, paper_config, paper_run
 
@@ -114,6 +114,75 @@ SHORT_TTM_PINS = {
 }
 
 
+#: the first 5 s of the variants of the paper scenario (other code paths, cheap)
+VARIANT_PINS = {
+    "transport.mode=channels": {
+        "auv1": dict(
+            channel_updates=[259, 210, 200, 186, 173], wrench_messages=419,
+            tail_rms_e1=[0.004749702139, 0.0007552149789, 0.001901510462, 0.00481044567,
+                         0.0002865708445],
+            observer_tail_rms_v=[0.009513767677, 0.009635560546, 0.009600834874,
+                                 0.009531594338, 0.01100723752],
+            final_eta=[1.993184232, -2.899928597, 0.2481928282, 0.006201371716, 0.09990863732]),
+        "auv2": dict(
+            channel_updates=[229, 183, 165, 157, 127], wrench_messages=415,
+            tail_rms_e1=[0.004503717369, 0.002188666018, 0.002786467482, 0.006380986066,
+                         0.0006227145805],
+            observer_tail_rms_v=[0.009579807631, 0.009639799465, 0.009555719202,
+                                 0.01102556138, 0.009618037152],
+            final_eta=[1.991508141, 3.09928542, 0.2483100088, 0.006354223342, 0.1001925657]),
+    },
+    "controller.vd_dot=backward": {
+        "auv1": dict(
+            channel_updates=[260, 200, 212, 191, 143], wrench_messages=400,
+            tail_rms_e1=[0.005170165027, 0.002334294145, 0.002886650068, 0.005289195716,
+                         0.0007011472323],
+            observer_tail_rms_v=[0.009513410734, 0.008292790455, 0.009549724219,
+                                 0.00960848563, 0.01102468866],
+            final_eta=[1.993210176, -2.899706431, 0.2481313933, 0.006033091966, 0.09983745647]),
+        "auv2": dict(
+            channel_updates=[218, 184, 165, 143, 126], wrench_messages=398,
+            tail_rms_e1=[0.004274056184, 0.002478096239, 0.002706999597, 0.006353554065,
+                         0.0009267879131],
+            observer_tail_rms_v=[0.009584122741, 0.009600558706, 0.01103198134,
+                                 0.01102235175, 0.01100088988],
+            final_eta=[1.992020781, 3.09933835, 0.2481235918, 0.006252014834, 0.1000722397]),
+    },
+    "observer.kind=fdo": {
+        "auv1": dict(
+            channel_updates=[317, 188, 224, 222, 122], wrench_messages=431,
+            tail_rms_e1=[0.008514176341, 0.002747347232, 0.005191675499, 0.009623285071,
+                         0.001666046804],
+            observer_tail_rms_v=[0.0009200687298, 0.001190705814, 0.0009889263402,
+                                 0.0008964422069, 0.001390117033],
+            final_eta=[1.990308537, -2.900990459, 0.2458630813, 0.009000170699, 0.09816401013]),
+        "auv2": dict(
+            channel_updates=[287, 156, 166, 130, 82], wrench_messages=362,
+            tail_rms_e1=[0.009962243903, 0.002961610289, 0.006281371622, 0.01061636889,
+                         0.002162805968],
+            observer_tail_rms_v=[0.0009225774281, 0.001289193265, 0.0009920978802,
+                                 0.0009077901411, 0.001389792332],
+            final_eta=[1.988923169, 3.100378104, 0.2448710284, 0.01074642518, 0.1016260484]),
+    },
+    "observer.kind=ftdo": {
+        "auv1": dict(
+            channel_updates=[317, 185, 204, 222, 121], wrench_messages=428,
+            tail_rms_e1=[0.008511823519, 0.002798992502, 0.004931679507, 0.009640526942,
+                         0.001560818395],
+            observer_tail_rms_v=[0.0009189556132, 0.001197312994, 0.0009891493554,
+                                 0.0008952286966, 0.00138753006],
+            final_eta=[1.990309849, -2.901644809, 0.2472174315, 0.009084352761, 0.0982502538]),
+        "auv2": dict(
+            channel_updates=[287, 154, 161, 134, 82], wrench_messages=405,
+            tail_rms_e1=[0.009961522625, 0.002962945302, 0.006276766398, 0.01062454572,
+                         0.002162346831],
+            observer_tail_rms_v=[0.0009214763941, 0.001287985113, 0.00099171863,
+                                 0.000909513485, 0.001388922638],
+            final_eta=[1.988924802, 3.100355795, 0.2448904247, 0.01075887844, 0.1016333287]),
+    },
+}
+
+
 def _check_pins(r, pins: dict[str, dict]) -> None:
     """Counts exactly, continuous figures to PIN_RTOL (the printed pins carry 10 digits)."""
     assert r.steps_done == r.steps and r.stop_reason is None and r.violations == []
@@ -153,6 +222,39 @@ def test_first_20_s_of_the_paper_scenario_are_pinned() -> None:
 
 def test_first_20_s_time_triggered_are_pinned() -> None:
     _check_pins(paper_run("simulation.duration=20.0", "trigger.mode=time"), SHORT_TTM_PINS)
+
+
+@pytest.mark.parametrize("variant", list(VARIANT_PINS))
+def test_first_5_s_of_the_variants_are_pinned(variant: str) -> None:
+    _check_pins(paper_run("simulation.duration=5.0", variant), VARIANT_PINS[variant])
+
+
+def test_first_decision_fires_every_channel_even_with_nothing_to_correct() -> None:
+    """Algorithm A1 sends at t0 whatever the thresholds say; afterwards the rule decides. At a
+    state with e1 = e2 = 0 and the drift equal to x0_ddot the law gives u_bar = 0, so the
+    candidate equals the held value 0 and only the first step may fire."""
+    from auv_formation.event_controller import control_step, initial_hold
+
+    for transport in ("wrench", "channels"):
+        sc = build_scenario(paper_config(f"transport.mode={transport}",
+                                         "simulation.duration=1.0"))
+        ref = sc.references()
+        x0, x0_dot, x0_ddot = ref.x0[0], ref.x0_dot[0], ref.x0_ddot[0]
+        x = np.broadcast_to(x0, (sc.n, 5)) - sc.offsets
+        v_hat = np.broadcast_to(x0_dot, (sc.n, 5)).copy()
+        drift = np.broadcast_to(x0_ddot, (sc.n, 5)).copy()
+        hold = initial_hold(sc.n)
+        assert hold.step == 0
+        np.testing.assert_array_equal(hold.tau, 0.0)
+        np.testing.assert_array_equal(hold.u_eq, 0.0)
+        first = control_step(sc, hold, x, x0, x0_dot, x0_ddot, v_hat, drift)
+        np.testing.assert_allclose(first.control.u_bar, 0.0, atol=1e-12)
+        assert first.decision.fired.all() and first.send.all(), transport
+        assert first.state.step == 1
+        second = control_step(sc, first.state, x, x0, x0_dot, x0_ddot, v_hat, drift)
+        assert not second.decision.fired.any() and not second.send.any(), transport
+        assert second.state.step == 2
+        np.testing.assert_allclose(second.applied, 0.0, atol=1e-12)
 
 
 @pytest.mark.slow
@@ -306,6 +408,17 @@ def test_broken_barrier_stops_with_a_message_or_saturates_without_nan() -> None:
     assert len(sat.violations) > 0 and sat.violations[0] == v
     for name in ("u_bar", "u_eq", "e2", "tau"):
         assert np.isfinite(sat.signals[name]).all(), name
+    # the summary says what happened: a stopped run is not complete and says why; a long
+    # list of violations is cut at the first 100
+    stopped = summary_dict(stop, run_metrics(stop))
+    assert stopped["completed"] is False and stopped["steps"] == stop.steps_done
+    assert stopped["stop_reason"] == stop.stop_reason
+    assert [tuple(v.values()) for v in stopped["violations"]] == [
+        tuple(v.__dict__.values()) for v in stop.violations]
+    doc = summary_dict(sat, run_metrics(sat))
+    assert len(sat.violations) > 100 and len(doc["violations"]) == 100
+    assert doc["violations"][0] == v.__dict__ and doc["completed"] is True
+    assert doc["stop_reason"] is None and doc["transport"] == "wrench"
     # it recovers: the last second is back inside both barriers
     m = run_metrics(sat)[1]
     assert m.constraint_violations == len([w for w in sat.violations if w.follower == "auv2"])
@@ -320,6 +433,9 @@ def test_summary_json_has_the_promised_shape(tmp_path: Path) -> None:
     doc = json.loads(out.read_text())
     assert doc["steps"] == 500 and doc["dt"] == 0.01
     assert doc["trigger"] == "switching" and doc["observer"] == "rsdaso"
+    assert doc["transport"] == "wrench" and doc["completed"] is True  # --steps sets T
+    assert doc["stop_reason"] is None and doc["violations"] == []
+    assert isinstance(doc["wall_s"], float) and doc["wall_s"] > 0
     assert [f["name"] for f in doc["followers"]] == ["auv1", "auv2"]
     for f in doc["followers"]:
         for key in ("channel_updates", "tail_rms_e1", "max_abs_e1_over_kappa",
@@ -338,11 +454,16 @@ def test_batch_rows_equal_individual_runs_across_trigger_modes() -> None:
     modes = ("switching", "relative", "fixed", "synchronous", "time")
     cfgs = [paper_config("simulation.duration=4.0", f"trigger.mode={m}", "trigger.s1=0.02")
             for m in modes]
-    batch, slices = simulate_batch(cfgs, progress=False)
+    batch, slices = simulate_batch(cfgs, progress=False, signals=("e1", "varpi", "u_eq"))
     assert batch.trigger == "mixed" and batch.fired.shape == (400, 10, 5)
     for cfg, sl in zip(cfgs, slices, strict=True):
         alone = simulate(cfg, progress=False)
         np.testing.assert_array_equal(batch.fired[:, sl], alone.fired)
+        np.testing.assert_array_equal(batch.relative[:, sl], alone.relative)
+        np.testing.assert_allclose(batch.signals["varpi"][:, sl], alone.signals["varpi"],
+                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(batch.signals["u_eq"][:, sl], alone.signals["u_eq"],
+                                   rtol=0, atol=1e-12)
         np.testing.assert_allclose(batch.signals["e1"][:, sl], alone.signals["e1"],
                                    rtol=0, atol=1e-12)
         np.testing.assert_allclose(batch.eta[:, sl], alone.eta, rtol=0, atol=1e-12)

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from auv_formation.metrics import follower_metrics, inter_event_intervals, settling_time
+from auv_formation.metrics import (
+    follower_metrics,
+    inter_event_intervals,
+    run_metrics,
+    settling_time,
+)
 
 DT = 0.01
 
@@ -128,3 +133,66 @@ def test_follower_metrics_without_observer_errors() -> None:
     assert m.observer_settling_x_s == [None] * 5
     assert m.observer_settling_v_s == [None] * 5
     assert m.observer_tail_rms_v == [0.0] * 5
+
+
+def test_follower_metrics_default_bands_and_tail() -> None:
+    """The defaults are the documented ones: band_x = 1e-3 m, band_v = 2e-2 m/s, tail = the
+    last half."""
+    K = 10
+    fired = np.zeros((K, 5), dtype=bool)
+    e = np.zeros((K, 5))
+    e[:5] = 1.0  # first half only: the tail RMS sees none of it
+    x_err = np.full((K, 5), 5e-4)
+    x_err[:3] = 1.5e-3  # outside 1e-3 until step 3
+    v_err = np.full((K, 5), 5e-3)
+    v_err[:4] = 0.03  # outside 2e-2 until step 4
+    m = follower_metrics("f", DT, fired, e, e, np.full(5, 2.0), np.full(5, 2.0), x_err, v_err)
+    assert m.tail_rms_e1 == [0.0] * 5
+    assert m.observer_settling_x_s == pytest.approx([0.03] * 5)
+    assert m.observer_settling_v_s == pytest.approx([0.04] * 5)
+    np.testing.assert_allclose(m.observer_tail_rms_v, 5e-3, rtol=1e-12)
+
+
+def test_run_metrics_scores_the_observer_against_the_truth() -> None:
+    """run_metrics on a real engine run equals the figures computed here from its arrays:
+    x - x_hat, R(eta) sigma - v_hat, the bands and tail fraction passed through."""
+    from auv_formation.engine import simulate
+    from plant_sim.model import kinematics
+    from tests.conftest import paper_config
+
+    r = simulate(paper_config("simulation.duration=2.0"), progress=False)
+    K = r.steps
+    for kw in ({}, {"band_x": 3e-4, "band_v": 5e-3, "tail_fraction": 0.25}):
+        ms = run_metrics(r, **kw)
+        band_x, band_v = kw.get("band_x", 1e-3), kw.get("band_v", 2e-2)
+        tail = slice(K - round(K * kw.get("tail_fraction", 0.5)), K)
+        t = np.arange(K) * r.dt
+        v = kinematics(r.eta[:K], r.sigma[:K])
+        for i, m in enumerate(ms):
+            x_err = r.eta[:K, i] - r.signals["x_hat"][:, i]
+            v_err = v[:, i] - r.signals["v_hat"][:, i]
+            assert m.observer_settling_x_s == settling_time(x_err, t, band_x)
+            assert m.observer_settling_v_s == settling_time(v_err, t, band_v)
+            np.testing.assert_allclose(m.observer_tail_rms_v,
+                                       np.sqrt(np.mean(v_err[tail] ** 2, axis=0)), rtol=1e-12)
+            np.testing.assert_allclose(
+                m.tail_rms_e1, np.sqrt(np.mean(r.signals["e1"][tail, i] ** 2, axis=0)),
+                rtol=1e-12)
+    # without observer signals there is nothing to score
+    bare = simulate(paper_config("simulation.duration=0.5"), progress=False,
+                    signals=("e1", "e2"))
+    for m in run_metrics(bare):
+        assert m.observer_settling_x_s == [None] * 5 and m.observer_tail_rms_v == [0.0] * 5
+
+
+def test_run_metrics_of_a_stopped_run_scores_only_the_steps_that_ran() -> None:
+    from auv_formation.engine import simulate
+    from tests.conftest import paper_config
+
+    r = simulate(paper_config("followers[1].initial_velocity=[6, 0, 0, 0, 0]",
+                              "simulation.duration=10.0"), progress=False)
+    assert r.stop_reason is not None and r.steps_done < r.steps
+    for i, m in enumerate(run_metrics(r)):
+        assert m.steps == r.steps_done
+        assert m.channel_updates == r.fired[:r.steps_done, i].sum(axis=0).tolist()
+        assert all(np.isfinite(m.tail_rms_e1))

@@ -18,6 +18,7 @@ from plant_sim.model import (
     check_attitude,
     coriolis_times_velocity,
     damping_times_velocity,
+    derivatives,
     kinematics,
     kinematics_inverse,
     restoring,
@@ -199,17 +200,36 @@ def test_damping_dissipates(s: np.ndarray) -> None:
     )
 
 
-def test_body_acceleration_is_eq_10() -> None:
+#: a vehicle 10 % heavier than it is buoyant (B/W = 0.9): the (W - B) terms of g(eta) count
+HEAVY = AUVParams(buoyancy_ratio=0.9)
+
+
+def test_restoring_with_net_weight_by_hand() -> None:
+    """g = [(W-B) s_th, 0, -(W-B) c_th, BG W s_th, 0] with W = 390 * 9.81 = 3825.9 N,
+    W - B = 382.59 N, BG W = 76.518 N m, at theta = 0.3 (s = 0.29552, c = 0.95534)."""
+    eta = np.array([[1.0, 2.0, 3.0, 0.3, 0.7]])
+    st_, ct = np.sin(0.3), np.cos(0.3)
+    np.testing.assert_allclose(restoring(HEAVY, eta)[0],
+                               [382.59 * st_, 0.0, -382.59 * ct, 76.518 * st_, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(restoring(HEAVY, eta)[0],
+                               [113.0631, 0.0, -365.5022, 22.6126, 0.0], rtol=1e-5)
+
+
+@pytest.mark.parametrize("p", [P, HEAVY], ids=["neutral", "heavy"])
+def test_body_acceleration_is_eq_10(p: AUVParams) -> None:
     rng = np.random.default_rng(1)
     eta = rng.uniform(-1.0, 1.0, (3, 5))
     s = rng.uniform(-1.0, 1.0, (3, 5))
     tau = rng.uniform(-100.0, 100.0, (3, 5))
     d = paper_disturbance(12.0)
-    acc = body_acceleration(P, eta, s, tau, d)
+    acc = body_acceleration(p, eta, s, tau, d)
+    eta_dot, acc2 = derivatives(p, eta, s, tau, d)
+    np.testing.assert_allclose(acc2, acc, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(eta_dot, kinematics(eta, s), rtol=1e-13, atol=1e-13)
     for i in range(3):
-        Dm = np.diag(P.linear_damping + P.quadratic_damping * np.abs(s[i]))
-        rhs = tau[i] + d - skew_C(s[i]) @ s[i] - Dm @ s[i] - restoring(P, eta[i])
-        np.testing.assert_allclose(np.diag(P.mass_diag) @ acc[i], rhs, rtol=1e-12, atol=1e-9)
+        Dm = np.diag(p.linear_damping + p.quadratic_damping * np.abs(s[i]))
+        rhs = tau[i] + d - skew_C(s[i]) @ s[i] - Dm @ s[i] - restoring(p, eta[i])
+        np.testing.assert_allclose(np.diag(p.mass_diag) @ acc[i], rhs, rtol=1e-12, atol=1e-9)
 
 
 def test_energy_decays_without_input_or_disturbance() -> None:
@@ -239,7 +259,9 @@ def test_energy_decays_without_input_or_disturbance() -> None:
 def test_check_attitude_rejects_near_singular(theta: float) -> None:
     eta = np.zeros((2, 5))
     eta[1, 3] = theta
-    with pytest.raises(SingularAttitudeError):
+    with pytest.raises(SingularAttitudeError,
+                       match=rf"pitch theta = {theta:.6g} rad of vehicle 1 is within 0\.05 rad "
+                             r"of \+-pi/2, where R\(eta\) is singular"):
         check_attitude(eta)
     with pytest.raises(SingularAttitudeError):
         Plant(P, eta, np.zeros((2, 5)), zero_disturbance, 0.01)

@@ -185,6 +185,7 @@ def test_ftdo_output_is_bihomogeneous_red() -> None:
         rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(
         out.d_hat_dot, -1.1 * (L * np.sign(e) + h**3 * sig(e, 2.0)), rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(out.x_tilde, x - state.x_hat)
 
 
 OBSERVERS: list[Observer] = [RSDASO(), RSDASO(switch="tanh"), FDO(), FTDO()]

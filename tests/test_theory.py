@@ -106,6 +106,7 @@ def test_bound_with_different_observer_gains_by_hand(mu, eps, a_bar, b_bar, q) -
     assert b.printed_s == pytest.approx(printed, rel=1e-12)
     assert b.omega == pytest.approx(omega, rel=1e-12)
     assert b.theta == pytest.approx(1 - a_bar) and b.sigma == pytest.approx(b_bar - 1)
+    assert b.q_scale == q
     l1 = np.linalg.eigvalsh(q * np.array(xi[mu], dtype=float))
     l2 = np.linalg.eigvalsh(q * np.array(xi[eps], dtype=float))
     np.testing.assert_allclose(b.eig_xi1, (l1[0], l1[2]), rtol=1e-12)

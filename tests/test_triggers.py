@@ -261,3 +261,59 @@ def test_decide_does_not_mutate_inputs() -> None:
     np.testing.assert_array_equal(held, HELD)
     np.testing.assert_array_equal(u_bar, U_BAR)
     np.testing.assert_array_equal(e2, E2)
+
+
+def _mixed(row_modes: tuple[str, ...], **kw) -> TriggerParams:
+    p = params("switching", n=len(row_modes), **kw)
+    return TriggerParams(mode="mixed", delta=p.delta, ell=p.ell, s1=p.s1, s2=p.s2, chi=p.chi,
+                         row_modes=row_modes)
+
+
+def _assert_rows_equal_single_mode(held, u_bar, e2, row_modes, first, **kw) -> None:
+    mixed = decide(held, u_bar, e2, _mixed(row_modes, **kw), first=first)
+    for i, mode in enumerate(row_modes):
+        alone = decide(held[i:i + 1], u_bar[i:i + 1], e2[i:i + 1], params(mode, n=1, **kw),
+                       first=first)
+        for name in ("held", "fired", "varpi", "relative"):
+            np.testing.assert_array_equal(getattr(mixed, name)[i], getattr(alone, name)[0],
+                                          err_msg=f"{mode} {name}")
+
+
+def test_mixed_rows_decide_as_their_own_mode_on_the_thresholds() -> None:
+    """Batch runs give each row its own mode (``mode="mixed"``); the equality cases of (20)
+    and of the branch choice must come out as in the single-mode rule: fixed branch with
+    |m| = s2 exactly (fires), relative branch with |m| = l |u_eq| + s1 exactly (fires), |u_eq|
+    = chi exactly (relative branch). Dyadic numbers make the equalities exact."""
+    modes = ("switching", "relative", "fixed", "synchronous", "time", "switching")
+    n = len(modes)
+    # fixed branch, |m| = |2 - 1/2 - 1| = 0.5 = s2
+    held, u_bar, e2 = np.full((n, 5), 1.0), np.full((n, 5), 2.0), np.full((n, 5), 1.0)
+    _assert_rows_equal_single_mode(held, u_bar, e2, modes, False, s2=0.5, chi=0.5)
+    d = decide(held, u_bar, e2, _mixed(modes, s2=0.5, chi=0.5), first=False)
+    assert d.fired[[0, 2, 3, 4]].all()
+    # |u_eq| = chi exactly: relative branch in the switching rows
+    held2 = np.full((n, 5), 0.5)
+    _assert_rows_equal_single_mode(held2, u_bar, e2, modes, False, s2=0.5, chi=0.5)
+    d = decide(held2, u_bar, e2, _mixed(modes, s2=0.5, chi=0.5), first=False)
+    assert d.relative[0].all() and d.relative[5].all()
+    # relative branch at its threshold: ell = 0.5, delta huge so tanh ~ e2 u_bar / delta ~ 0
+    ell = np.full(5, 0.5)
+    z = np.zeros((n, 5))
+    e2r = np.full((n, 5), -0.25)  # varpi = -(1.5)(0 + e2 / (2 * 0.25)) = 0.75 (u_bar = 0)
+    held3 = np.full((n, 5), 0.25)  # |m| = 0.5 = 0.5 * 0.25 + s1 with s1 = 0.375
+    kw = dict(ell=ell, s1=0.375, s2=0.5, chi=0.5)  # fixed rows: |0.125 - 0.25| < s2
+    _assert_rows_equal_single_mode(held3, z, e2r, modes, False, **kw)
+    d = decide(held3, z, e2r, _mixed(modes, **kw), first=False)
+    assert d.fired[[0, 1]].all() and not d.fired[2].any()
+
+
+@HYP
+@given(
+    held=arrays(np.float64, (4, 5), elements=finite),
+    u_bar=arrays(np.float64, (4, 5), elements=finite),
+    e2=arrays(np.float64, (4, 5), elements=st.floats(-1.0, 1.0)),
+    modes=st.lists(st.sampled_from(TRIGGER_MODES), min_size=4, max_size=4),
+    first=st.booleans(),
+)
+def test_mixed_rows_decide_as_their_own_mode(held, u_bar, e2, modes, first) -> None:
+    _assert_rows_equal_single_mode(held, u_bar, e2, tuple(modes), first, s1=0.05, s2=0.05)
