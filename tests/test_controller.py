@@ -121,6 +121,20 @@ def test_virtual_law_is_eq_19() -> None:
     np.testing.assert_allclose(virtual_control(e1, x0_dot, g), expected, rtol=1e-12, atol=1e-14)
 
 
+def test_laws_accept_one_vehicle_as_a_flat_vector() -> None:
+    """A single follower's (5,) vectors (as a node holds them) give the (1, 5) row's values."""
+    rng = np.random.default_rng(9)
+    g2 = gains(n=1)
+    g1 = BarrierGains(kappa1=g2.kappa1[0], kappa2=g2.kappa2[0], b1=g2.b1[0], c1=g2.c1[0],
+                      b2=g2.b2[0], c2=g2.c2[0], alpha=ALPHA, beta=BETA)
+    e1 = rng.uniform(-1.9, 1.9, 5)
+    x0_dot = rng.normal(size=5)
+    np.testing.assert_allclose(virtual_control(e1, x0_dot, g1),
+                               virtual_control(e1[None], x0_dot[None], g2)[0], rtol=1e-14)
+    np.testing.assert_allclose(barrier_term(e1, g1.kappa1, g1.b1, BETA),
+                               barrier_term(e1[None], g2.kappa1, g2.b1, BETA)[0], rtol=1e-14)
+
+
 # --- nominal law (23) inside the barrier ---------------------------------------------------
 
 

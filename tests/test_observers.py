@@ -222,6 +222,8 @@ def test_output_does_not_need_the_input(obs: Observer) -> None:
 @pytest.mark.parametrize("obs", OBSERVERS, ids=lambda o: f"{o.name}-{getattr(o, 'switch', '')}")
 def test_initial_state_and_exact_estimate_is_fixed_point(obs: Observer) -> None:
     x0 = np.array([[1.0, 2.0, 3.0, 0.1, 0.2]])
+    s_int = obs.initial_state([[1, 2, 3, 0, 0]])  # a pose given as integers is still a float
+    assert s_int.x_hat.dtype == s_int.v_hat.dtype == s_int.d_hat.dtype == np.float64
     s = obs.initial_state(x0)
     np.testing.assert_array_equal(s.x_hat, x0)
     np.testing.assert_array_equal(s.v_hat, 0.0)

@@ -145,6 +145,7 @@ def test_single_branch_modes(mode: str, relative: bool) -> None:
     held = np.array([[0.0, 0.05, 0.5, -2.0, 0.1], [-0.1, 0.2, -0.3, 1.0, 0.0]])  # both sides of chi
     p = params(mode)
     d = decide(held, U_BAR, E2, p, first=False)
+    assert d.relative.dtype == bool and d.fired.dtype == bool
     np.testing.assert_array_equal(d.relative, np.full((2, 5), relative))
     expected = varpi_relative(U_BAR, E2, p) if relative else varpi_fixed(U_BAR, E2)
     np.testing.assert_array_equal(d.varpi, expected)
