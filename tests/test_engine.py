@@ -28,6 +28,7 @@ from auv_formation.counting import paper_table1
 from auv_formation.engine import simulate
 from auv_formation.metrics import run_metrics, summary_dict
 from auv_formation.scenario import build_scenario
+from plant_sim.model import kinematics_inverse
 from tests.conftest import PAPER, paper_config, paper_run
 
 PIN_RTOL = 1e-6
@@ -186,6 +187,8 @@ VARIANT_PINS = {
 def _check_pins(r, pins: dict[str, dict]) -> None:
     """Counts exactly, continuous figures to PIN_RTOL (the printed pins carry 10 digits)."""
     assert r.steps_done == r.steps and r.stop_reason is None and r.violations == []
+    # a wrench message goes out exactly at the steps where some channel fired
+    np.testing.assert_array_equal(r.sent, r.fired.any(axis=-1))
     ms = {m.name: m for m in run_metrics(r)}
     assert list(ms) == list(pins)
     for i, (name, want) in enumerate(pins.items()):
@@ -226,7 +229,15 @@ def test_first_20_s_time_triggered_are_pinned() -> None:
 
 @pytest.mark.parametrize("variant", list(VARIANT_PINS))
 def test_first_5_s_of_the_variants_are_pinned(variant: str) -> None:
-    _check_pins(paper_run("simulation.duration=5.0", variant), VARIANT_PINS[variant])
+    r = paper_run("simulation.duration=5.0", variant)
+    _check_pins(r, VARIANT_PINS[variant])
+    if variant == "transport.mode=channels":
+        # the plant holds u_eq; the body wrench it applies at t_k is M R(eta_k)^-1 u_eq
+        sc = build_scenario(paper_config("simulation.duration=5.0", variant))
+        np.testing.assert_allclose(
+            r.signals["tau"], sc.params.mass_diag * kinematics_inverse(r.eta[:-1],
+                                                                     r.signals["u_eq"]),
+            rtol=1e-12, atol=1e-9)
 
 
 def test_first_decision_fires_every_channel_even_with_nothing_to_correct() -> None:
@@ -251,6 +262,11 @@ def test_first_decision_fires_every_channel_even_with_nothing_to_correct() -> No
         np.testing.assert_allclose(first.control.u_bar, 0.0, atol=1e-12)
         assert first.decision.fired.all() and first.send.all(), transport
         assert first.state.step == 1
+        # what is remembered is what was sent: the applied input and its body wrench
+        np.testing.assert_array_equal(first.state.u_eq, first.applied)
+        np.testing.assert_allclose(
+            first.state.tau, sc.params.mass_diag * kinematics_inverse(x, first.applied),
+            rtol=1e-12, atol=1e-12)
         second = control_step(sc, first.state, x, x0, x0_dot, x0_ddot, v_hat, drift)
         assert not second.decision.fired.any() and not second.send.any(), transport
         assert second.state.step == 2

@@ -162,6 +162,10 @@ def test_run_metrics_scores_the_observer_against_the_truth() -> None:
 
     r = simulate(paper_config("simulation.duration=2.0"), progress=False)
     K = r.steps
+    # the observer starts on the measured pose; push the first 0.1 s of x_hat and v_hat out
+    # of the default bands so that the settling times depend on them
+    r.signals["x_hat"][:10] += 2e-3
+    r.signals["v_hat"][:20] += 0.05
     for kw in ({}, {"band_x": 3e-4, "band_v": 5e-3, "tail_fraction": 0.25}):
         ms = run_metrics(r, **kw)
         band_x, band_v = kw.get("band_x", 1e-3), kw.get("band_v", 2e-2)
@@ -173,6 +177,9 @@ def test_run_metrics_scores_the_observer_against_the_truth() -> None:
             v_err = v[:, i] - r.signals["v_hat"][:, i]
             assert m.observer_settling_x_s == settling_time(x_err, t, band_x)
             assert m.observer_settling_v_s == settling_time(v_err, t, band_v)
+            if not kw:
+                assert min(m.observer_settling_x_s) >= 0.1 - 1e-9
+                assert min(m.observer_settling_v_s) >= 0.2 - 1e-9
             np.testing.assert_allclose(m.observer_tail_rms_v,
                                        np.sqrt(np.mean(v_err[tail] ** 2, axis=0)), rtol=1e-12)
             np.testing.assert_allclose(
