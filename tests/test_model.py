@@ -1,4 +1,4 @@
-"""Theory checks of the 5-DOF AUV model (docs/equations.md §1, Eq. (10), Table A1)."""
+"""Theory checks of the 5-DOF AUV model (Eq. (10), Table A1)."""
 
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from plant_sim.model import (
     check_attitude,
     coriolis_times_velocity,
     damping_times_velocity,
+    derivatives,
     kinematics,
     kinematics_inverse,
     restoring,
@@ -34,8 +35,8 @@ pose = st.tuples(finite, finite, finite, st.floats(-1.4, 1.4), st.floats(-10.0, 
 vec5 = arrays(np.float64, 5, elements=st.floats(-5.0, 5.0, allow_nan=False))
 
 
-def spec_R(eta: np.ndarray) -> np.ndarray:
-    """R(eta) of docs/equations.md §1, built entry by entry."""
+def eq10_R(eta: np.ndarray) -> np.ndarray:
+    """R(eta) of Eq. (10), built entry by entry."""
     th, ps = eta[3], eta[4]
     ct, st_, cp, sp = np.cos(th), np.sin(th), np.cos(ps), np.sin(ps)
     return np.array(
@@ -50,7 +51,7 @@ def spec_R(eta: np.ndarray) -> np.ndarray:
 
 
 def skew_C(sigma: np.ndarray) -> np.ndarray:
-    """The added-mass Coriolis matrix C(sigma) of docs/equations.md §1 as a 5x5 skew matrix."""
+    """The added-mass Coriolis matrix C(sigma) of Eq. (10) written as a 5x5 skew matrix."""
     m11, m22, m33 = P.mass_diag[:3]
     u, v, w, _, _ = sigma
     return np.array(
@@ -74,7 +75,7 @@ def energy(eta: np.ndarray, sigma: np.ndarray) -> np.ndarray:
 # --- Table A1 and disturbance -------------------------------------------------------------
 
 
-def test_mass_diag_matches_spec() -> None:
+def test_mass_diag_matches_table_a1() -> None:
     np.testing.assert_allclose(
         P.mass_diag, [439.12, 701.52, 701.52, 393.30, 393.30], rtol=0, atol=1e-9
     )
@@ -126,7 +127,7 @@ def test_kinematics_inverse_roundtrip(eta: np.ndarray, s: np.ndarray) -> None:
 @HYP
 @given(eta=pose, s=vec5)
 def test_kinematics_matches_explicit_R(eta: np.ndarray, s: np.ndarray) -> None:
-    R = spec_R(eta)
+    R = eq10_R(eta)
     np.testing.assert_allclose(kinematics(eta, s), R @ s, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(
         kinematics_inverse(eta, s), np.linalg.inv(R) @ s, rtol=1e-9, atol=1e-9
@@ -136,7 +137,7 @@ def test_kinematics_matches_explicit_R(eta: np.ndarray, s: np.ndarray) -> None:
 @HYP
 @given(eta=pose)
 def test_linear_block_is_a_rotation(eta: np.ndarray) -> None:
-    R3 = spec_R(eta)[:3, :3]
+    R3 = eq10_R(eta)[:3, :3]
     # the code's linear block, column by column
     cols = np.stack([kinematics(eta, np.eye(5)[k])[:3] for k in range(3)], axis=1)
     np.testing.assert_allclose(cols, R3, atol=1e-14)
@@ -151,7 +152,7 @@ def test_kinematics_vectorised_and_not_mutating() -> None:
     eta0, s0 = eta.copy(), s.copy()
     out = kinematics(eta, s)
     for i in range(4):
-        np.testing.assert_allclose(out[i], spec_R(eta[i]) @ s[i], atol=1e-14)
+        np.testing.assert_allclose(out[i], eq10_R(eta[i]) @ s[i], atol=1e-14)
     np.testing.assert_array_equal(eta, eta0)
     np.testing.assert_array_equal(s, s0)
 
@@ -162,9 +163,20 @@ def test_kinematics_vectorised_and_not_mutating() -> None:
 @HYP
 @given(s=vec5)
 def test_coriolis_is_skew_matrix_times_velocity(s: np.ndarray) -> None:
-    C = skew_C(s)
-    np.testing.assert_allclose(C + C.T, 0.0, atol=0)
-    np.testing.assert_allclose(coriolis_times_velocity(P, s), C @ s, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(coriolis_times_velocity(P, s), skew_C(s) @ s, rtol=1e-12,
+                               atol=1e-9)
+
+
+def test_coriolis_by_hand() -> None:
+    """C(sigma) sigma at sigma = (1, 2, 3, 4, 5), from Table A1 by hand: m11 = 390 + 49.12,
+    m22 = m33 = 390 + 311.52; products w q = 12, v r = 10, u r = 5, u q = 4, u w = 3, u v = 2.
+    X: m33 w q - m22 v r; Y: m11 u r; Z: -m11 u q; M: (m11 - m33) u w; N: (m22 - m11) u v."""
+    got = coriolis_times_velocity(P, np.array([[1.0, 2.0, 3.0, 4.0, 5.0]]))
+    m11, m22 = 439.12, 701.52
+    np.testing.assert_allclose(
+        got[0], [m22 * 12 - m22 * 10, m11 * 5, -m11 * 4, (m11 - m22) * 3, (m22 - m11) * 2],
+        rtol=1e-13)
+    np.testing.assert_allclose(got[0], [1403.04, 2195.6, -1756.48, -787.2, 524.8], rtol=1e-13)
 
 
 @HYP
@@ -188,17 +200,36 @@ def test_damping_dissipates(s: np.ndarray) -> None:
     )
 
 
-def test_body_acceleration_is_eq_10() -> None:
+#: a vehicle 10 % heavier than it is buoyant (B/W = 0.9): the (W - B) terms of g(eta) count
+HEAVY = AUVParams(buoyancy_ratio=0.9)
+
+
+def test_restoring_with_net_weight_by_hand() -> None:
+    """g = [(W-B) s_th, 0, -(W-B) c_th, BG W s_th, 0] with W = 390 * 9.81 = 3825.9 N,
+    W - B = 382.59 N, BG W = 76.518 N m, at theta = 0.3 (s = 0.29552, c = 0.95534)."""
+    eta = np.array([[1.0, 2.0, 3.0, 0.3, 0.7]])
+    st_, ct = np.sin(0.3), np.cos(0.3)
+    np.testing.assert_allclose(restoring(HEAVY, eta)[0],
+                               [382.59 * st_, 0.0, -382.59 * ct, 76.518 * st_, 0.0], rtol=1e-12)
+    np.testing.assert_allclose(restoring(HEAVY, eta)[0],
+                               [113.0631, 0.0, -365.5022, 22.6126, 0.0], rtol=1e-5)
+
+
+@pytest.mark.parametrize("p", [P, HEAVY], ids=["neutral", "heavy"])
+def test_body_acceleration_is_eq_10(p: AUVParams) -> None:
     rng = np.random.default_rng(1)
     eta = rng.uniform(-1.0, 1.0, (3, 5))
     s = rng.uniform(-1.0, 1.0, (3, 5))
     tau = rng.uniform(-100.0, 100.0, (3, 5))
     d = paper_disturbance(12.0)
-    acc = body_acceleration(P, eta, s, tau, d)
+    acc = body_acceleration(p, eta, s, tau, d)
+    eta_dot, acc2 = derivatives(p, eta, s, tau, d)
+    np.testing.assert_allclose(acc2, acc, rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(eta_dot, kinematics(eta, s), rtol=1e-13, atol=1e-13)
     for i in range(3):
-        Dm = np.diag(P.linear_damping + P.quadratic_damping * np.abs(s[i]))
-        rhs = tau[i] + d - skew_C(s[i]) @ s[i] - Dm @ s[i] - restoring(P, eta[i])
-        np.testing.assert_allclose(np.diag(P.mass_diag) @ acc[i], rhs, rtol=1e-12, atol=1e-9)
+        Dm = np.diag(p.linear_damping + p.quadratic_damping * np.abs(s[i]))
+        rhs = tau[i] + d - skew_C(s[i]) @ s[i] - Dm @ s[i] - restoring(p, eta[i])
+        np.testing.assert_allclose(np.diag(p.mass_diag) @ acc[i], rhs, rtol=1e-12, atol=1e-9)
 
 
 def test_energy_decays_without_input_or_disturbance() -> None:
@@ -228,7 +259,9 @@ def test_energy_decays_without_input_or_disturbance() -> None:
 def test_check_attitude_rejects_near_singular(theta: float) -> None:
     eta = np.zeros((2, 5))
     eta[1, 3] = theta
-    with pytest.raises(SingularAttitudeError):
+    with pytest.raises(SingularAttitudeError,
+                       match=rf"pitch theta = {theta:.6g} rad of vehicle 1 is within 0\.05 rad "
+                             r"of \+-pi/2, where R\(eta\) is singular"):
         check_attitude(eta)
     with pytest.raises(SingularAttitudeError):
         Plant(P, eta, np.zeros((2, 5)), zero_disturbance, 0.01)

@@ -40,16 +40,37 @@ def scalar_params(delta: float, ell: float, s1: float, s2: float = 0.01,
 # --- Lemma 3 and Appendix C ---------------------------------------------------------------
 
 
+def _lemma3_gap(u_bar: np.ndarray, e2: np.ndarray, p: TriggerParams) -> np.ndarray:
+    """``|e2 u_bar| - e2 u_bar tanh(e2 u_bar / delta)`` recovered from the project's relative
+    candidate (21): ``e2 u_bar tanh(.) = -e2 varpi / (1 + l) - e2^2 / (2 (1 - l)^2)``."""
+    varpi = varpi_relative(u_bar, e2, p)
+    one_m = 1.0 - p.ell
+    return np.abs(e2 * u_bar) + e2 * varpi / (1.0 + p.ell) + e2 * e2 / (2.0 * one_m * one_m)
+
+
 @HYP
-@given(x=st.floats(-1e3, 1e3), y=st.floats(1e-3, 10.0))
-def test_lemma3(x: float, y: float) -> None:
-    gap = abs(x) - x * np.tanh(x / y)
-    assert -1e-12 * max(1.0, abs(x)) <= gap <= LEMMA3 * y
+@given(u_bar=st.floats(-50.0, 50.0), e2=st.floats(-5.0, 5.0), delta=st.floats(1e-3, 10.0),
+       ell=st.floats(1e-3, 0.5))
+def test_lemma3_in_the_relative_candidate(u_bar: float, e2: float, delta: float,
+                                          ell: float) -> None:
+    """Lemma 3, 0 <= |x| - x tanh(x / delta) <= 0.2785 delta, for the x = e2 u_bar that (21)
+    passes to tanh (the step of Appendix C that needs it)."""
+    p = scalar_params(delta, ell, 0.01)
+    gap = _lemma3_gap(np.array([u_bar]), np.array([e2]), p)[0]
+    scale = 1.0 + abs(e2 * u_bar) + e2 * e2 / (1.0 - ell) ** 2
+    assert -1e-12 * scale <= gap <= LEMMA3 * delta + 1e-12 * scale
 
 
-def test_lemma3_constant_is_tight() -> None:
-    x = np.linspace(0.0, 5.0, 200001)
-    assert 0.2784 < np.max(x - x * np.tanh(x)) <= LEMMA3
+def test_lemma3_constant_is_tight_in_the_relative_candidate() -> None:
+    """The bound is attained (x / delta ~ 0.639): the 0.2785 of Lemma 3 is not loose, and the
+    candidate's tanh argument is e2 u_bar / delta (any other scaling moves the maximum)."""
+    delta = 0.1
+    u_bar = np.linspace(0.0, 0.5, 200001)
+    e2 = np.ones_like(u_bar)
+    p = scalar_params(delta, 0.05, 0.01)
+    gap = _lemma3_gap(u_bar, e2, p)
+    assert 0.2784 * delta < gap.max() <= LEMMA3 * delta
+    assert u_bar[gap.argmax()] / delta == pytest.approx(0.6392, abs=1e-3)
 
 
 @HYP
@@ -124,6 +145,7 @@ def test_single_branch_modes(mode: str, relative: bool) -> None:
     held = np.array([[0.0, 0.05, 0.5, -2.0, 0.1], [-0.1, 0.2, -0.3, 1.0, 0.0]])  # both sides of chi
     p = params(mode)
     d = decide(held, U_BAR, E2, p, first=False)
+    assert d.relative.dtype == bool and d.fired.dtype == bool
     np.testing.assert_array_equal(d.relative, np.full((2, 5), relative))
     expected = varpi_relative(U_BAR, E2, p) if relative else varpi_fixed(U_BAR, E2)
     np.testing.assert_array_equal(d.varpi, expected)
@@ -240,3 +262,59 @@ def test_decide_does_not_mutate_inputs() -> None:
     np.testing.assert_array_equal(held, HELD)
     np.testing.assert_array_equal(u_bar, U_BAR)
     np.testing.assert_array_equal(e2, E2)
+
+
+def _mixed(row_modes: tuple[str, ...], **kw) -> TriggerParams:
+    p = params("switching", n=len(row_modes), **kw)
+    return TriggerParams(mode="mixed", delta=p.delta, ell=p.ell, s1=p.s1, s2=p.s2, chi=p.chi,
+                         row_modes=row_modes)
+
+
+def _assert_rows_equal_single_mode(held, u_bar, e2, row_modes, first, **kw) -> None:
+    mixed = decide(held, u_bar, e2, _mixed(row_modes, **kw), first=first)
+    for i, mode in enumerate(row_modes):
+        alone = decide(held[i:i + 1], u_bar[i:i + 1], e2[i:i + 1], params(mode, n=1, **kw),
+                       first=first)
+        for name in ("held", "fired", "varpi", "relative"):
+            np.testing.assert_array_equal(getattr(mixed, name)[i], getattr(alone, name)[0],
+                                          err_msg=f"{mode} {name}")
+
+
+def test_mixed_rows_decide_as_their_own_mode_on_the_thresholds() -> None:
+    """Batch runs give each row its own mode (``mode="mixed"``); the equality cases of (20)
+    and of the branch choice must come out as in the single-mode rule: fixed branch with
+    |m| = s2 exactly (fires), relative branch with |m| = l |u_eq| + s1 exactly (fires), |u_eq|
+    = chi exactly (relative branch). Dyadic numbers make the equalities exact."""
+    modes = ("switching", "relative", "fixed", "synchronous", "time", "switching")
+    n = len(modes)
+    # fixed branch, |m| = |2 - 1/2 - 1| = 0.5 = s2
+    held, u_bar, e2 = np.full((n, 5), 1.0), np.full((n, 5), 2.0), np.full((n, 5), 1.0)
+    _assert_rows_equal_single_mode(held, u_bar, e2, modes, False, s2=0.5, chi=0.5)
+    d = decide(held, u_bar, e2, _mixed(modes, s2=0.5, chi=0.5), first=False)
+    assert d.fired[[0, 2, 3, 4]].all()
+    # |u_eq| = chi exactly: relative branch in the switching rows
+    held2 = np.full((n, 5), 0.5)
+    _assert_rows_equal_single_mode(held2, u_bar, e2, modes, False, s2=0.5, chi=0.5)
+    d = decide(held2, u_bar, e2, _mixed(modes, s2=0.5, chi=0.5), first=False)
+    assert d.relative[0].all() and d.relative[5].all()
+    # relative branch at its threshold: ell = 0.5, delta huge so tanh ~ e2 u_bar / delta ~ 0
+    ell = np.full(5, 0.5)
+    z = np.zeros((n, 5))
+    e2r = np.full((n, 5), -0.25)  # varpi = -(1.5)(0 + e2 / (2 * 0.25)) = 0.75 (u_bar = 0)
+    held3 = np.full((n, 5), 0.25)  # |m| = 0.5 = 0.5 * 0.25 + s1 with s1 = 0.375
+    kw = dict(ell=ell, s1=0.375, s2=0.5, chi=0.5)  # fixed rows: |0.125 - 0.25| < s2
+    _assert_rows_equal_single_mode(held3, z, e2r, modes, False, **kw)
+    d = decide(held3, z, e2r, _mixed(modes, **kw), first=False)
+    assert d.fired[[0, 1]].all() and not d.fired[2].any()
+
+
+@HYP
+@given(
+    held=arrays(np.float64, (4, 5), elements=finite),
+    u_bar=arrays(np.float64, (4, 5), elements=finite),
+    e2=arrays(np.float64, (4, 5), elements=st.floats(-1.0, 1.0)),
+    modes=st.lists(st.sampled_from(TRIGGER_MODES), min_size=4, max_size=4),
+    first=st.booleans(),
+)
+def test_mixed_rows_decide_as_their_own_mode(held, u_bar, e2, modes, first) -> None:
+    _assert_rows_equal_single_mode(held, u_bar, e2, tuple(modes), first, s1=0.05, s2=0.05)
