@@ -236,7 +236,7 @@ def _pair(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, ...],
     if len(ps) == 1:
         gains, ps = (gains[0], np.zeros(1)), (ps[0], ps[0])
     b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (e, kappa_sq, *gains)))
-    flat = [np.ascontiguousarray(a).ravel() for a in b]
+    flat = [np.array(a, order="C").ravel() for a in b]
     out = np.empty(flat[0].shape)
     _pair_rows(flat[0], flat[1], flat[2], float(ps[0]), flat[3], float(ps[1]), slope, out)
     return out.reshape(b[0].shape)

@@ -169,7 +169,7 @@ def decide(
     shape = arrays[0].shape
     if len(shape) >= 1 and shape[-1] == 5:
         n = int(np.prod(shape[:-1]))
-        rows = [np.ascontiguousarray(a).reshape(n, 5) for a in arrays]
+        rows = [np.array(a, order="C").reshape(n, 5) for a in arrays]
         modes = p.codes(n) if p.row_modes is not None else np.full(n, MODE_CODES[p.mode])
     else:
         if p.mode == "synchronous" or p.row_modes is not None:

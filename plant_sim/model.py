@@ -297,7 +297,7 @@ def _rows(*arrays: np.ndarray) -> tuple[tuple[int, ...], list[np.ndarray]]:
     """Broadcast to a common shape (..., 5); return it and C-contiguous (M, 5) copies."""
     b = np.broadcast_arrays(*[np.asarray(a, dtype=float) for a in arrays])
     shape = b[0].shape
-    return shape, [np.ascontiguousarray(x.reshape(-1, 5)) for x in b]
+    return shape, [np.array(x.reshape(-1, 5), order="C") for x in b]
 
 
 def kinematics(eta: np.ndarray, sigma: np.ndarray) -> np.ndarray:

@@ -253,8 +253,16 @@ def test_energy_decays_without_input_or_disturbance() -> None:
 # --- singularity -------------------------------------------------------------------------
 
 
+def test_check_attitude_rejects_a_pose_that_is_not_finite() -> None:
+    for j in range(5):
+        eta = np.zeros((2, 5))
+        eta[1, j] = np.nan if j % 2 else np.inf
+        with pytest.raises(SingularAttitudeError, match=r"the pose of vehicle 1 is not finite"):
+            check_attitude(eta)
+
+
 @pytest.mark.parametrize(
-    "theta", [np.pi / 2, -np.pi / 2, np.pi / 2 - 0.01, -np.pi / 2 + 0.01, THETA_LIMIT, np.nan]
+    "theta", [np.pi / 2, -np.pi / 2, np.pi / 2 - 0.01, -np.pi / 2 + 0.01, THETA_LIMIT]
 )
 def test_check_attitude_rejects_near_singular(theta: float) -> None:
     eta = np.zeros((2, 5))
