@@ -33,7 +33,7 @@ def test_gaussian_draws_have_unit_variance_and_no_lag_correlation() -> None:
        slot=st.integers(0, 5))
 def test_a_draw_depends_only_on_its_coordinates(seed: int, k: int, row: int, slot: int) -> None:
     a = uniform(seed, STREAM_LINK, k, row, slot)
-    _u(seed + 1, STREAM_NOISE, 10)  # other draws in between change nothing
+    _u(seed ^ 2, STREAM_NOISE, 10)  # other draws in between change nothing
     assert uniform(seed, STREAM_LINK, k, row, slot) == a
     assert uniform(seed, STREAM_NOISE, k, row, slot) != a
     assert uniform(seed ^ 1, STREAM_LINK, k, row, slot) != a
