@@ -18,11 +18,14 @@ from auv_formation.bag import decode, iter_messages, read_metadata_records, topi
 from auv_formation.config import ScenarioConfig, parse_config
 from msgs_adapters import (
     BadMessageError,
+    YawUnwrapper,
     msg_to_ack,
+    msg_to_disturbance,
     msg_to_estimate,
     msg_to_reference,
     msg_to_truth,
 )
+from plant_sim.model import kinematics
 
 __all__ = ["FollowerRecord", "RecordedRun", "read_run"]
 
@@ -94,27 +97,33 @@ def read_run(path: str | Path, signals: bool = True) -> RecordedRun:
     wanted = {f"/{n}/ack" for n in names} | {f"/{n}/wrench" for n in names} | {"/diagnostics"}
     if signals:
         wanted |= {f"/{n}/truth" for n in names} | {f"/{n}/estimate" for n in names}
-        wanted |= {"/leader/reference"}
+        wanted |= {f"/{n}/disturbance" for n in names} | {"/leader/reference"}
     truth: dict[str, list[Any]] = {n: [] for n in names}
     est: dict[str, list[Any]] = {n: [] for n in names}
     wrench: dict[str, list[tuple[int, np.ndarray]]] = {n: [] for n in names}
+    dist: dict[str, dict[int, np.ndarray]] = {n: {} for n in names}
     refs: list[Any] = []
     final: dict[str, dict[str, str]] = {}
     refused: dict[str, int] = {}
+    yaw: dict[str, YawUnwrapper] = {}
     for m in iter_messages(path, [t for t in wanted if t in stats]):
         try:
             _read_one(m, decode(m.type_name, m.data), dt_ns, final, refs, acks, truth, est,
-                      wrench)
+                      wrench, dist, yaw.setdefault(m.topic, YawUnwrapper()))
         except BadMessageError:  # recorded faithfully, but not ours to use (e.g. injected)
             refused[m.topic] = refused.get(m.topic, 0) + 1
+    est = {n: [(k, xh, vh, dr, dist[n].get(k)) for k, xh, vh, dr in v]
+           for n, v in est.items()}
     return _assemble(path, cfg, dt_ns, K_max, names, acks, truth, est, wrench, refs, final,
                      stats, meta, refused)
 
 
 def _read_one(m: Any, msg: Any, dt_ns: int, final: dict[str, dict[str, str]], refs: list[Any],
               acks: dict[str, list[Any]], truth: dict[str, list[Any]],
-              est: dict[str, list[Any]], wrench: dict[str, list[Any]]) -> None:
-    """File one decoded message under its topic (adapters check it: BadMessageError)."""
+              est: dict[str, list[Any]], wrench: dict[str, list[Any]],
+              dist: dict[str, dict[int, np.ndarray]], yaw: YawUnwrapper) -> None:
+    """File one decoded message under its topic (adapters check it: BadMessageError).
+    ``yaw`` is the topic's own unwrapper (continuous psi along the recorded stream)."""
     from msgs_adapters import msg_to_wrench
 
     kind = m.topic.rsplit("/", 1)[-1]
@@ -125,13 +134,17 @@ def _read_one(m: Any, msg: Any, dt_ns: int, final: dict[str, dict[str, str]], re
             if values.get("final") == "true":
                 final[st.name] = values
     elif m.topic == "/leader/reference":
-        refs.append(msg_to_reference(msg, dt_ns))
+        refs.append(msg_to_reference(msg, dt_ns, yaw))
     elif kind == "ack":
         acks[who].append(msg_to_ack(msg))
     elif kind == "truth":
-        truth[who].append(msg_to_truth(msg, dt_ns))
+        k, eta, sigma = msg_to_truth(msg, dt_ns, yaw)
+        truth[who].append((k, eta, kinematics(eta[None, :], sigma[None, :])[0]))
     elif kind == "estimate":
-        est[who].append(msg_to_estimate(msg, dt_ns))
+        est[who].append(msg_to_estimate(msg, dt_ns, yaw))
+    elif kind == "disturbance":
+        k, d = msg_to_disturbance(msg, dt_ns)
+        dist[who].setdefault(k, d)
     elif kind == "wrench":
         wrench[who].append(msg_to_wrench(msg, dt_ns))
 
@@ -169,7 +182,9 @@ def _assemble(path: Path, cfg: ScenarioConfig | None, dt_ns: int, K_max: int,
             rec.x_hat, rec.v_hat, rec.drift, rec.d_hat = (nan.copy() for _ in range(4))
             for k, xh, vh, dr, dh in est[n]:
                 if k < K:
-                    rec.x_hat[k], rec.v_hat[k], rec.drift[k], rec.d_hat[k] = xh, vh, dr, dh
+                    rec.x_hat[k], rec.v_hat[k], rec.drift[k] = xh, vh, dr
+                    if dh is not None:
+                        rec.d_hat[k] = dh
         rec.wrench_steps = np.array([k for k, _ in wrench[n]], dtype=np.int64)
         if wrench[n]:
             tau = nan.copy()

@@ -39,11 +39,12 @@ class Injector:
 
         import rclpy
         from geometry_msgs.msg import WrenchStamped
+        from nav_msgs.msg import Odometry
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float64MultiArray
-        from trajectory_msgs.msg import JointTrajectory
+        from trajectory_msgs.msg import MultiDOFJointTrajectory
 
         from auv_formation.ros.qos import LOCKSTEP
 
@@ -53,9 +54,10 @@ class Injector:
         self.node = rclpy.create_node("injector", context=self.ctx)
         n = self.node
         self.pubs = {
-            "pose": n.create_publisher(JointTrajectory, "/auv1/pose", LOCKSTEP),
-            "estimate": n.create_publisher(JointTrajectory, "/auv2/estimate", LOCKSTEP),
-            "reference": n.create_publisher(JointTrajectory, "/leader/reference", LOCKSTEP),
+            "pose": n.create_publisher(Odometry, "/auv1/pose", LOCKSTEP),
+            "estimate": n.create_publisher(MultiDOFJointTrajectory, "/auv2/estimate", LOCKSTEP),
+            "reference": n.create_publisher(MultiDOFJointTrajectory, "/leader/reference",
+                                            LOCKSTEP),
             "ack": n.create_publisher(Float64MultiArray, "/auv1/ack", LOCKSTEP),
             "wrench": n.create_publisher(WrenchStamped, "/auv2/wrench", LOCKSTEP),
         }
@@ -87,8 +89,8 @@ class Injector:
         ok = np.zeros(5)
         for step in (k, k + 50, max(k - 5, 0)):  # current, future, past stamps
             bad = nan if step == k else ok
-            self._pub("pose", ma.pose_to_msg(step, self.dt_ns, bad))
-        self._pub("estimate", ma.estimate_to_msg(k, self.dt_ns, ok, nan, ok, ok))
+            self._pub("pose", ma.pose_to_msg(step, self.dt_ns, "auv1", bad))
+        self._pub("estimate", ma.estimate_to_msg(k, self.dt_ns, "auv2", ok, nan, ok))
         self._pub("reference", ma.reference_to_msg(k, self.dt_ns, nan, ok, ok))
         short = ma.ack_to_msg(ma.Ack(k, 0, 0, 0, ok, ok, ok, ok, ok, ok))
         short.data = short.data[:7]

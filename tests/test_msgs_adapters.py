@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from mcap_ros2._dynamic import generate_dynamic
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 
 import msgs_adapters as ma
@@ -30,37 +30,118 @@ def _mcap_ros2_decode(msg: object, type_name: str) -> object:
     return decoders[schema](bytes(serialize_message(msg)))
 
 
+angles = st.tuples(st.floats(-1.4, 1.4), st.floats(-60.0, 60.0))
+
+
+@settings(max_examples=200, deadline=None)
+@given(angles)
+def test_quaternion_is_unit_and_decodes_to_the_same_attitude(a: tuple[float, float]) -> None:
+    theta, psi = a
+    q = ma.quaternion_of(theta, psi)
+    assert abs(sum(c * c for c in q) - 1.0) < 1e-15
+    th, psi_w = ma.angles_of(*q)
+    assert -math.pi <= psi_w <= math.pi
+    assert abs(th - theta) < 1e-12
+    d = psi - psi_w
+    assert abs(d - 2 * math.pi * round(d / (2 * math.pi))) < 1e-12
+
+
 @settings(max_examples=100, deadline=None)
-@given(steps, vec5, vec5)
-def test_pose_and_truth_round_trip_exactly(k: int, eta: np.ndarray, rate: np.ndarray) -> None:
-    step, back = ma.msg_to_pose(ma.pose_to_msg(k, DT_NS, eta), DT_NS)
+@given(steps, vec5.map(lambda v: np.concatenate([v[:3], np.clip(v[3:4], -1.4, 1.4), v[4:]])),
+       vec5)
+def test_pose_and_truth_round_trip_exactly(k: int, eta: np.ndarray, sigma: np.ndarray) -> None:
+    eta[4] = math.fmod(eta[4], 1e3)
+    step, back = ma.msg_to_pose(ma.pose_to_msg(k, DT_NS, "auv1", eta), DT_NS,
+                                ma.YawUnwrapper())
     assert step == k
-    np.testing.assert_array_equal(back, eta)
-    msg = ma.truth_to_msg(k, DT_NS, eta, rate)
-    step, e2, r2 = ma.msg_to_truth(msg, DT_NS)
+    np.testing.assert_array_equal(back, eta)  # the carried exact angles, bit for bit
+    msg = ma.truth_to_msg(k, DT_NS, "auv1", eta, sigma)
+    yaw = ma.YawUnwrapper(float(eta[4]))
+    step, e2, s2 = ma.msg_to_truth(msg, DT_NS, yaw)
     assert step == k
-    np.testing.assert_array_equal(e2, eta)
-    np.testing.assert_array_equal(r2, rate)
+    np.testing.assert_array_equal(e2[:3], eta[:3])
+    np.testing.assert_allclose(e2[3:], eta[3:], rtol=0, atol=1e-12)  # from the quaternion
+    np.testing.assert_array_equal(s2, sigma)
 
 
-def test_measured_pose_carries_no_velocity() -> None:
-    msg = ma.pose_to_msg(3, DT_NS, np.arange(5.0))
-    assert list(msg.joint_names) == ma.DOF and msg.header.frame_id == ma.WORLD_FRAME
-    assert len(msg.points[0].velocities) == 0
+def test_measured_pose_is_standard_odometry_with_the_twist_unmeasured() -> None:
+    msg = ma.pose_to_msg(3, DT_NS, "auv1", np.array([1.0, 2.0, 3.0, 0.0, math.pi / 2]))
+    assert msg.header.frame_id == ma.WORLD_FRAME == "world_ned"
+    assert msg.child_frame_id == "auv1/base_link_fsd"
+    assert np.all(msg.twist.covariance[::7] == -1.0)
+    t = msg.twist.twist
+    assert (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z) == \
+        (0.0,) * 6
+    q = msg.pose.pose.orientation  # 90 deg yaw about the NED z axis
+    np.testing.assert_allclose([q.x, q.y, q.z, q.w], [0, 0, math.sqrt(0.5), math.sqrt(0.5)])
+
+
+def test_a_foreign_pose_is_read_from_its_quaternion_and_yaw_is_continuous() -> None:
+    """A vehicle that only fills the quaternion: several full turns stay continuous."""
+    yaw = ma.YawUnwrapper()
+    psi = np.linspace(0.0, 5 * 2 * math.pi, 4001)  # five turns, 0.0079 rad per message
+    got = []
+    for k, p in enumerate(psi):
+        msg = ma.pose_to_msg(k, DT_NS, "x", np.array([0.0, 0.0, 0.0, 0.05, p]))
+        msg.twist.covariance = np.zeros(36)  # a real vehicle: no carried angles
+        got.append(ma.msg_to_pose(msg, DT_NS, yaw)[1][4])
+    np.testing.assert_allclose(got, psi, rtol=0, atol=1e-12)
+    assert not np.array_equal(got, psi)  # the quaternion path is close, not bit-exact
+    # the recorded-series unwrapper gives the same values, element by element
+    wrapped = [ma.angles_of(*ma.quaternion_of(0.05, p))[1] for p in psi]
+    np.testing.assert_array_equal(ma.unwrap_yaw(np.array(wrapped)), got)
+
+
+def test_carried_angles_that_disagree_with_the_quaternion_are_ignored() -> None:
+    msg = ma.pose_to_msg(1, DT_NS, "auv1", np.array([0.0, 0.0, 0.0, 0.1, 0.3]))
+    msg.twist.covariance[5] = 0.3 + 1e-6  # tampered / stale
+    _, eta = ma.msg_to_pose(msg, DT_NS, ma.YawUnwrapper())
+    assert abs(eta[4] - 0.3) < 1e-12 and eta[4] != 0.3 + 1e-6
+    msg.twist.covariance[5] = 0.3 + 2 * math.pi  # another turn: same attitude, taken as is
+    _, eta = ma.msg_to_pose(msg, DT_NS, ma.YawUnwrapper())
+    assert eta[4] == 0.3 + 2 * math.pi
+
+
+def test_a_refused_stamp_leaves_the_yaw_state_alone() -> None:
+    yaw = ma.YawUnwrapper()
+    for k, p in enumerate(np.arange(0.0, 7.0, 0.5)):
+        ma.msg_to_pose(ma.pose_to_msg(k, DT_NS, "a", np.array([0, 0, 0, 0, p])), DT_NS, yaw)
+    before = yaw.previous
+
+    def refuse(step: int) -> None:
+        raise ma.BadMessageError("pose", "stamp from the past")
+
+    with pytest.raises(ma.BadMessageError, match="the past"):
+        ma.msg_to_pose(ma.pose_to_msg(0, DT_NS, "a", np.zeros(5)), DT_NS, yaw, refuse)
+    assert yaw.previous == before == 6.5
+
+
+def test_non_unit_quaternions_are_refused() -> None:
+    msg = ma.pose_to_msg(1, DT_NS, "a", np.zeros(5))
+    msg.pose.pose.orientation.w = 2.0
+    with pytest.raises(ma.BadMessageError, match="unit quaternion"):
+        ma.msg_to_pose(msg, DT_NS, ma.YawUnwrapper())
 
 
 @settings(max_examples=100, deadline=None)
 @given(steps, vec5, vec5, vec5, vec5)
 def test_estimate_and_reference_round_trip(k: int, a: np.ndarray, b: np.ndarray, c: np.ndarray,
                                            d: np.ndarray) -> None:
-    step, *vals = ma.msg_to_estimate(ma.estimate_to_msg(k, DT_NS, a, b, c, d), DT_NS)
-    assert step == k
-    for got, want in zip(vals, (a, b, c, d), strict=True):
-        np.testing.assert_array_equal(got, want)
-    step, *vals = ma.msg_to_reference(ma.reference_to_msg(k, DT_NS, a, b, c), DT_NS)
+    a[3] = np.clip(a[3], -1.4, 1.4)
+    a[4] = math.fmod(a[4], 1e3)
+    step, *vals = ma.msg_to_estimate(ma.estimate_to_msg(k, DT_NS, "auv1", a, b, c), DT_NS,
+                                     ma.YawUnwrapper())
     assert step == k
     for got, want in zip(vals, (a, b, c), strict=True):
         np.testing.assert_array_equal(got, want)
+    step, *vals = ma.msg_to_reference(ma.reference_to_msg(k, DT_NS, a, b, c), DT_NS,
+                                      ma.YawUnwrapper())
+    assert step == k
+    for got, want in zip(vals, (a, b, c), strict=True):
+        np.testing.assert_array_equal(got, want)
+    assert ma.msg_to_disturbance(ma.disturbance_to_msg(k, DT_NS, d), DT_NS)[0] == k
+    np.testing.assert_array_equal(
+        ma.msg_to_disturbance(ma.disturbance_to_msg(k, DT_NS, d), DT_NS)[1], d)
 
 
 @settings(max_examples=100, deadline=None)
@@ -107,12 +188,16 @@ def test_non_finite_values_are_refused_everywhere(bad: float) -> None:
     w = v.copy()
     w[2] = bad
     cases = [
-        (ma.msg_to_pose, ma.pose_to_msg(1, DT_NS, w)),
-        (ma.msg_to_estimate, ma.estimate_to_msg(1, DT_NS, v, v, w, v)),
+        (ma.msg_to_pose, ma.pose_to_msg(1, DT_NS, "a", w)),
+        (ma.msg_to_estimate, ma.estimate_to_msg(1, DT_NS, "a", v, v, w)),
         (ma.msg_to_reference, ma.reference_to_msg(1, DT_NS, v, w, v)),
-        (ma.msg_to_wrench, ma.wrench_to_msg(1, DT_NS, "a", w)),
+        (ma.msg_to_truth, ma.truth_to_msg(1, DT_NS, "a", v, w)),
     ]
     for decode, msg in cases:
+        with pytest.raises(ma.BadMessageError, match="not finite"):
+            decode(msg, DT_NS, ma.YawUnwrapper())
+    for decode, msg in [(ma.msg_to_wrench, ma.wrench_to_msg(1, DT_NS, "a", w)),
+                        (ma.msg_to_disturbance, ma.disturbance_to_msg(1, DT_NS, w))]:
         with pytest.raises(ma.BadMessageError, match="not finite"):
             decode(msg, DT_NS)
     with pytest.raises(ma.BadMessageError, match="not finite"):
@@ -123,14 +208,14 @@ def test_non_finite_values_are_refused_everywhere(bad: float) -> None:
 
 def test_malformed_messages_are_refused() -> None:
     v = np.arange(5.0)
-    msg = ma.pose_to_msg(1, DT_NS, v)
-    msg.points[0].positions = [1.0, 2.0]
-    with pytest.raises(ma.BadMessageError, match="2 values, expected 5"):
-        ma.msg_to_pose(msg, DT_NS)
-    msg = ma.estimate_to_msg(1, DT_NS, v, v, v, v)
+    msg = ma.estimate_to_msg(1, DT_NS, "a", v, v, v)
     msg.points = []
     with pytest.raises(ma.BadMessageError, match="1 trajectory point"):
-        ma.msg_to_estimate(msg, DT_NS)
+        ma.msg_to_estimate(msg, DT_NS, ma.YawUnwrapper())
+    msg = ma.reference_to_msg(1, DT_NS, v, v, v)
+    msg.points[0].velocities = []
+    with pytest.raises(ma.BadMessageError, match="joint 0 needs"):
+        ma.msg_to_reference(msg, DT_NS, ma.YawUnwrapper())
     wr = ma.wrench_to_msg(1, DT_NS, "a", v)
     wr.wrench.torque.x = 1.0
     with pytest.raises(ma.BadMessageError, match="roll"):
@@ -144,10 +229,12 @@ def test_malformed_messages_are_refused() -> None:
 def _published_examples() -> list[tuple[object, str]]:
     v = np.arange(5.0) + 0.5
     return [
-        (ma.pose_to_msg(2, DT_NS, v), "trajectory_msgs/msg/JointTrajectory"),
-        (ma.truth_to_msg(2, DT_NS, v, v), "trajectory_msgs/msg/JointTrajectory"),
-        (ma.estimate_to_msg(2, DT_NS, v, v, v, v), "trajectory_msgs/msg/JointTrajectory"),
-        (ma.reference_to_msg(2, DT_NS, v, v, v), "trajectory_msgs/msg/JointTrajectory"),
+        (ma.pose_to_msg(2, DT_NS, "auv1", v), "nav_msgs/msg/Odometry"),
+        (ma.truth_to_msg(2, DT_NS, "auv1", v, v), "nav_msgs/msg/Odometry"),
+        (ma.estimate_to_msg(2, DT_NS, "auv1", v, v, v),
+         "trajectory_msgs/msg/MultiDOFJointTrajectory"),
+        (ma.reference_to_msg(2, DT_NS, v, v, v), "trajectory_msgs/msg/MultiDOFJointTrajectory"),
+        (ma.disturbance_to_msg(2, DT_NS, v), "geometry_msgs/msg/AccelStamped"),
         (ma.wrench_to_msg(2, DT_NS, "auv1", v), "geometry_msgs/msg/WrenchStamped"),
         (ma.channel_to_msg(2, DT_NS, 4, 0.5), "geometry_msgs/msg/AccelStamped"),
         (ma.ack_to_msg(ma.Ack(2, 5, 9, 0, v, v, v, v, v, v)), "std_msgs/msg/Float64MultiArray"),
@@ -159,23 +246,22 @@ def test_every_published_message_is_readable_by_an_independent_cdr_decoder() -> 
     for msg, type_name in _published_examples():
         assert _mcap_ros2_decode(msg, type_name) is not None, type_name
     pose = _mcap_ros2_decode(*_published_examples()[0])
-    assert list(pose.points[0].positions) == v.tolist() and pose.points[0].velocities == []
-    assert pose.header.stamp.nanosec == 20_000_000 and pose.joint_names == ma.DOF
+    assert pose.pose.pose.position.x == v[0] and pose.child_frame_id == "auv1/base_link_fsd"
+    assert list(pose.twist.covariance[4:6]) == v[3:].tolist()
+    assert pose.header.stamp.nanosec == 20_000_000
+    ref = _mcap_ros2_decode(*_published_examples()[3])
+    assert ref.joint_names == ["leader/base_link_fsd", "leader/attitude_rpy"]
+    assert ref.points[0].velocities[0].angular.z == v[4]
     ack = _mcap_ros2_decode(*_published_examples()[-1])
     assert ack.data[:3] == [2.0, 5.0, 9.0]
 
 
-def test_rosbags_reads_every_message_without_an_empty_float_array() -> None:
-    """Documented limitation: Fast CDR aligns an *empty* float64[] to 8 bytes, rosbags 0.11
-    does not, so rosbags refuses the measured pose (velocities empty: unmeasured) and the
-    reference (effort empty). Everything else must decode with rosbags too."""
+def test_rosbags_deserialises_every_published_message() -> None:
+    """rosbags (an independent CDR implementation) reads every type we publish, with the
+    same values rclpy wrote."""
     for msg, type_name in _published_examples():
-        empty_float_array = any(
-            len(getattr(p, f)) == 0 for p in getattr(msg, "points", [])
-            for f in ("positions", "velocities", "accelerations", "effort"))
         raw = bytes(serialize_message(msg))
-        if empty_float_array:
-            with pytest.raises(Exception, match="size mismatch"):
-                TYPESTORE.deserialize_cdr(raw, type_name)
-        else:
-            assert TYPESTORE.deserialize_cdr(raw, type_name) is not None
+        back = TYPESTORE.deserialize_cdr(raw, type_name)
+        # rosbags' own bytes, read by rclpy, give the message back (padding bytes may differ)
+        again = deserialize_message(bytes(TYPESTORE.serialize_cdr(back, type_name)), type(msg))
+        assert again == msg, type_name

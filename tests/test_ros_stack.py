@@ -110,9 +110,58 @@ def test_mcap_ros2_decodes_every_message_with_sim_time(composed_run) -> None:
             assert m.log_time_ns == k * 10_000_000 == m.publish_time_ns
             assert m.ros_msg.header.stamp.sec * 10**9 + m.ros_msg.header.stamp.nanosec == \
                 m.log_time_ns
-            np.testing.assert_allclose(m.ros_msg.points[0].positions, eng.eta[k, 1], atol=1e-9)
+            p = m.ros_msg.pose.pose.position
+            np.testing.assert_allclose([p.x, p.y, p.z], eng.eta[k, 1, :3], rtol=0, atol=1e-9)
             seen += 1
     assert seen == STEPS
+
+
+def test_every_message_of_every_topic_decodes_with_both_independent_readers(
+        composed_run) -> None:
+    """rosbags (directory, type hashes checked) and mcap-ros2-support read each message."""
+    bag, _ = composed_run
+    rep = count_bag(bag)
+    with AnyReader([bag]) as reader:
+        by_topic: dict[str, int] = {}
+        for c, _, raw in reader.messages():
+            reader.deserialize(raw, c.msgtype)
+            by_topic[c.topic] = by_topic.get(c.topic, 0) + 1
+    mcap_counts: dict[str, int] = {}
+    with next(bag.glob("*.mcap")).open("rb") as fh:
+        for m in read_ros2_messages(fh):
+            assert m.ros_msg is not None
+            mcap_counts[m.channel.topic] = mcap_counts.get(m.channel.topic, 0) + 1
+    want = {t: s["count"] for t, s in rep.topics.items() if s["count"]}
+    assert by_topic == want == mcap_counts
+    for t in ("/auv1/pose", "/auv1/truth", "/auv1/estimate", "/auv1/disturbance",
+              "/leader/reference"):
+        assert want[t] == STEPS, t
+
+
+def test_a_leader_turning_several_full_circles_equals_the_engine(tmp_path: Path) -> None:
+    """psi reaches 20 rad (wrapped, it crosses +-pi three times): the decoding keeps it
+    continuous (truth and estimate from their quaternions, unwrapped along the stream) and the run
+    stays equal to the engine."""
+    turn = ("leader.kind=circle", "leader.radius=0.05", "leader.omega=0.8",
+            "followers[0].initial_velocity=[0, 0, 0, 0, 0.8]",
+            "followers[1].initial_velocity=[0, 0, 0, 0, 0.8]")
+    steps = 2500
+    cfg = paper_config(f"simulation.duration={steps * 0.01}", "ros.step_timeout=10",
+                       "ros.discovery_timeout=30", *turn)
+    with isolated_ros_env():
+        res = launch(cfg, str(tmp_path / "bag"), composed=True, quiet=True)
+    assert res.code == 0, res
+    rr = read_run(tmp_path / "bag")
+    eng = simulate(cfg, progress=False)
+    assert rr.steps == eng.steps_done == steps
+    assert eng.eta[steps - 1, :, 4].min() > 3 * 2 * np.pi  # more than three turns
+    np.testing.assert_allclose(rr.reference[0][:, 4], 0.8 * np.arange(steps) * 0.01,
+                               rtol=0, atol=1e-12)
+    for i, f in enumerate(rr.followers):
+        np.testing.assert_array_equal(f.fired, eng.fired[:, i])
+        np.testing.assert_allclose(f.eta, eng.eta[:steps, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(f.x_hat, eng.signals["x_hat"][:, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(f.u_eq, eng.signals["u_eq"][:, i], rtol=0, atol=1e-9)
 
 
 def test_channels_transport_publishes_one_message_per_fired_channel(tmp_path: Path) -> None:

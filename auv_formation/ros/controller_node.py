@@ -7,8 +7,9 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import AccelStamped, WrenchStamped
+from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.event_controller import control_step, initial_hold
 from auv_formation.ros.base import GraphNode
@@ -17,6 +18,7 @@ from auv_formation.ros.topics import REFERENCE, NodeSpec, channel_topic, control
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
     Ack,
+    YawUnwrapper,
     ack_to_msg,
     channel_to_msg,
     msg_to_estimate,
@@ -56,22 +58,27 @@ class ControllerNode(GraphNode):
         self.ack_pub = self.lockstep_publisher(Float64MultiArray, f"/{follower}/ack")
         self._ack_msg = new_ack_message()  # reused every step: rclpy serialises at publish
         self._wrench_msg = WrenchStamped()
-        self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
-        self.lockstep_subscription(JointTrajectory, f"/{follower}/estimate", self.on_estimate)
-        self.lockstep_subscription(JointTrajectory, REFERENCE, self.on_reference)
+        #: continuous yaw of each received stream (state of the quaternion decoding)
+        self.pose_yaw, self.estimate_yaw, self.ref_yaw = (YawUnwrapper() for _ in range(3))
+        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose)
+        self.lockstep_subscription(MultiDOFJointTrajectory, f"/{follower}/estimate",
+                                   self.on_estimate)
+        self.lockstep_subscription(MultiDOFJointTrajectory, REFERENCE, self.on_reference)
 
-    def on_pose(self, msg: JointTrajectory) -> None:
-        k, eta = msg_to_pose(msg, self.dt_ns)
+    def on_pose(self, msg: Odometry) -> None:
+        k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
-    def on_estimate(self, msg: JointTrajectory) -> None:
-        k, _x_hat, v_hat, drift, _d_hat = msg_to_estimate(msg, self.dt_ns)
+    def on_estimate(self, msg: MultiDOFJointTrajectory) -> None:
+        k, _x_hat, v_hat, drift = msg_to_estimate(msg, self.dt_ns, self.estimate_yaw,
+                                                  self.estimates.admit)
         self.estimates.put(k, (v_hat, drift))
         self._advance()
 
-    def on_reference(self, msg: JointTrajectory) -> None:
-        k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns)
+    def on_reference(self, msg: MultiDOFJointTrajectory) -> None:
+        k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns, self.ref_yaw,
+                                                  self.refs.admit)
         self.refs.put(k, (x0, x0_dot, x0_ddot))
         self._advance()
 

@@ -10,8 +10,9 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.controller_node import ControllerNode
 from auv_formation.ros.leader_node import LeaderNode
@@ -20,11 +21,14 @@ from auv_formation.ros.plant_node import PlantNode
 from msgs_adapters import (
     Ack,
     ack_to_msg,
+    disturbance_to_msg,
     estimate_to_msg,
     ns_to_step,
+    pose_to_msg,
     reference_to_msg,
     stamp_ns,
     step_stamp,
+    truth_to_msg,
     wrench_to_msg,
 )
 
@@ -53,16 +57,17 @@ class FloorLeader(LeaderNode):
         super().__init__(*a, **kw)
         self._msg = reference_to_msg(0, self.dt_ns, _V, _V, _V)
 
-    def compute(self, k: int) -> JointTrajectory:
+    def compute(self, k: int) -> MultiDOFJointTrajectory:
         return _stamped(self._msg, k, self.dt_ns)
 
 
 class FloorObserver(ObserverNode):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
-        self._msg = estimate_to_msg(0, self.dt_ns, _V, _V, _V, _V)
+        self._msg = estimate_to_msg(0, self.dt_ns, self.follower, _V, _V, _V)
+        self._dist_msg = disturbance_to_msg(0, self.dt_ns, _V)
 
-    def on_pose(self, msg: JointTrajectory) -> None:
+    def on_pose(self, msg: Odometry) -> None:
         self.poses.put(_step_of(msg, self.dt_ns), _ZERO)
         self._advance()
 
@@ -70,8 +75,10 @@ class FloorObserver(ObserverNode):
         self.acks.put(int(msg.data[0]), _ZERO)
         self._advance()
 
-    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None) -> JointTrajectory:
-        return _stamped(self._msg, k, self.dt_ns)
+    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None
+                ) -> list[tuple[Any, Any]]:
+        return [(self.pub, _stamped(self._msg, k, self.dt_ns)),
+                (self.dist_pub, _stamped(self._dist_msg, k, self.dt_ns))]
 
 
 class FloorController(ControllerNode):
@@ -80,15 +87,15 @@ class FloorController(ControllerNode):
         self._wrench = wrench_to_msg(0, self.dt_ns, self.follower, _V)
         self._ack = ack_to_msg(Ack(0, 0, 0, 0, *([_V] * 6)))
 
-    def on_pose(self, msg: JointTrajectory) -> None:
+    def on_pose(self, msg: Odometry) -> None:
         self.poses.put(_step_of(msg, self.dt_ns), _ZERO)
         self._advance()
 
-    def on_estimate(self, msg: JointTrajectory) -> None:
+    def on_estimate(self, msg: MultiDOFJointTrajectory) -> None:
         self.estimates.put(_step_of(msg, self.dt_ns), (_ZERO, _ZERO))
         self._advance()
 
-    def on_reference(self, msg: JointTrajectory) -> None:
+    def on_reference(self, msg: MultiDOFJointTrajectory) -> None:
         self.refs.put(_step_of(msg, self.dt_ns), (_ZERO, _ZERO, _ZERO))
         self._advance()
 
@@ -107,10 +114,8 @@ class FloorController(ControllerNode):
 class FloorPlant(PlantNode):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
-        from msgs_adapters import pose_to_msg, truth_to_msg
-
-        self._poses = [pose_to_msg(0, self.dt_ns, _V) for _ in self.names]
-        self._truth = [truth_to_msg(0, self.dt_ns, _V, _V) for _ in self.names]
+        self._poses = [pose_to_msg(0, self.dt_ns, n, _V) for n in self.names]
+        self._truth = [truth_to_msg(0, self.dt_ns, n, _V, _V) for n in self.names]
 
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
         out = [(p, _stamped(m, k, self.dt_ns)) for p, m in zip(self.pose_pubs, self._poses,

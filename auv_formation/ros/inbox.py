@@ -23,6 +23,17 @@ class StepInbox(Generic[T]):
         self.last: T | None = None  # the last value taken (the last good one)
         self.refused: dict[int, float] = {}  # step -> when a message for it was refused
 
+    def admit(self, step: int) -> None:
+        """Raise :class:`BadMessageError` if a value for ``step`` would be refused (called by
+        decoders before they update per-stream state such as the yaw unwrapper)."""
+        if step < self.next:
+            raise BadMessageError(self.kind, f"stamp from the past (step {step} < {self.next})")
+        if step > self.next + self.window:
+            raise BadMessageError(self.kind, f"stamp from the future (step {step} > "
+                                  f"{self.next + self.window})")
+        if step in self._items:
+            raise BadMessageError(self.kind, f"duplicate for step {step}")
+
     def put(self, step: int, value: T) -> None:
         if step < self.next:
             raise BadMessageError(self.kind, f"stamp from the past (step {step} < {self.next})")

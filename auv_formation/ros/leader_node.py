@@ -5,13 +5,13 @@ from __future__ import annotations
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.topics import LEADER, REFERENCE, TICK, NodeSpec
 from auv_formation.scenario import build_scenario
 from msgs_adapters import BadMessageError, ns_to_step, reference_to_msg, stamp_ns
-from msgs_adapters.trajectory import new_point_message
+from msgs_adapters.multidof import new_multidof
 
 __all__ = ["LeaderNode"]
 
@@ -22,8 +22,8 @@ class LeaderNode(GraphNode):
     def __init__(self, cfg: Any, graph: Any, **kwargs: Any) -> None:
         super().__init__(NodeSpec(LEADER, "leader"), cfg, graph, **kwargs)
         self.ref = build_scenario(cfg, validate_config=False).references()
-        self.pub = self.lockstep_publisher(JointTrajectory, REFERENCE)
-        self._msg = new_point_message()  # reused every step: rclpy serialises at publish
+        self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, REFERENCE)
+        self._msg = new_multidof("leader")  # reused every step: rclpy serialises at publish
         self.lockstep_subscription(Clock, TICK, self.on_tick)
 
     def on_tick(self, msg: Clock) -> None:
@@ -36,7 +36,7 @@ class LeaderNode(GraphNode):
         self.step = k + 1
         self.progressed()
 
-    def compute(self, k: int) -> JointTrajectory:
+    def compute(self, k: int) -> MultiDOFJointTrajectory:
         """The reference of step k, from the precomputed time grid."""
         r = self.ref
         return reference_to_msg(k, self.dt_ns, r.x0[k], r.x0_dot[k], r.x0_ddot[k], self._msg)

@@ -9,15 +9,23 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import NodeSpec, observer_fqn
 from auv_formation.scenario import build_scenario
-from msgs_adapters import estimate_to_msg, msg_to_ack, msg_to_pose
-from msgs_adapters.trajectory import new_point_message
+from msgs_adapters import (
+    YawUnwrapper,
+    disturbance_to_msg,
+    estimate_to_msg,
+    msg_to_ack,
+    msg_to_pose,
+)
+from msgs_adapters.multidof import new_multidof
 
 __all__ = ["ObserverNode"]
 
@@ -37,13 +45,17 @@ class ObserverNode(GraphNode):
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
         self.acks: StepInbox[np.ndarray] = StepInbox(f"/{follower}/ack")
         self.inboxes[f"/{follower}/pose"] = self.poses
-        self.pub = self.lockstep_publisher(JointTrajectory, f"/{follower}/estimate")
-        self._msg = new_point_message()  # reused every step: rclpy serialises at publish
-        self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
+        self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, f"/{follower}/estimate")
+        self.dist_pub = self.lockstep_publisher(AccelStamped, f"/{follower}/disturbance")
+        self._msg = new_multidof(follower)  # reused every step: rclpy serialises at publish
+        self._dist_msg = AccelStamped()
+        #: continuous yaw of the received pose stream (state of the quaternion decoding)
+        self.pose_yaw = YawUnwrapper()
+        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose)
         self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack)
 
-    def on_pose(self, msg: JointTrajectory) -> None:
-        k, eta = msg_to_pose(msg, self.dt_ns)
+    def on_pose(self, msg: Odometry) -> None:
+        k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
@@ -60,12 +72,15 @@ class ObserverNode(GraphNode):
         while self.poses.has(k) and (k == 0 or self.acks.has(k - 1)):
             eta = self.poses.take(k)
             u_eq = self.acks.take(k - 1) if k > 0 else None
-            self.publish(self.pub, self.compute(k, eta, u_eq))
+            for pub, msg in self.compute(k, eta, u_eq):
+                self.publish(pub, msg)
             k = self.step = k + 1
             self.progressed()
 
-    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None) -> JointTrajectory:
-        """Euler step with the input applied since step k-1, then the estimate of step k."""
+    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None
+                ) -> list[tuple[Any, Any]]:
+        """Euler step with the input applied since step k-1, then the estimate of step k:
+        the messages to publish (estimate, disturbance)."""
         if u_eq is None:
             self.state = self.obs.initial_state(eta[None, :])
         else:
@@ -73,8 +88,9 @@ class ObserverNode(GraphNode):
         out = self.obs.output(self.state, eta[None, :])
         self.prev_out = out
         s = out.state
-        return estimate_to_msg(k, self.dt_ns, s.x_hat[0], s.v_hat[0], out.drift[0],
-                               s.d_hat[0], self._msg)
+        return [(self.pub, estimate_to_msg(k, self.dt_ns, self.follower, s.x_hat[0],
+                                           s.v_hat[0], out.drift[0], self._msg)),
+                (self.dist_pub, disturbance_to_msg(k, self.dt_ns, s.d_hat[0], self._dist_msg))]
 
     def waiting_for(self) -> str:
         k = self.step

@@ -17,9 +17,9 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, WrenchStamped
+from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
-from trajectory_msgs.msg import JointTrajectory
 
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
@@ -46,9 +46,9 @@ from msgs_adapters import (
     truth_to_msg,
 )
 from msgs_adapters.ack import FLAG_VIOLATION
-from msgs_adapters.trajectory import new_point_message
+from msgs_adapters.odometry import new_odometry
 from plant_sim.link import Link
-from plant_sim.model import SingularAttitudeError, kinematics
+from plant_sim.model import SingularAttitudeError
 from plant_sim.plant import Plant
 
 __all__ = ["PlantNode"]
@@ -69,9 +69,9 @@ class PlantNode(GraphNode):
         self.K = sc.steps
         self.clock_pub = self.lockstep_publisher(Clock, CLOCK)
         self.tick_pub = self.lockstep_publisher(Clock, TICK)
-        self.pose_pubs = [self.lockstep_publisher(JointTrajectory, f"/{n}/pose")
+        self.pose_pubs = [self.lockstep_publisher(Odometry, f"/{n}/pose")
                           for n in self.names]
-        self.truth_pubs = ([self.lockstep_publisher(JointTrajectory, f"/{n}/truth")
+        self.truth_pubs = ([self.lockstep_publisher(Odometry, f"/{n}/truth")
                             for n in self.names] if cfg.ros.publish_truth else None)
         self.acks: list[StepInbox[Ack]] = [StepInbox(f"/{n}/ack") for n in self.names]
         self.inputs: list[StepInbox[Any]] = [StepInbox(f"/{n}/input", window=2)
@@ -108,8 +108,8 @@ class PlantNode(GraphNode):
         self.step_timer = self.create_timer(0.2, self.check_step_timeout)
         self.bar = None
         self.latency = np.zeros(self.K)  # s, from publishing step k to its last answer
-        self._pose_msgs = [new_point_message() for _ in self.names]  # reused every step
-        self._truth_msgs = [new_point_message() for _ in self.names]
+        self._pose_msgs = [new_odometry(n, measured=True) for n in self.names]  # reused
+        self._truth_msgs = [new_odometry(n, measured=False) for n in self.names]
 
     # ------------------------------------------------------------------ start
 
@@ -153,12 +153,12 @@ class PlantNode(GraphNode):
 
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
         """Every vehicle's measured pose (and true state) at step k."""
-        eta, sigma = self.plant.eta, self.plant.sigma
-        out = [(pub, pose_to_msg(k, self.dt_ns, eta[i], self._pose_msgs[i]))
+        eta, sigma, names = self.plant.eta, self.plant.sigma, self.names
+        out = [(pub, pose_to_msg(k, self.dt_ns, names[i], eta[i], self._pose_msgs[i]))
                for i, pub in enumerate(self.pose_pubs)]
         if self.truth_pubs is not None:
-            rate = kinematics(eta, sigma)
-            out += [(pub, truth_to_msg(k, self.dt_ns, eta[i], rate[i], self._truth_msgs[i]))
+            out += [(pub, truth_to_msg(k, self.dt_ns, names[i], eta[i], sigma[i],
+                                       self._truth_msgs[i]))
                     for i, pub in enumerate(self.truth_pubs)]
         return out
 

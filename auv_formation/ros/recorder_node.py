@@ -27,9 +27,10 @@ from auv_formation.ros.topics import CONTROL_TOPICS, DIAGNOSTICS, RECORDER, Node
 __all__ = ["RecorderNode"]
 
 _STAMP = struct.Struct("<iI")
-_HEADER_FIRST = {"trajectory_msgs/msg/JointTrajectory", "geometry_msgs/msg/WrenchStamped",
-                 "geometry_msgs/msg/AccelStamped", "rosgraph_msgs/msg/Clock",
-                 "diagnostic_msgs/msg/DiagnosticArray"}
+_HEADER_FIRST = {"trajectory_msgs/msg/MultiDOFJointTrajectory", "nav_msgs/msg/Odometry",
+                 "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/AccelStamped",
+                 "rosgraph_msgs/msg/Clock", "diagnostic_msgs/msg/DiagnosticArray",
+                 "nav_msgs/msg/Path", "visualization_msgs/msg/MarkerArray"}
 
 
 class RecorderNode(GraphNode):

@@ -103,33 +103,43 @@ def graph(cfg: ScenarioConfig) -> Graph:
                   NodeSpec(controller_fqn(n), "controller", n)]
     nodes.append(NodeSpec(RECORDER, "recorder"))
     everyone = tuple(x.fqn for x in nodes)
-    traj = "trajectory_msgs/msg/JointTrajectory"
+    multidof = "trajectory_msgs/msg/MultiDOFJointTrajectory"
+    odom = "nav_msgs/msg/Odometry"
     topics = [
         TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (RECORDER,),
                   "every step, first", "-", "s (simulated time)"),
         TopicSpec(TICK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (LEADER, RECORDER),
                   "every step: asks the leader for the reference of t_k", "-", "s"),
-        TopicSpec(REFERENCE, traj, "lockstep", (LEADER,), (*ctl, RECORDER),
+        TopicSpec(REFERENCE, multidof, "lockstep", (LEADER,), (*ctl, RECORDER),
                   "every step, in answer to the tick", "world_ned",
-                  "positions x0 (m, rad), velocities x0_dot (m/s, rad/s), accelerations "
-                  "x0_ddot (m/s^2, rad/s^2)"),
+                  "joint leader/base_link_fsd: transform x0 (m; quaternion), velocity x0_dot "
+                  "(m/s, rad/s), acceleration x0_ddot (m/s^2, rad/s^2); joint "
+                  "leader/attitude_rpy: exact (0, theta0, psi0) (rad)"),
     ]
     for n, o, c in zip(names, obs, ctl, strict=True):
-        topics.append(TopicSpec(f"/{n}/pose", traj, "lockstep", (PLANT,), (o, c, RECORDER),
-                                "every step", "world_ned",
-                                "positions eta (m, rad); velocities empty: unmeasured", n))
+        topics.append(TopicSpec(f"/{n}/pose", odom, "lockstep", (PLANT,), (o, c, RECORDER),
+                                "every step", f"world_ned -> {n}/base_link_fsd",
+                                "pose eta (m; quaternion, roll 0); twist unmeasured "
+                                "(covariance diagonal -1), exact theta, psi in "
+                                "twist.covariance[4], [5] (rad)", n))
         if cfg.ros.publish_truth:
-            topics.append(TopicSpec(f"/{n}/truth", traj, "lockstep", (PLANT,), (RECORDER,),
+            topics.append(TopicSpec(f"/{n}/truth", odom, "lockstep", (PLANT,), (RECORDER,),
                                     "every step (evaluation only; no controller reads it)",
-                                    "world_ned",
-                                    "positions eta (m, rad), velocities R(eta) sigma (m/s, "
-                                    "rad/s)", n))
-        topics.append(TopicSpec(f"/{n}/estimate", traj, "lockstep", (o,), (c, RECORDER),
+                                    f"world_ned -> {n}/base_link_fsd",
+                                    "pose eta (m; quaternion), twist: body velocity sigma = "
+                                    "(u, v, w; p = 0, q, r) (m/s, rad/s)", n))
+        topics.append(TopicSpec(f"/{n}/estimate", multidof, "lockstep", (o,), (c, RECORDER),
                                 "every step, once the pose (and the previous ack) is in",
                                 "world_ned",
-                                "positions x_hat (m, rad), velocities v_hat (m/s, rad/s), "
-                                "accelerations drift v_hat_dot - u_eq, effort d_hat "
-                                "(m/s^2, rad/s^2)", n))
+                                f"joint {n}/base_link_fsd: transform x_hat (m; quaternion), "
+                                "velocity v_hat (m/s, rad/s), acceleration drift "
+                                "v_hat_dot - u_eq (m/s^2, rad/s^2); joint "
+                                f"{n}/attitude_rpy: exact (0, theta, psi) of x_hat", n))
+        topics.append(TopicSpec(f"/{n}/disturbance", "geometry_msgs/msg/AccelStamped",
+                                "lockstep", (o,), (RECORDER,), "every step, with the estimate",
+                                "world_ned", "d_hat, the lumped disturbance estimate "
+                                "(m/s^2, rad/s^2): linear x, y, z; angular.y theta, "
+                                "angular.z psi", n))
         if cfg.transport.mode == "wrench":
             topics.append(TopicSpec(f"/{n}/wrench", "geometry_msgs/msg/WrenchStamped",
                                     "lockstep", (c,), (PLANT, RECORDER),

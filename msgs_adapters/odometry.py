@@ -1,0 +1,128 @@
+"""Measured pose and true state of a vehicle as ``nav_msgs/Odometry`` (REP-105).
+
+``header.frame_id = world_ned`` (earth, north-east-down), ``child_frame_id =
+<vehicle>/base_link_fsd`` (body, forward-starboard-down). ``pose.pose``: position (m) and the
+attitude quaternion of ``(theta, psi)`` with roll 0 (:mod:`msgs_adapters.attitude`).
+
+* **Measured pose** (``/<f>/pose``): velocity is never measured, so the twist block is marked
+  unknown: ``twist.twist = 0`` and every diagonal entry of ``twist.covariance`` is ``-1``.
+  ``pose.covariance`` is 0 (a noise-free simulated measurement). Because a quaternion round
+  trip is not bit-exact, the plant also carries the exact continuous angles in two
+  off-diagonal entries of that unused twist covariance: ``twist.covariance[4] = theta`` and
+  ``[5] = psi`` (rad; row 0, columns rotY/rotZ). A decoder uses them only when the twist is
+  marked unknown and they agree with the quaternion to 1e-9 rad; any other publisher (a real
+  vehicle, a simulator) is read from its quaternion, yaw unwrapped continuously.
+* **True state** (``/<f>/truth``, evaluation only): the same pose, and in ``twist.twist`` the
+  body velocity ``sigma = [u, v, w, q, r]`` in the child (body) frame as REP-105 says:
+  ``linear = (u, v, w)`` (m/s), ``angular = (p = 0, q, r)`` (rad/s); covariances 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+from nav_msgs.msg import Odometry
+
+from msgs_adapters.attitude import YawUnwrapper, angles_of, consistent, quaternion_of
+from msgs_adapters.errors import BadMessageError
+from msgs_adapters.frames import WORLD_FRAME, body_frame
+from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
+
+__all__ = ["EXACT_SLOTS", "msg_to_pose", "msg_to_truth", "new_odometry", "pose_to_msg",
+           "truth_to_msg"]
+
+#: indices of ``twist.covariance`` carrying the exact theta, psi in a measured pose
+EXACT_SLOTS = (4, 5)
+_UNKNOWN = np.zeros(36)
+_UNKNOWN[::7] = -1.0
+#: how far from 1 a received quaternion's norm may be
+NORM_TOL = 1e-6
+
+Admit = Callable[[int], None]
+
+
+def new_odometry(vehicle: str, measured: bool) -> Odometry:
+    """A reusable message for ``vehicle`` (``measured``: twist marked unknown)."""
+    msg = Odometry()
+    msg.header.frame_id = WORLD_FRAME
+    msg.child_frame_id = body_frame(vehicle)
+    if measured:
+        msg.twist.covariance = _UNKNOWN.copy()
+    return msg
+
+
+def _write_pose(msg: Odometry, step: int, dt_ns: int, eta: np.ndarray) -> None:
+    step_stamp(step, dt_ns, msg.header.stamp)
+    p = msg.pose.pose
+    pos, q = p.position, p.orientation
+    pos.x, pos.y, pos.z = float(eta[0]), float(eta[1]), float(eta[2])
+    q.x, q.y, q.z, q.w = quaternion_of(float(eta[3]), float(eta[4]))
+
+
+def pose_to_msg(step: int, dt_ns: int, vehicle: str, eta: np.ndarray,
+                out: Odometry | None = None) -> Odometry:
+    """Measured pose ``eta`` (m, rad) at step ``step``; twist unknown, exact angles carried."""
+    msg = out if out is not None else new_odometry(vehicle, measured=True)
+    _write_pose(msg, step, dt_ns, eta)
+    cov = msg.twist.covariance
+    cov[EXACT_SLOTS[0]], cov[EXACT_SLOTS[1]] = float(eta[3]), float(eta[4])
+    return msg
+
+
+def truth_to_msg(step: int, dt_ns: int, vehicle: str, eta: np.ndarray, sigma: np.ndarray,
+                 out: Odometry | None = None) -> Odometry:
+    """True pose (m, rad) and body velocity ``sigma`` (m/s, rad/s) at step ``step``."""
+    msg = out if out is not None else new_odometry(vehicle, measured=False)
+    _write_pose(msg, step, dt_ns, eta)
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z = float(sigma[0]), float(sigma[1]), float(sigma[2])
+    ang.x, ang.y, ang.z = 0.0, float(sigma[3]), float(sigma[4])
+    return msg
+
+
+def _read_pose(msg: Odometry, dt_ns: int, kind: str, yaw: YawUnwrapper,
+               admit: Admit | None) -> tuple[int, np.ndarray]:
+    step = ns_to_step(stamp_ns(msg.header.stamp), dt_ns, kind)
+    p = msg.pose.pose
+    pos, q = p.position, p.orientation
+    vals = (pos.x, pos.y, pos.z, q.x, q.y, q.z, q.w)
+    if not all(math.isfinite(v) for v in vals):
+        raise BadMessageError(kind, "pose is not finite", step)
+    n = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
+    if abs(n - 1.0) > NORM_TOL:
+        raise BadMessageError(kind, f"orientation is not a unit quaternion (norm^2 {n:.6g})",
+                              step)
+    if admit is not None:
+        try:
+            admit(step)
+        except BadMessageError as exc:
+            raise BadMessageError(kind, exc.reason, step) from None
+    theta_q, psi_w = angles_of(q.x, q.y, q.z, q.w)
+    cov = msg.twist.covariance
+    theta, psi = float(cov[EXACT_SLOTS[0]]), float(cov[EXACT_SLOTS[1]])
+    if cov[0] == -1.0 and consistent(theta_q, psi_w, theta, psi):
+        psi = yaw.accept(psi)
+    else:
+        theta, psi = theta_q, yaw(psi_w)
+    return step, np.array([pos.x, pos.y, pos.z, theta, psi])
+
+
+def msg_to_pose(msg: Odometry, dt_ns: int, yaw: YawUnwrapper, admit: Admit | None = None
+                ) -> tuple[int, np.ndarray]:
+    """(step, eta) of a pose message; ``yaw`` is this stream's unwrapper, updated only when the
+    message is used; ``admit(step)`` may refuse the stamp (raising :class:`BadMessageError`)
+    before that. Non-finite values, a non-unit quaternion: :class:`BadMessageError`."""
+    return _read_pose(msg, dt_ns, "pose", yaw, admit)
+
+
+def msg_to_truth(msg: Odometry, dt_ns: int, yaw: YawUnwrapper, admit: Admit | None = None
+                 ) -> tuple[int, np.ndarray, np.ndarray]:
+    """(step, eta, sigma) of a truth message (body velocity ``sigma``)."""
+    step, eta = _read_pose(msg, dt_ns, "truth", yaw, admit)
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    sigma = np.array([lin.x, lin.y, lin.z, ang.y, ang.z])
+    if not np.isfinite(sigma).all():
+        raise BadMessageError("truth", "twist is not finite", step)
+    return step, eta, sigma
