@@ -35,6 +35,8 @@ def load_from_args(args: argparse.Namespace):
     from auv_formation.config import load_config
 
     overrides = list(args.overrides)
+    if getattr(args, "clock", None):
+        overrides.append(f"ros.clock={args.clock}")
     if args.trigger:
         overrides.append(f"trigger.mode={args.trigger}")
     if args.observer:
@@ -94,6 +96,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     cfg = load_from_args(args)
     mode = "composed (one process)" if args.composed else "separate processes"
+    mode += ", free-running (wall clock)" if cfg.ros.clock == "wall" else ", lockstep"
     print(f"{cfg.name}: {cfg.simulation.steps} steps, {len(cfg.followers)} followers, "
           f"trigger {cfg.trigger.mode}, transport {cfg.transport.mode}; {mode}",
           file=sys.stderr)
@@ -237,6 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "observer:NAME, controller:NAME (repeatable, or comma-separated)")
     p.add_argument("--executor", choices=("single", "events"),
                    help="rclpy executor (default: events, rclpy.experimental.EventsExecutor)")
+    p.add_argument("--clock", choices=("sim", "wall"),
+                   help="sim: lockstep on simulated time (default); wall: free-running, the "
+                        "plant on a wall-clock timer at 1/dt (shortcut for --set ros.clock=...)")
     p.add_argument("--count-json", metavar="PATH", help="write the count report as JSON")
     p.add_argument("--no-count", action="store_true", help="do not count the bag afterwards")
     p.set_defaults(func=cmd_launch)

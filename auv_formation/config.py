@@ -172,11 +172,17 @@ class MetricsConfig:
 @dataclass(frozen=True)
 class RosConfig:
     """ROS run settings: step_timeout (s) a lockstep wait may last; discovery_timeout (s);
-    publish_truth: also publish the true state (for evaluation only)."""
+    publish_truth: also publish the true state (for evaluation only); clock: ``sim``
+    (lockstep on simulated time) or ``wall`` (free-running: the plant on a wall-clock timer
+    at 1/dt, observer and controller on message arrival, nothing waits); on_intruder: what
+    the plant does when a node that is not in the graph publishes on a topic it obeys
+    (``stop`` the run, or ``report`` and keep going)."""
 
     step_timeout: float = 10.0  # s
     discovery_timeout: float = 30.0  # s
     publish_truth: bool = True
+    clock: Literal["sim", "wall"] = "sim"
+    on_intruder: Literal["stop", "report"] = "stop"
 
 
 @dataclass(frozen=True)

@@ -58,11 +58,16 @@ class GraphNode(Node):
 
     #: how long after the last progress a node gives up on its own (s), beyond step_timeout
     ABANDON_EXTRA = 5.0
+    #: free-running: after this long (s) a follower or leader is ready with one peer per
+    #: endpoint instead of every peer the graph names (a real vehicle has no recorder)
+    FREE_GRACE_S = 3.0
 
     def __init__(self, spec: NodeSpec, cfg: ScenarioConfig, graph: Graph, **kwargs: Any) -> None:
         super().__init__(spec.name, namespace=spec.namespace, **kwargs)
         self.spec, self.cfg, self.graph = spec, cfg, graph
         self.dt_ns = cfg.simulation.dt_ns
+        #: free-running (``ros.clock: wall``): no node waits for another's acknowledgement
+        self.free = cfg.ros.clock == "wall"
         self.published: Counter[str] = Counter()
         self.received: Counter[str] = Counter()
         self.rejected: Counter[tuple[str, str]] = Counter()
@@ -94,12 +99,14 @@ class GraphNode(Node):
                               raw: bool = False) -> Any:
         """A RELIABLE/KEEP_ALL subscription whose callback counts and rejects bad messages."""
 
+        seen = topic
+
         def guarded(msg: Any) -> None:
-            self.received[topic] += 1
+            self.received[seen] += 1
             try:
                 callback(msg)
             except BadMessageError as exc:
-                self.reject(topic, exc.reason)
+                self.reject(seen, exc.reason)
                 box = self.inboxes.get(topic)
                 if box is not None and exc.step is not None:
                     box.refused.setdefault(exc.step, time.monotonic())
@@ -126,7 +133,11 @@ class GraphNode(Node):
 
     def _missing_peers(self) -> list[str]:
         out = []
+        relaxed = (self.free and self.spec.role in ("leader", "observer", "controller")
+                   and time.monotonic() - self._created > self.FREE_GRACE_S)
         for ep, kind, peers in self._expected:
+            if relaxed:
+                peers = min(peers, 1)
             if kind == "pub":
                 have = ep.get_subscription_count()
                 what = "subscriber"
@@ -178,6 +189,8 @@ class GraphNode(Node):
 
     def _substitute_refused(self) -> None:
         """Hold the last good value for an awaited step whose only message was refused."""
+        if self.free:  # nothing is awaited step by step
+            return
         now, grace = time.monotonic(), 0.2 * self.cfg.ros.step_timeout
         changed = False
         for topic, box in self.inboxes.items():

@@ -1,5 +1,11 @@
 """Controller node of one follower: law (23) + event trigger; the wrench is published only
-at steps where the trigger fires, then a per-step acknowledgement."""
+at steps where the trigger fires, then a per-step acknowledgement.
+
+Lockstep: step k waits for the pose, the estimate and the reference of step k. Free-running:
+step k runs as soon as the pose and the estimate of step k are both in, with the newest
+reference received (one older than k is counted as stale); a step is computed at most once and
+steps whose pair never completes are skipped.
+"""
 
 from __future__ import annotations
 
@@ -18,6 +24,7 @@ from auv_formation.ros.topics import REFERENCE, NodeSpec, channel_topic, control
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
     Ack,
+    BadMessageError,
     YawUnwrapper,
     ack_to_msg,
     channel_to_msg,
@@ -58,6 +65,10 @@ class ControllerNode(GraphNode):
         self.ack_pub = self.lockstep_publisher(Float64MultiArray, f"/{follower}/ack")
         self._ack_msg = new_ack_message()  # reused every step: rclpy serialises at publish
         self._wrench_msg = WrenchStamped()
+        # free-running: newest (step, value) per input, counters
+        self.latest: dict[str, tuple[int, Any]] = {}
+        self.stale_refs = 0
+        self.skipped = 0
         #: continuous yaw of each received stream (state of the quaternion decoding)
         self.pose_yaw, self.estimate_yaw, self.ref_yaw = (YawUnwrapper() for _ in range(3))
         self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose)
@@ -66,21 +77,62 @@ class ControllerNode(GraphNode):
         self.lockstep_subscription(MultiDOFJointTrajectory, REFERENCE, self.on_reference)
 
     def on_pose(self, msg: Odometry) -> None:
+        if self.free:
+            k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self._newer("pose"))
+            self.latest["pose"] = (k, eta)
+            self._free_advance()
+            return
         k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
     def on_estimate(self, msg: MultiDOFJointTrajectory) -> None:
+        if self.free:
+            k, _x_hat, v_hat, drift = msg_to_estimate(msg, self.dt_ns, self.estimate_yaw,
+                                                      self._newer("estimate"))
+            self.latest["estimate"] = (k, (v_hat, drift))
+            self._free_advance()
+            return
         k, _x_hat, v_hat, drift = msg_to_estimate(msg, self.dt_ns, self.estimate_yaw,
                                                   self.estimates.admit)
         self.estimates.put(k, (v_hat, drift))
         self._advance()
 
     def on_reference(self, msg: MultiDOFJointTrajectory) -> None:
+        if self.free:
+            k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns, self.ref_yaw,
+                                                      self._newer("reference"))
+            self.latest["reference"] = (k, (x0, x0_dot, x0_ddot))
+            self._free_advance()
+            return
         k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns, self.ref_yaw,
                                                   self.refs.admit)
         self.refs.put(k, (x0, x0_dot, x0_ddot))
         self._advance()
+
+    # ------------------------------------------------------------------ free-running
+
+    def _newer(self, kind: str) -> Any:
+        def admit(k: int) -> None:
+            have = self.latest.get(kind)
+            if have is not None and k <= have[0]:
+                raise BadMessageError(kind, f"stamp from the past (step {k} <= {have[0]})", k)
+        return admit
+
+    def _free_advance(self) -> None:
+        pose, est, ref = (self.latest.get(x) for x in ("pose", "estimate", "reference"))
+        if pose is None or est is None or ref is None or pose[0] != est[0]:
+            return
+        k = pose[0]
+        if k < self.step:  # already computed
+            return
+        if ref[0] != k:
+            self.stale_refs += 1
+        self.skipped += k - self.step
+        for pub, msg in self.compute(k, pose[1], *est[1], ref[1]):
+            self.publish(pub, msg)
+        self.step = k + 1
+        self.progressed()
 
     def resume(self) -> None:
         self._advance()
@@ -126,6 +178,9 @@ class ControllerNode(GraphNode):
         return out
 
     def waiting_for(self) -> str:
+        if self.free:
+            have = {x: v[0] for x, v in self.latest.items()}
+            return f"a pose and estimate of one step newer than {self.step - 1} (have {have})"
         k = self.step
         need = [name for name, box in (("pose from /plant", self.poses),
                                        (f"estimate from /{self.follower}/observer",
@@ -134,6 +189,8 @@ class ControllerNode(GraphNode):
         return f"step {k}: " + (", ".join(need) or "nothing")
 
     def extra_diagnostics(self) -> dict[str, str]:
-        return {"messages_sent": str(self.sent),
+        free = ({"stale_references": str(self.stale_refs), "skipped_steps": str(self.skipped)}
+                if self.free else {})
+        return {**free, "messages_sent": str(self.sent),
                 "channel_updates": ",".join(str(int(u)) for u in self.updates),
                 "constraint_violations": str(self.violations)}

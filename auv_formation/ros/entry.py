@@ -135,6 +135,8 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
     if role == "recorder":
         p.add_argument("--bag", required=True, help="bag directory to create")
     p.add_argument("--executor", choices=("single", "events"), default="events")
+    p.add_argument("--clock", choices=("sim", "wall"),
+                   help="override ros.clock: sim (lockstep) or wall (free-running)")
     p.add_argument("--floor", action="store_true",
                    help="benchmark floor: same graph and traffic, no computation")
     args = p.parse_args(ours)
@@ -142,7 +144,8 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
     if not config:
         p.error("--config is required")
     try:
-        cfg: ScenarioConfig = load_config(config)
+        cfg: ScenarioConfig = load_config(config, [f"ros.clock={args.clock}"] if args.clock
+                                          else [])
     except ConfigError as exc:
         print(f"config error: {exc}", file=sys.stderr)
         return 2

@@ -75,7 +75,7 @@ class FloorObserver(ObserverNode):
         self.acks.put(int(msg.data[0]), _ZERO)
         self._advance()
 
-    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None
+    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None, gap: int = 1
                 ) -> list[tuple[Any, Any]]:
         return [(self.pub, _stamped(self._msg, k, self.dt_ns)),
                 (self.dist_pub, _stamped(self._dist_msg, k, self.dt_ns))]

@@ -1,4 +1,5 @@
-"""Virtual leader node: answers each tick k with the reference x0(t_k), x0_dot, x0_ddot."""
+"""Virtual leader node: answers each tick k with the reference x0(t_k), x0_dot, x0_ddot
+(free-running: each ``/clock`` newer than the last, so any simulator's clock drives it)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.base import GraphNode
-from auv_formation.ros.topics import LEADER, REFERENCE, TICK, NodeSpec
+from auv_formation.ros.topics import CLOCK, LEADER, REFERENCE, TICK, NodeSpec
 from auv_formation.scenario import build_scenario
 from msgs_adapters import BadMessageError, ns_to_step, reference_to_msg, stamp_ns
 from msgs_adapters.multidof import new_multidof
@@ -24,11 +25,13 @@ class LeaderNode(GraphNode):
         self.ref = build_scenario(cfg, validate_config=False).references()
         self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, REFERENCE)
         self._msg = new_multidof("leader")  # reused every step: rclpy serialises at publish
-        self.lockstep_subscription(Clock, TICK, self.on_tick)
+        self.lockstep_subscription(Clock, CLOCK if self.free else TICK, self.on_tick)
 
     def on_tick(self, msg: Clock) -> None:
         k = ns_to_step(stamp_ns(msg.clock), self.dt_ns, "tick")
-        if k != self.step:
+        if self.free and k < self.step:
+            raise BadMessageError("clock", f"stamp from the past (step {k} < {self.step})")
+        if not self.free and k != self.step:
             raise BadMessageError("tick", f"stamp of step {k}, expected step {self.step}")
         if k >= len(self.ref.x0):
             raise BadMessageError("tick", f"step {k} beyond the horizon")
@@ -42,4 +45,4 @@ class LeaderNode(GraphNode):
         return reference_to_msg(k, self.dt_ns, r.x0[k], r.x0_dot[k], r.x0_ddot[k], self._msg)
 
     def waiting_for(self) -> str:
-        return f"tick {self.step} from /plant"
+        return f"{'clock' if self.free else 'tick'} {self.step} from /plant"

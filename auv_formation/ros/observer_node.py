@@ -1,7 +1,10 @@
 """Observer node of one follower: pose (and the applied input) in, estimate out.
 
-Step k needs the measured pose of step k and, for k > 0, the controller's acknowledgement of
-step k-1 (which carries the input applied from t_{k-1}: what the Euler step integrates).
+Lockstep: step k needs the measured pose of step k and, for k > 0, the controller's
+acknowledgement of step k-1 (which carries the input applied from t_{k-1}: what the Euler step
+integrates). Free-running: every pose newer than the last is used on arrival, with the input of
+the newest acknowledgement received so far (an older one than k-1 is counted as stale); a gap of
+g steps since the previous pose is integrated as one Euler step of g dt.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import NodeSpec, observer_fqn
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
+    BadMessageError,
     YawUnwrapper,
     disturbance_to_msg,
     estimate_to_msg,
@@ -51,18 +55,58 @@ class ObserverNode(GraphNode):
         self._dist_msg = AccelStamped()
         #: continuous yaw of the received pose stream (state of the quaternion decoding)
         self.pose_yaw = YawUnwrapper()
+        # free-running: newest pose step used, newest (step, u_eq) acknowledged, counters
+        self.last_pose_step: int | None = None
+        self.latest_ack: tuple[int, np.ndarray] | None = None
+        self.stale_inputs = 0
+        self.skipped = 0
         self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose)
         self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack)
 
     def on_pose(self, msg: Odometry) -> None:
+        if self.free:
+            k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self._admit_newer)
+            self._free_step(k, eta)
+            return
         k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
     def on_ack(self, msg: Float64MultiArray) -> None:
         ack = msg_to_ack(msg)
+        if self.free:
+            if self.latest_ack is None or ack.step > self.latest_ack[0]:
+                self.latest_ack = (ack.step, ack.u_eq)
+            return
         self.acks.put(ack.step, ack.u_eq)
         self._advance()
+
+    # ------------------------------------------------------------------ free-running
+
+    def _admit_newer(self, k: int) -> None:
+        if self.last_pose_step is not None and k <= self.last_pose_step:
+            raise BadMessageError("pose", f"stamp from the past (step {k} <= "
+                                  f"{self.last_pose_step})", k)
+
+    def _free_step(self, k: int, eta: np.ndarray) -> None:
+        """Estimate of step k from the pose of k and the newest input received."""
+        if self.last_pose_step is None:
+            u_eq, gap = None, 1
+        else:
+            gap = k - self.last_pose_step
+            self.skipped += gap - 1
+            if self.latest_ack is None:
+                u_eq = np.zeros(5)
+                self.stale_inputs += 1
+            else:
+                if self.latest_ack[0] != k - 1:
+                    self.stale_inputs += 1
+                u_eq = self.latest_ack[1]
+        self.last_pose_step = k
+        for pub, msg in self.compute(k, eta, u_eq, gap):
+            self.publish(pub, msg)
+        self.step = k + 1
+        self.progressed()
 
     def resume(self) -> None:
         self._advance()
@@ -77,14 +121,14 @@ class ObserverNode(GraphNode):
             k = self.step = k + 1
             self.progressed()
 
-    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None
+    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None, gap: int = 1
                 ) -> list[tuple[Any, Any]]:
-        """Euler step with the input applied since step k-1, then the estimate of step k:
-        the messages to publish (estimate, disturbance)."""
+        """Euler step (of ``gap`` dt) with the input applied since the previous pose, then the
+        estimate of step k: the messages to publish (estimate, disturbance)."""
         if u_eq is None:
             self.state = self.obs.initial_state(eta[None, :])
         else:
-            self.state = self.obs.advance(self.prev_out, u_eq[None, :], self.row.dt)
+            self.state = self.obs.advance(self.prev_out, u_eq[None, :], self.row.dt * gap)
         out = self.obs.output(self.state, eta[None, :])
         self.prev_out = out
         s = out.state
@@ -92,7 +136,14 @@ class ObserverNode(GraphNode):
                                            s.v_hat[0], out.drift[0], self._msg)),
                 (self.dist_pub, disturbance_to_msg(k, self.dt_ns, s.d_hat[0], self._dist_msg))]
 
+    def extra_diagnostics(self) -> dict[str, str]:
+        if not self.free:
+            return {}
+        return {"stale_inputs": str(self.stale_inputs), "skipped_poses": str(self.skipped)}
+
     def waiting_for(self) -> str:
+        if self.free:
+            return f"a pose newer than step {self.last_pose_step}"
         k = self.step
         need = [] if self.poses.has(k) else [f"pose {k} from /plant"]
         if k > 0 and not self.acks.has(k - 1):

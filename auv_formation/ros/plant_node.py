@@ -1,10 +1,18 @@
 """Plant simulator node: owns simulated time and every vehicle's dynamics.
 
-At step k it publishes ``/lockstep/tick``, ``/clock`` and every vehicle's measured pose (and
-true state); it then waits for every controller's acknowledgement of step k and, where the
-acknowledgement says a wrench (or channel value) was sent, for that message, matched by stamp.
-Then it integrates to k+1 with the inputs it holds (zero-order hold). A wait longer than
-``ros.step_timeout`` ends the run with a message naming who did not answer.
+Lockstep (``ros.clock: sim``): at step k it publishes ``/lockstep/tick``, ``/clock`` and every
+vehicle's measured pose (and true state); it then waits for every controller's acknowledgement
+of step k and, where the acknowledgement says a wrench (or channel value) was sent, for that
+message, matched by stamp. Then it integrates to k+1 with the inputs it holds (zero-order
+hold). A wait longer than ``ros.step_timeout`` ends the run with a message naming who did not
+answer.
+
+Free-running (``ros.clock: wall``): a wall-clock timer at 1/dt integrates k -> k+1 with whatever
+inputs have arrived by then and publishes step k+1; nothing waits. A wrench is applied the
+moment it arrives (to the next integration); one stamped k that arrives after the integration
+of step k is *late*. Acknowledgements are only watched (barrier crossings, loop latency): a
+step whose acknowledgement is not in when its integration starts is a *late step* (deadline
+miss); a tick published more than dt behind its schedule is a *late tick*.
 """
 
 from __future__ import annotations
@@ -38,6 +46,7 @@ from auv_formation.ros.topics import (
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
     Ack,
+    BadMessageError,
     msg_to_ack,
     msg_to_channel,
     msg_to_wrench,
@@ -68,7 +77,7 @@ class PlantNode(GraphNode):
         self.names = sc.names
         self.K = sc.steps
         self.clock_pub = self.lockstep_publisher(Clock, CLOCK)
-        self.tick_pub = self.lockstep_publisher(Clock, TICK)
+        self.tick_pub = None if self.free else self.lockstep_publisher(Clock, TICK)
         self.pose_pubs = [self.lockstep_publisher(Odometry, f"/{n}/pose")
                           for n in self.names]
         self.truth_pubs = ([self.lockstep_publisher(Odometry, f"/{n}/truth")
@@ -110,6 +119,16 @@ class PlantNode(GraphNode):
         self.latency = np.zeros(self.K)  # s, from publishing step k to its last answer
         self._pose_msgs = [new_odometry(n, measured=True) for n in self.names]  # reused
         self._truth_msgs = [new_odometry(n, measured=False) for n in self.names]
+        # free-running bookkeeping (wall times are time.monotonic(), s)
+        N = len(self.names)
+        self.pub_wall = np.full(self.K + 1, np.nan)  # when pose k was published
+        self.ack_wall = np.full((N, self.K + 1), np.nan)  # when ack k of follower i arrived
+        self.input_step = np.full((N, 5), -1, dtype=np.int64)  # newest input stamp applied
+        self.late_steps = 0  # integration of k began before every ack of k was in
+        self.late_inputs = 0  # wrench/channel messages that arrived after their step
+        self.late_ticks = 0  # steps published more than dt behind schedule
+        self.input_latency: list[float] = []  # s, pose k published -> its wrench arrived
+        self.free_timer = None
 
     # ------------------------------------------------------------------ start
 
@@ -131,9 +150,11 @@ class PlantNode(GraphNode):
         if sys.stderr.isatty() and self.K >= 5000:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=self.K, desc="lockstep", unit="step", unit_scale=True,
-                            leave=False, mininterval=0.5)
+            self.bar = tqdm(total=self.K, desc="free-running" if self.free else "lockstep",
+                            unit="step", unit_scale=True, leave=False, mininterval=0.5)
         self.publish_step()
+        if self.free:
+            self.free_timer = self.create_timer(self.sc.dt, self.on_tick)
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -146,10 +167,13 @@ class PlantNode(GraphNode):
         k = self.step
         stamp = step_stamp(k, self.dt_ns)
         self.publish(self.clock_pub, Clock(clock=stamp))
-        self.publish(self.tick_pub, Clock(clock=stamp))
+        if self.tick_pub is not None:
+            self.publish(self.tick_pub, Clock(clock=stamp))
         for pub, msg in self.state_messages(k):
             self.publish(pub, msg)
         self.step_started = time.monotonic()
+        if k <= self.K:
+            self.pub_wall[k] = self.step_started
 
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
         """Every vehicle's measured pose (and true state) at step k."""
@@ -168,23 +192,101 @@ class PlantNode(GraphNode):
 
     def on_ack(self, i: int, msg: Float64MultiArray) -> None:
         ack = msg_to_ack(msg)
+        if self.free:
+            self.free_ack(i, ack)
+            return
         self.acks[i].put(ack.step, ack)
         self.try_advance()
 
     def on_wrench(self, i: int, msg: WrenchStamped) -> None:
         k, tau = msg_to_wrench(msg, self.dt_ns)
+        if self.free:
+            self.free_input(i, k, range(5))
+            self.plant.offer_wrench(i, tau)
+            return
         self.inputs[i].put(k, tau)
         self.wrenches_received[i] += 1
         self.try_advance()
 
     def on_channel(self, i: int, j: int, msg: AccelStamped) -> None:
         k, value = msg_to_channel(msg, self.dt_ns, j)
+        if self.free:
+            self.free_input(i, k, (j,))
+            self.plant.offer_channel(i, j, value)
+            return
         self.channel_inputs[i][j].put(k, value)
         self.wrenches_received[i] += 1
         self.try_advance()
 
     def resume(self) -> None:
-        self.try_advance()
+        if not self.free:
+            self.try_advance()
+
+    # ------------------------------------------------------------------ free-running
+
+    def free_input(self, i: int, k: int, channels: Any) -> None:
+        """Check and count an input message stamped k (raises BadMessageError to refuse);
+        the caller then hands it to the plant, which applies it to the next integration."""
+        if k > self.step:
+            raise BadMessageError("wrench", f"stamp from the future (step {k} > {self.step})", k)
+        newest = int(max(self.input_step[i, j] for j in channels))
+        if k <= newest:
+            raise BadMessageError("wrench", f"stamp from the past (step {k} <= {newest})", k)
+        for j in channels:
+            self.input_step[i, j] = k
+        self.wrenches_received[i] += 1
+        now = time.monotonic()
+        if k < self.step:
+            self.late_inputs += 1
+        if np.isfinite(self.pub_wall[k]):
+            self.input_latency.append(now - self.pub_wall[k])
+
+    def free_ack(self, i: int, ack: Ack) -> None:
+        """Watch an acknowledgement (never wait for one): loop latency, barrier crossings."""
+        k = ack.step
+        if k > self.step:
+            raise BadMessageError("ack", f"stamp from the future (step {k} > {self.step})", k)
+        if np.isfinite(self.ack_wall[i, k]):
+            raise BadMessageError("ack", f"duplicate for step {k}", k)
+        self.ack_wall[i, k] = time.monotonic()
+        if ack.flags & FLAG_VIOLATION and self.cfg.controller.on_violation == "stop":
+            j = int(np.flatnonzero((np.abs(ack.e1) >= self.sc.gains.kappa1[i])
+                                   | (np.abs(ack.e2) >= self.sc.gains.kappa2[i]))[0])
+            self.end_run(False, f"barrier crossed: follower {self.names[i]} channel {j + 1} "
+                         f"at t = {k * self.sc.dt:.2f} s (step {k})")
+
+    def on_tick(self) -> None:
+        """Wall-clock timer: integrate every step that is due, publishing each new one."""
+        if self.outcome.done():
+            return
+        now = time.monotonic()
+        due = int((now - self.wall_start) / self.sc.dt)
+        while self.step < due and not self.outcome.done():
+            k = self.step
+            acks = self.ack_wall[:, k]
+            if not np.isfinite(acks).all():
+                self.late_steps += 1
+            self.progressed()
+            try:
+                self.integrate()
+            except SingularAttitudeError as exc:
+                self.end_run(False, f"step {k}: {exc}")
+                return
+            self.step = k + 1
+            if self.bar is not None and self.step % 500 == 0:
+                self.bar.update(500)
+            if self.step >= self.K:
+                self.end_run(True, None)
+                return
+            self.publish_step()
+            if self.step_started - (self.wall_start + self.step * self.sc.dt) > self.sc.dt:
+                self.late_ticks += 1
+
+    def free_latency(self) -> np.ndarray:
+        """Per step: pose k published -> the last acknowledgement of k arrived (s)."""
+        n = min(self.step + 1, self.K)
+        lat = np.max(self.ack_wall[:, :n], axis=0) - self.pub_wall[:n]
+        return lat[np.isfinite(lat)]
 
     def _inputs_complete(self, i: int, ack: Ack) -> bool:
         new = ack.wrench_seq - int(self.last_seq[i])
@@ -243,7 +345,7 @@ class PlantNode(GraphNode):
     # ------------------------------------------------------------------ timeouts / end
 
     def check_step_timeout(self) -> None:
-        if self.outcome.done():
+        if self.outcome.done() or (self.free and self.started):
             return
         now = time.monotonic()
         if not self.started:
@@ -276,6 +378,8 @@ class PlantNode(GraphNode):
             return
         if self.bar is not None:
             self.bar.close()
+        if self.free_timer is not None:
+            self.free_timer.cancel()
         wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
         if reason:
             self.get_logger().error(reason)
@@ -296,7 +400,14 @@ class PlantNode(GraphNode):
         out = {"steps": str(self.step), "link_offered": str(self.plant.link.offered),
                "link_dropped": str(self.plant.link.dropped),
                "wall_s": f"{time.monotonic() - self.wall_start:.6f}" if self.wall_start else "0"}
-        lat = self.latency[: self.step]
+        lat = self.free_latency() if self.free else self.latency[: self.step]
+        if self.free:
+            out.update({"clock": "wall", "late_steps": str(self.late_steps),
+                        "late_inputs": str(self.late_inputs), "late_ticks": str(self.late_ticks)})
+            il = np.asarray(self.input_latency)
+            if il.size:
+                for q in (50, 99):
+                    out[f"input_latency_p{q}_us"] = f"{np.percentile(il, q) * 1e6:.1f}"
         if lat.size:
             for q in (50, 90, 99):
                 out[f"step_latency_p{q}_us"] = f"{np.percentile(lat, q) * 1e6:.1f}"

@@ -105,11 +105,18 @@ def graph(cfg: ScenarioConfig) -> Graph:
     everyone = tuple(x.fqn for x in nodes)
     multidof = "trajectory_msgs/msg/MultiDOFJointTrajectory"
     odom = "nav_msgs/msg/Odometry"
-    topics = [
-        TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (RECORDER,),
-                  "every step, first", "-", "s (simulated time)"),
-        TopicSpec(TICK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (LEADER, RECORDER),
-                  "every step: asks the leader for the reference of t_k", "-", "s"),
+    if cfg.ros.clock == "sim":
+        topics = [
+            TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (RECORDER,),
+                      "every step, first", "-", "s (simulated time)"),
+            TopicSpec(TICK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (LEADER, RECORDER),
+                      "every step: asks the leader for the reference of t_k", "-", "s"),
+        ]
+    else:  # free-running: the leader follows /clock, there is no tick
+        topics = [TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,),
+                            (LEADER, RECORDER), "every step, first (wall-clock timer at 1/dt)",
+                            "-", "s (simulated time)")]
+    topics += [
         TopicSpec(REFERENCE, multidof, "lockstep", (LEADER,), (*ctl, RECORDER),
                   "every step, in answer to the tick", "world_ned",
                   "joint leader/base_link_fsd: transform x0 (m; quaternion), velocity x0_dot "
