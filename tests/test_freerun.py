@@ -8,16 +8,20 @@ and equality with the engine exactly when the run reports it met every deadline.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from rosbags.highlevel import AnyReader
 
 from auv_formation.bag import read_metadata_records
+from auv_formation.config_dump import config_to_yaml
 from auv_formation.counting import count_bag
 from auv_formation.engine import simulate
 from auv_formation.recording import read_run
@@ -105,3 +109,58 @@ def test_a_free_running_plant_waits_for_nobody(tmp_path: Path) -> None:
     assert rep.topics["/auv2/pose"]["count"] == 800
     acks = rep.topics["/auv2/ack"]["count"]
     assert 0 < acks < 800  # auv2's controller stopped answering; the plant went on
+
+
+def test_follower_nodes_drive_a_plant_published_under_foreign_names(tmp_path: Path) -> None:
+    """The plant's auv1 topics are remapped to a foreign vehicle's names; auv1's observer and
+    controller are pointed at them with the usual ``--ros-args -r`` rules, free-running."""
+    cfg_path = tmp_path / "c.yaml"
+    cfg = paper_config(*FREE)
+    cfg_path.write_text(config_to_yaml(cfg))
+    exe = Path(sys.executable).parent
+    odom, thrust = "/myauv/odom", "/myauv/thruster_manager/input_stamped"
+    plant_side = ["--ros-args", "-r", f"/auv1/pose:={odom}", "-r", f"/auv1/wrench:={thrust}"]
+    follower_side = ["--ros-args", "-r", f"pose:={odom}", "-r", f"wrench:={thrust}"]
+    bag = tmp_path / "bag"
+    cmds = [
+        ["auv-plant", *plant_side],
+        ["auv-leader"],
+        ["auv-observer", "--follower", "auv1", *follower_side],
+        ["auv-controller", "--follower", "auv1", *follower_side],
+        ["auv-observer", "--follower", "auv2"],
+        ["auv-controller", "--follower", "auv2"],
+        ["auv-recorder", "--bag", str(bag), *plant_side],
+    ]
+    with isolated_ros_env():
+        procs = []
+        for c in cmds:
+            args = [str(exe / c[0]), "--config", str(cfg_path)]
+            if "--ros-args" in c:
+                i = c.index("--ros-args")
+                args += c[1:i] + c[i:]
+            else:
+                args += c[1:]
+            procs.append(subprocess.Popen(args, env=dict(os.environ),
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                          start_new_session=True))
+        try:
+            rcs = [p.wait(timeout=120) for p in procs]
+        finally:
+            for p in procs:
+                if p.poll() is None:
+                    os.killpg(p.pid, signal.SIGKILL)
+    assert rcs == [0] * len(cmds), [p.stderr.read().decode()[-800:] for p in procs]
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        wrench_conn = [c for c in reader.connections if c.topic == thrust]
+        frames = {reader.deserialize(raw, c.msgtype).header.frame_id
+                  for c, _, raw in reader.messages(connections=wrench_conn)}
+    assert "/auv1/pose" not in counts and "/auv1/wrench" not in counts
+    assert counts[odom] == STEPS and counts["/auv2/pose"] == STEPS
+    finals = _summary(bag)["final_counters"]
+    sent = int(finals["/auv1/controller"]["messages_sent"])
+    assert 0 < sent == int(finals["/plant"]["messages_received:auv1"]) == counts[thrust]
+    assert frames == {"auv1/base_link_fsd"}
+    # the follower nodes subscribed and published under the foreign names
+    assert int(finals["/auv1/observer"][f"received:{odom}"]) == STEPS
+    assert int(finals["/auv1/controller"][f"published:{thrust}"]) == sent

@@ -99,7 +99,7 @@ class GraphNode(Node):
                               raw: bool = False) -> Any:
         """A RELIABLE/KEEP_ALL subscription whose callback counts and rejects bad messages."""
 
-        seen = topic
+        seen = self.resolve_topic_name(topic)  # counted under the remapped name, if any
 
         def guarded(msg: Any) -> None:
             self.received[seen] += 1

@@ -54,11 +54,13 @@ class RecorderNode(GraphNode):
         self.create_timer(2.0, self._flush)
         for t in graph.topics:
             qos = profile(t.qos)
-            self.writer.add_topic(t.name, t.type, offered_qos_yaml(
+            # recorded under the name actually subscribed (after --ros-args -r remaps)
+            name = self.resolve_topic_name(t.name)
+            self.writer.add_topic(name, t.type, offered_qos_yaml(
                 "reliable", "transient_local" if t.qos == "latched" else "volatile",
                 "keep_last" if t.qos == "latched" else "keep_all",
                 qos.depth if t.qos == "latched" else 0))
-            cb = self._make_callback(t.name, t.type)
+            cb = self._make_callback(name, t.type)
             if t.name in CONTROL_TOPICS:
                 self.create_subscription(message_class(t.type), t.name, cb, qos, raw=True)
             else:
