@@ -52,7 +52,8 @@ def _readable(bag: Path) -> int:
 
 
 def test_bad_messages_are_refused_counted_and_change_nothing(tmp_path: Path) -> None:
-    cfg = paper_config("simulation.duration=12.0", *FAST)
+    # the injector is also an intruder on /auv2/wrench and /auv1/ack: reported, not stopped
+    cfg = paper_config("simulation.duration=12.0", "ros.on_intruder=report", *FAST)
     bag = tmp_path / "bag"
     with isolated_ros_env():
         inj = Injector(cfg.simulation.dt_ns, every=40)
@@ -74,6 +75,7 @@ def test_bad_messages_are_refused_counted_and_change_nothing(tmp_path: Path) -> 
     assert refused("/auv1/controller", "/leader/reference") >= inj.sent["reference"] * 0.9
     assert refused("/plant", "/auv1/ack") >= inj.sent["ack"] * 0.9
     assert refused("/plant", "/auv2/wrench") >= inj.sent["wrench"] * 0.9
+    assert finals["/plant"]["intruders"] == "/injector on /auv1/ack; /injector on /auv2/wrench"
     reasons = " ".join(finals["/auv1/observer"])
     assert "not finite" in reasons and "the past" in reasons and "the future" in reasons
     # nothing the stack computed moved: the run equals the engine, bit for bit

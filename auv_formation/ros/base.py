@@ -108,7 +108,10 @@ class GraphNode(Node):
             except BadMessageError as exc:
                 self.reject(seen, exc.reason)
                 box = self.inboxes.get(topic)
-                if box is not None and exc.step is not None:
+                # only a refused message for a step still awaited may later be stood in for
+                # (a stamp from the past or the far future says nothing about that step)
+                if (box is not None and exc.step is not None
+                        and box.next <= exc.step <= box.next + box.window):
                     box.refused.setdefault(exc.step, time.monotonic())
 
         sub = self.create_subscription(msg_type, topic, guarded, LOCKSTEP, raw=raw)

@@ -60,7 +60,13 @@ from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError
 from plant_sim.plant import Plant
 
-__all__ = ["PlantNode"]
+__all__ = ["INTRUDER_CHECK_S", "PlantNode"]
+
+#: how often the plant looks at who publishes on the topics it obeys (s)
+INTRUDER_CHECK_S = 0.25
+#: how long a publisher may stay without a node name before it counts as an intruder (s)
+UNNAMED_GRACE_S = 2.0
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
 class PlantNode(GraphNode):
@@ -115,6 +121,13 @@ class PlantNode(GraphNode):
         self.created = time.monotonic()
         self.wall_start = 0.0
         self.step_timer = self.create_timer(0.2, self.check_step_timeout)
+        #: (node, topic) -> first seen: publishers on topics the plant obeys that the graph
+        #: does not name (ros.on_intruder decides whether that stops the run)
+        self.intruders: dict[tuple[str, str], float] = {}
+        self._unnamed: dict[tuple[str, str], float] = {}
+        self._obeyed = [(self.resolve_topic_name(t.name), set(t.publishers))
+                        for t in graph.subscribed_by(PLANT)]
+        self.intruder_timer = self.create_timer(INTRUDER_CHECK_S, self.check_intruders)
         self.bar = None
         self.latency = np.zeros(self.K)  # s, from publishing step k to its last answer
         self._pose_msgs = [new_odometry(n, measured=True) for n in self.names]  # reused
@@ -142,6 +155,9 @@ class PlantNode(GraphNode):
 
     def maybe_start(self) -> None:
         if self.started or not self.self_ready or not self.expected_ready <= self.ready:
+            return
+        self.check_intruders()
+        if self.outcome.done():
             return
         self.started = True
         self.wall_start = time.monotonic()
@@ -342,6 +358,38 @@ class PlantNode(GraphNode):
         else:
             self.publish_step()
 
+    # ------------------------------------------------------------------ who commands
+
+    def check_intruders(self) -> None:
+        """Every publisher on a wrench / channel / ack topic must be the controller the graph
+        names for it. DDS here has no security plugin: this is a check, not a protection (a
+        node can take the controller's name); see README "Security"."""
+        if self.outcome.done():
+            return
+        now = time.monotonic()
+        for topic, allowed in self._obeyed:
+            for info in self.get_publishers_info_by_topic(topic):
+                if info.node_name == UNKNOWN_NODE:
+                    # discovery has the endpoint but not (yet) its node's name: our own
+                    # controller looks like this for a moment; a bare DDS writer forever
+                    gid = bytes(info.endpoint_gid).hex()[:24]
+                    first = self._unnamed.setdefault((gid, topic), now)
+                    if now - first < UNNAMED_GRACE_S:
+                        continue
+                    who = f"an unnamed DDS participant (writer {gid})"
+                else:
+                    ns = info.node_namespace.rstrip("/")
+                    who = f"{ns}/{info.node_name}"
+                if who in allowed or (who, topic) in self.intruders:
+                    continue
+                self.intruders[(who, topic)] = now
+                what = (f"intruder: node {who} publishes on {topic}, which only "
+                        f"{', '.join(sorted(allowed))} may command")
+                if self.cfg.ros.on_intruder == "stop":
+                    self.end_run(False, what + " (ros.on_intruder: stop)")
+                    return
+                self.get_logger().error(what + "; going on (ros.on_intruder: report)")
+
     # ------------------------------------------------------------------ timeouts / end
 
     def check_step_timeout(self) -> None:
@@ -398,6 +446,7 @@ class PlantNode(GraphNode):
 
     def extra_diagnostics(self) -> dict[str, str]:
         out = {"steps": str(self.step), "link_offered": str(self.plant.link.offered),
+               "intruders": "; ".join(f"{w} on {t}" for w, t in sorted(self.intruders)),
                "link_dropped": str(self.plant.link.dropped),
                "wall_s": f"{time.monotonic() - self.wall_start:.6f}" if self.wall_start else "0"}
         lat = self.free_latency() if self.free else self.latency[: self.step]
