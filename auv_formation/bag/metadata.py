@@ -1,8 +1,10 @@
-"""rosbag2 bag metadata (``metadata.yaml``, version 9) emitted the way rosbag2 Jazzy does.
+"""rosbag2 bag metadata (``metadata.yaml``, version 9), the document rosbag2 Jazzy writes.
 
-rosbag2 serialises :code:`rosbag2_storage::BagMetadata` with yaml-cpp: block style, two-space
-indentation, sequences indented under their key, empty strings as ``""``, an empty
-``custom_data`` as ``~``. The same document without the ``rosbag2_bagfile_information`` wrapper
+The YAML is emitted with pyyaml (rosbag2 reads any valid YAML with yaml-cpp); what stays
+hand-written here is the *schema*: rosbag2_storage::BagMetadata's keys, their order and
+nesting, and the conventions rosbag2 applies (a bag without messages starts at
+``time_point::max()``; empty ``custom_data`` is null). The same document without the
+``rosbag2_bagfile_information`` wrapper
 is stored in the MCAP file itself, as a metadata record named ``rosbag2`` with the key
 ``serialized_metadata`` (rosbag2 reads the metadata version from it when it opens a bare
 ``.mcap``).
@@ -10,13 +12,13 @@ is stored in the MCAP file itself, as a metadata record named ``rosbag2`` with t
 
 from __future__ import annotations
 
-import json
-import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
-from .qos import dump_qos_yaml
+import yaml
+
+from .qos import QOS_KEYS
 
 __all__ = [
     "METADATA_VERSION",
@@ -24,47 +26,12 @@ __all__ = [
     "FileEntry",
     "TopicEntry",
     "bag_metadata_yaml",
-    "yaml_scalar",
 ]
 
 METADATA_VERSION = 9
 ROS_DISTRO = "jazzy"
 #: The starting time rosbag2 reports for a bag without messages (``time_point::max()``).
 NO_MESSAGES_START = 2**63 - 1
-
-_PLAIN = re.compile(r"[A-Za-z0-9_/][A-Za-z0-9_/.\-]*")
-_NUMBER = re.compile(r"[-+]?(?:[0-9][0-9_]*)?(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?")
-_RADIX = re.compile(r"[-+]?0[xob][0-9a-fA-F_]+")
-_KEYWORDS = frozenset({"true", "false", "yes", "no", "on", "off", "null", "y", "n"})
-
-
-def yaml_scalar(value: Any) -> str:
-    """One YAML scalar as yaml-cpp would emit it (plain when safe, else double-quoted).
-
-    Parameters
-    ----------
-    value : Any
-        A string, integer or boolean.
-
-    Returns
-    -------
-    str
-        The scalar text.
-    """
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    text = str(value)
-    if (
-        _PLAIN.fullmatch(text)
-        and not _NUMBER.fullmatch(text)
-        and not _RADIX.fullmatch(text)
-        and text.lower() not in _KEYWORDS
-    ):
-        return text
-    return json.dumps(text)
-
 
 @dataclass
 class TopicEntry:
@@ -112,14 +79,6 @@ class FileEntry:
     message_count: int
 
 
-@dataclass
-class _Lines:
-    lines: list[str] = field(default_factory=list)
-
-    def add(self, indent: int, text: str) -> None:
-        self.lines.append(" " * indent + text)
-
-
 def bag_metadata_yaml(
     topics: Sequence[TopicEntry],
     files: Sequence[FileEntry],
@@ -154,61 +113,34 @@ def bag_metadata_yaml(
         duration = end - start
     else:
         start, duration = NO_MESSAGES_START, 0
-
-    out = _Lines()
-    base = 0
-    if wrapped:
-        out.add(0, "rosbag2_bagfile_information:")
-        base = 2
-    out.add(base, f"version: {METADATA_VERSION}")
-    out.add(base, "storage_identifier: mcap")
-    out.add(base, "duration:")
-    out.add(base + 2, f"nanoseconds: {duration}")
-    out.add(base, "starting_time:")
-    out.add(base + 2, f"nanoseconds_since_epoch: {start}")
-    out.add(base, f"message_count: {total}")
-    if topics:
-        out.add(base, "topics_with_message_count:")
-        for topic in topics:
-            item = base + 2
-            meta = item + 4
-            out.add(item, "- topic_metadata:")
-            out.add(meta, f"name: {yaml_scalar(topic.name)}")
-            out.add(meta, f"type: {yaml_scalar(topic.type)}")
-            out.add(meta, f"serialization_format: {yaml_scalar(topic.serialization_format)}")
-            if topic.offered_qos_profiles:
-                out.add(meta, "offered_qos_profiles:")
-                out.lines.append(dump_qos_yaml(topic.offered_qos_profiles, indent=meta + 2))
-            else:
-                out.add(meta, "offered_qos_profiles: []")
-            out.add(meta, f"type_description_hash: {yaml_scalar(topic.type_description_hash)}")
-            out.add(item + 2, f"message_count: {topic.message_count}")
-    else:
-        out.add(base, "topics_with_message_count: []")
-    out.add(base, 'compression_format: ""')
-    out.add(base, 'compression_mode: ""')
-    if files:
-        out.add(base, "relative_file_paths:")
-        for entry in files:
-            out.add(base + 2, f"- {yaml_scalar(entry.path)}")
-        out.add(base, "files:")
-        for entry in files:
-            out.add(base + 2, f"- path: {yaml_scalar(entry.path)}")
-            out.add(base + 4, "starting_time:")
-            file_start = entry.starting_time_ns if entry.message_count else NO_MESSAGES_START
-            out.add(base + 6, f"nanoseconds_since_epoch: {file_start}")
-            out.add(base + 4, "duration:")
-            out.add(base + 6, f"nanoseconds: {entry.duration_ns if entry.message_count else 0}")
-            out.add(base + 4, f"message_count: {entry.message_count}")
-    else:
-        out.add(base, "relative_file_paths: []")
-        out.add(base, "files: []")
-    if custom_data:
-        out.add(base, "custom_data:")
-        for key in sorted(custom_data):
-            out.add(base + 2, f"{yaml_scalar(key)}: {yaml_scalar(custom_data[key])}")
-    else:
-        out.add(base, "custom_data: ~")
-    out.add(base, f"ros_distro: {ROS_DISTRO}")
-    text = "\n".join(out.lines)
-    return text + "\n" if wrapped else text
+    info: dict[str, Any] = {
+        "version": METADATA_VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": total,
+        "topics_with_message_count": [
+            {"topic_metadata": {
+                "name": t.name, "type": t.type, "serialization_format": t.serialization_format,
+                "offered_qos_profiles": [{k: dict(p[k]) if isinstance(p[k], Mapping) else p[k]
+                                          for k in QOS_KEYS} for p in t.offered_qos_profiles],
+                "type_description_hash": t.type_description_hash},
+             "message_count": t.message_count}
+            for t in topics],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [f.path for f in files],
+        "files": [
+            {"path": f.path,
+             "starting_time": {"nanoseconds_since_epoch":
+                               f.starting_time_ns if f.message_count else NO_MESSAGES_START},
+             "duration": {"nanoseconds": f.duration_ns if f.message_count else 0},
+             "message_count": f.message_count}
+            for f in files],
+        "custom_data": dict(sorted(custom_data.items())) if custom_data else None,
+        "ros_distro": ROS_DISTRO,
+    }
+    doc = {"rosbag2_bagfile_information": info} if wrapped else info
+    text = yaml.safe_dump(doc, sort_keys=False, default_flow_style=False, width=2**31,
+                          allow_unicode=True)
+    return text if wrapped else text.rstrip("\n")

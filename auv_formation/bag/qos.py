@@ -3,7 +3,9 @@
 rosbag2 keeps each topic's offered QoS profiles twice: as a YAML *string* in the MCAP channel
 metadata key ``offered_qos_profiles`` and as a nested YAML list in ``metadata.yaml``. From
 metadata version 9 on (Jazzy) the policies are written as lower-case names (``reliable``,
-``keep_last``, ...); older bags (the Foxy fixture) carry the integer enum values. Durations are
+``keep_last``, ...); older bags (the Foxy fixture) carry the integer enum values. The text is
+emitted with pyyaml; what stays hand-written is the v9 encoding itself (enum names, key order,
+the infinite duration), which no library provides outside rosbag2's C++. Durations are
 ``{sec, nsec}``; an infinite duration is ``RMW_DURATION_INFINITE`` = 9223372036 s 854775807 ns.
 """
 
@@ -11,6 +13,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from typing import Any
+
+import yaml
 
 __all__ = [
     "INFINITE",
@@ -158,44 +162,22 @@ def to_v9_profile(profile: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def _scalar(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    return str(value)
-
-
-def dump_qos_yaml(profiles: list[Mapping[str, Any]], indent: int = 0) -> str:
-    """Emit profiles as a YAML block sequence the way yaml-cpp (rosbag2) does.
+def dump_qos_yaml(profiles: list[Mapping[str, Any]]) -> str:
+    """Emit profiles as a YAML block sequence (pyyaml), in rosbag2's key order.
 
     Parameters
     ----------
     profiles : list of Mapping
         Profiles with the keys :data:`QOS_KEYS` (see :func:`qos_profile`).
-    indent : int, optional
-        Spaces before every line (``metadata.yaml`` nests the list).
 
     Returns
     -------
     str
         Lines joined by ``"\\n"``, without a trailing newline; ``"[]"`` for no profiles.
     """
-    if not profiles:
-        return " " * indent + "[]"
-    pad = " " * indent
-    lines: list[str] = []
-    for profile in profiles:
-        first = True
-        for key in QOS_KEYS:
-            lead = pad + ("- " if first else "  ")
-            first = False
-            value = profile[key]
-            if isinstance(value, Mapping):
-                lines.append(f"{lead}{key}:")
-                lines.append(f"{pad}    sec: {int(value['sec'])}")
-                lines.append(f"{pad}    nsec: {int(value['nsec'])}")
-            else:
-                lines.append(f"{lead}{key}: {_scalar(value)}")
-    return "\n".join(lines)
+    doc = [{key: dict(p[key]) if isinstance(p[key], Mapping) else p[key] for key in QOS_KEYS}
+           for p in profiles]
+    return yaml.safe_dump(doc, sort_keys=False, default_flow_style=False).rstrip("\n")
 
 
 def offered_qos_yaml(reliability: str, durability: str, history: str, depth: int) -> str:
