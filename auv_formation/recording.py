@@ -1,7 +1,8 @@
 """A recorded run read back from its bag into arrays (any recording, not in-memory state).
 
-Used by ``auv-formation count`` and ``report``. Decoding goes through the same message
-adapters the nodes use; the bag itself is read with :mod:`auv_formation.bag`.
+Used by ``auv-formation count`` and ``report``. Decoding is columnar
+(:mod:`msgs_adapters.columns`) with the same checks and the same attitude decoding as the
+per-message adapters the nodes use; the bag itself is read with :mod:`auv_formation.bag`.
 """
 
 from __future__ import annotations
@@ -14,17 +15,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from auv_formation.bag import decode, iter_messages, read_metadata_records, topic_stats
+from auv_formation.bag import decode, read_metadata_records, read_payloads, topic_stats
 from auv_formation.config import ScenarioConfig, parse_config
-from msgs_adapters import (
-    BadMessageError,
-    YawUnwrapper,
-    msg_to_ack,
-    msg_to_disturbance,
-    msg_to_estimate,
-    msg_to_reference,
-    msg_to_truth,
-)
+from msgs_adapters import YawUnwrapper
 from plant_sim.model import kinematics
 
 __all__ = ["FollowerRecord", "RecordedRun", "read_run"]
@@ -84,7 +77,12 @@ def _config(meta: dict[str, dict[str, str]]) -> tuple[ScenarioConfig | None, int
 
 def read_run(path: str | Path, signals: bool = True) -> RecordedRun:
     """Read a bag written by this project's recorder. ``signals=False`` reads only what
-    counting needs (acknowledgements, wrench stamps, diagnostics)."""
+    counting needs (acknowledgements, wrench stamps, diagnostics).
+
+    Decoding is columnar (:mod:`msgs_adapters.columns`: every payload of a topic at once,
+    with numpy) with the per-message adapters' checks; a payload they would refuse, or one
+    that does not share its topic's layout (this project's recorder writes none: only a
+    foreign publisher on the topic does), is counted in ``refused`` and not used."""
     path = Path(path)
     meta = read_metadata_records(path)
     cfg, dt_ns = _config(meta)
@@ -93,116 +91,159 @@ def read_run(path: str | Path, signals: bool = True) -> RecordedRun:
         t.split("/")[1] for t in stats if t.endswith("/ack"))
     dt_ns = dt_ns or 10_000_000
     K_max = cfg.simulation.steps if cfg else 0
-    acks: dict[str, list[Any]] = {n: [] for n in names}
     wanted = {f"/{n}/ack" for n in names} | {f"/{n}/wrench" for n in names} | {"/diagnostics"}
     if signals:
         wanted |= {f"/{n}/truth" for n in names} | {f"/{n}/estimate" for n in names}
         wanted |= {f"/{n}/disturbance" for n in names} | {"/leader/reference"}
-    truth: dict[str, list[Any]] = {n: [] for n in names}
-    est: dict[str, list[Any]] = {n: [] for n in names}
-    wrench: dict[str, list[tuple[int, np.ndarray]]] = {n: [] for n in names}
-    dist: dict[str, dict[int, np.ndarray]] = {n: {} for n in names}
-    refs: list[Any] = []
-    final: dict[str, dict[str, str]] = {}
+    payloads = read_payloads(path, [t for t in wanted if t in stats])
     refused: dict[str, int] = {}
-    yaw: dict[str, YawUnwrapper] = {}
-    for m in iter_messages(path, [t for t in wanted if t in stats]):
-        try:
-            _read_one(m, decode(m.type_name, m.data), dt_ns, final, refs, acks, truth, est,
-                      wrench, dist, yaw.setdefault(m.topic, YawUnwrapper()))
-        except BadMessageError:  # recorded faithfully, but not ours to use (e.g. injected)
-            refused[m.topic] = refused.get(m.topic, 0) + 1
-    est = {n: [(k, xh, vh, dr, dist[n].get(k)) for k, xh, vh, dr in v]
-           for n, v in est.items()}
-    return _assemble(path, cfg, dt_ns, K_max, names, acks, truth, est, wrench, refs, final,
-                     stats, meta, refused)
-
-
-def _read_one(m: Any, msg: Any, dt_ns: int, final: dict[str, dict[str, str]], refs: list[Any],
-              acks: dict[str, list[Any]], truth: dict[str, list[Any]],
-              est: dict[str, list[Any]], wrench: dict[str, list[Any]],
-              dist: dict[str, dict[int, np.ndarray]], yaw: YawUnwrapper) -> None:
-    """File one decoded message under its topic (adapters check it: BadMessageError).
-    ``yaw`` is the topic's own unwrapper (continuous psi along the recorded stream)."""
-    from msgs_adapters import msg_to_wrench
-
-    kind = m.topic.rsplit("/", 1)[-1]
-    who = m.topic.split("/")[1]
-    if m.topic == "/diagnostics":
-        for st in msg.status:
+    final: dict[str, dict[str, str]] = {}
+    for data in payloads.pop("/diagnostics", ("", []))[1]:
+        for st in decode("diagnostic_msgs/msg/DiagnosticArray", data).status:
             values = {kv.key: kv.value for kv in st.values}
             if values.get("final") == "true":
                 final[st.name] = values
-    elif m.topic == "/leader/reference":
-        refs.append(msg_to_reference(msg, dt_ns, yaw))
-    elif kind == "ack":
-        acks[who].append(msg_to_ack(msg))
-    elif kind == "truth":
-        k, eta, sigma = msg_to_truth(msg, dt_ns, yaw)
-        truth[who].append((k, eta, kinematics(eta[None, :], sigma[None, :])[0]))
-    elif kind == "estimate":
-        est[who].append(msg_to_estimate(msg, dt_ns, yaw))
-    elif kind == "disturbance":
-        k, d = msg_to_disturbance(msg, dt_ns)
-        dist[who].setdefault(k, d)
-    elif kind == "wrench":
-        wrench[who].append(msg_to_wrench(msg, dt_ns))
+    cols = {t: topic_columns(t, type_name, data, dt_ns, refused)
+            for t, (type_name, data) in payloads.items()}
+    return _assemble(path, cfg, dt_ns, K_max, names, cols, final, stats, meta, refused)
+
+
+#: 5-vector columns of a decoded ``Twist``/``Accel`` (linear x, y, z; angular y, z)
+_V5 = np.array([0, 1, 2, 4, 5])
+
+
+def _first_per_step(steps: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Rows in file order, keeping the first row of every step (an injected duplicate
+    arrives after the real message in lockstep)."""
+    _, first = np.unique(steps, return_index=True)
+    first.sort()
+    return (steps[first], *(a[first] for a in arrays))
+
+
+def _angles(pos_quat: np.ndarray, exact: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """(theta, psi) per row, exactly as the per-message adapters decide, one stream."""
+    from msgs_adapters.attitude import angles_of_array, consistent
+
+    theta_q, psi_w = angles_of_array(pos_quat[:, 3:7])
+    yaw = YawUnwrapper()
+    theta, psi = theta_q.copy(), np.empty_like(psi_w)
+    for r in range(len(psi_w)):
+        if exact is not None and consistent(theta_q[r], psi_w[r], exact[r, 0], exact[r, 1]):
+            theta[r], psi[r] = exact[r, 0], yaw.accept(float(exact[r, 1]))
+        else:
+            psi[r] = yaw(float(psi_w[r]))
+    return theta, psi
+
+
+def topic_columns(topic: str, type_name: str, data: list[bytes], dt_ns: int,
+                  refused: dict[str, int]) -> dict[str, np.ndarray]:
+    """One topic's payloads as arrays keyed by step: ``step`` (M,) and per field (M, 5)
+    (or (M, 34) ``ack``), with the adapters' checks; refused rows are counted."""
+    from msgs_adapters.columns import decode_columns
+
+    c = decode_columns(type_name, data)
+    v = c.values
+    good = np.isfinite(v).all(axis=1) if v.size else np.ones(len(c.rows), bool)
+    out: dict[str, np.ndarray] = {}
+    if type_name == "std_msgs/msg/Float64MultiArray":
+        good &= v.shape[1] == 34 if v.size else good
+        if v.size and v.shape[1] == 34:
+            ints = v[:, :4]
+            good &= (ints >= 0).all(axis=1) & (ints == np.floor(ints)).all(axis=1)
+        steps = v[:, 0].astype(np.int64) if v.size else np.zeros(0, np.int64)
+        out["ack"] = v
+    else:
+        ns = c.stamp_ns
+        good &= (ns >= 0) & (ns % dt_ns == 0)
+        steps = ns // dt_ns
+        if type_name == "nav_msgs/msg/Odometry":
+            q = v[:, 3:7]
+            good &= np.abs((q * q).sum(axis=1) - 1.0) <= 1e-6
+            exact = np.where((v[:, 49] == -1.0)[:, None], v[:, 53:55], np.nan)
+            out["pose"], out["exact"] = v[:, :7], exact
+            out["sigma"] = v[:, 43 + _V5]
+        elif type_name == "trajectory_msgs/msg/MultiDOFJointTrajectory":
+            q = v[:, 3:7]
+            good &= np.abs((q * q).sum(axis=1) - 1.0) <= 1e-6
+            out["pose"], out["exact"] = v[:, :7], v[:, 8:10]
+            out["rate"], out["acc"] = v[:, 14 + _V5], v[:, 26 + _V5]
+        else:  # WrenchStamped / AccelStamped
+            if topic.endswith("/wrench"):
+                good &= v[:, 3] == 0.0  # no roll moment
+            out["vec"] = v[:, _V5]
+    if c.rest.size or not good.all():
+        refused[topic] = refused.get(topic, 0) + int(c.rest.size + (~good).sum())
+    keep = {k: a[good] for k, a in out.items()}
+    steps = steps[good]
+    fields = list(keep)
+    steps, *vals = _first_per_step(steps, *(keep[k] for k in fields))
+    res = dict(zip(fields, vals, strict=True))
+    if "pose" in res:
+        theta, psi = _angles(res["pose"], res.pop("exact"))
+        res["eta"] = np.column_stack([res.pop("pose")[:, :3], theta, psi])
+    res["step"] = steps
+    return res
 
 
 def _assemble(path: Path, cfg: ScenarioConfig | None, dt_ns: int, K_max: int,
-              names: list[str], acks: dict[str, list[Any]], truth: dict[str, list[Any]],
-              est: dict[str, list[Any]], wrench: dict[str, list[Any]], refs: list[Any],
+              names: list[str], cols: dict[str, dict[str, np.ndarray]],
               final: dict[str, dict[str, str]], stats: dict[str, Any],
               meta: dict[str, dict[str, str]], refused: dict[str, int]) -> RecordedRun:
-    # an injected message may duplicate a step: the first valid one per step is kept
-    acks = {n: list({a.step: a for a in reversed(v)}.values()) for n, v in acks.items()}
-    K = max([len(a) for a in acks.values()] + [0])
-    K = max(K, max((a.step + 1 for v in acks.values() for a in v), default=0))
+    acks = {n: cols.get(f"/{n}/ack", {"step": np.zeros(0, np.int64), "ack": np.zeros((0, 34))})
+            for n in names}
+    K = max([int(a["step"].max()) + 1 if a["step"].size else 0 for a in acks.values()] + [0])
     if K_max:
         K = min(K, K_max)
+
+    def placed(step: np.ndarray, values: np.ndarray, width: int = 5) -> np.ndarray:
+        arr = np.full((K, width), np.nan)
+        ok = step < K
+        arr[step[ok]] = values[ok]
+        return arr
+
     followers = []
     for n in names:
-        nan = np.full((K, 5), np.nan)
+        a = acks[n]
+        ack = placed(a["step"], a["ack"], 34)
+        acked = np.isfinite(ack[:, 0])
+        mask = np.where(acked, ack[:, 1], 0).astype(np.int64)
+        v = ack[:, 4:].reshape(K, 6, 5)
         rec = FollowerRecord(
-            name=n, fired=np.zeros((K, 5), dtype=bool), u_eq=nan.copy(), u_bar=nan.copy(),
-            e1=nan.copy(), e2=nan.copy(), v_d=nan.copy(), varpi=nan.copy(),
-            flags=np.zeros(K, dtype=np.int64), acked=np.zeros(K, dtype=bool))
-        for a in acks[n]:
-            if a.step < K:
-                k = a.step
-                rec.fired[k], rec.acked[k], rec.flags[k] = a.fired, True, a.flags
-                rec.u_eq[k], rec.u_bar[k], rec.e1[k], rec.e2[k] = a.u_eq, a.u_bar, a.e1, a.e2
-                rec.v_d[k], rec.varpi[k] = a.v_d, a.varpi
-        if truth[n]:
-            rec.eta, rec.eta_dot = nan.copy(), nan.copy()
-            for k, eta, rate in truth[n]:
-                if k < K:
-                    rec.eta[k], rec.eta_dot[k] = eta, rate
-        if est[n]:
-            rec.x_hat, rec.v_hat, rec.drift, rec.d_hat = (nan.copy() for _ in range(4))
-            for k, xh, vh, dr, dh in est[n]:
-                if k < K:
-                    rec.x_hat[k], rec.v_hat[k], rec.drift[k] = xh, vh, dr
-                    if dh is not None:
-                        rec.d_hat[k] = dh
-        rec.wrench_steps = np.array([k for k, _ in wrench[n]], dtype=np.int64)
-        if wrench[n]:
-            tau = nan.copy()
-            for k, t in wrench[n]:
-                if k < K:
-                    tau[k] = t
-            # zero-order hold between events (the plant holds the last wrench)
-            idx = np.where(np.isfinite(tau[:, 0]), np.arange(K), 0)
-            np.maximum.accumulate(idx, out=idx)
-            rec.tau = np.where(np.isfinite(tau[idx]), tau[idx], 0.0)
+            name=n, fired=((mask[:, None] >> np.arange(5)) & 1).astype(bool),
+            u_eq=v[:, 0].copy(), u_bar=v[:, 1].copy(), e1=v[:, 2].copy(), e2=v[:, 3].copy(),
+            v_d=v[:, 4].copy(), varpi=v[:, 5].copy(),
+            flags=np.where(acked, ack[:, 3], 0).astype(np.int64), acked=acked)
+        t = cols.get(f"/{n}/truth")
+        if t is not None and t["step"].size:
+            rec.eta = placed(t["step"], t["eta"])
+            sigma = placed(t["step"], t["sigma"])
+            fin = np.isfinite(rec.eta[:, 0])
+            rec.eta_dot = np.full((K, 5), np.nan)
+            if fin.any():
+                rec.eta_dot[fin] = kinematics(rec.eta[fin], sigma[fin])
+        e = cols.get(f"/{n}/estimate")
+        if e is not None and e["step"].size:
+            rec.x_hat = placed(e["step"], e["eta"])
+            rec.v_hat = placed(e["step"], e["rate"])
+            rec.drift = placed(e["step"], e["acc"])
+            d = cols.get(f"/{n}/disturbance")
+            rec.d_hat = (placed(d["step"], d["vec"]) if d is not None
+                         else np.full((K, 5), np.nan))
+        w = cols.get(f"/{n}/wrench")
+        if w is not None:
+            rec.wrench_steps = w["step"].astype(np.int64)
+            if w["step"].size:
+                tau = placed(w["step"], w["vec"])
+                # zero-order hold between events (the plant holds the last wrench)
+                idx = np.where(np.isfinite(tau[:, 0]), np.arange(K), 0)
+                np.maximum.accumulate(idx, out=idx)
+                rec.tau = np.where(np.isfinite(tau[idx]), tau[idx], 0.0)
         followers.append(rec)
     reference = None
-    if refs:
-        x0, x0d, x0dd = (np.full((K, 5), np.nan) for _ in range(3))
-        for k, a, b, c in refs:
-            if k < K:
-                x0[k], x0d[k], x0dd[k] = a, b, c
-        reference = (x0, x0d, x0dd)
+    r = cols.get("/leader/reference")
+    if r is not None and r["step"].size:
+        reference = (placed(r["step"], r["eta"]), placed(r["step"], r["rate"]),
+                     placed(r["step"], r["acc"]))
     summary = meta.get("auv_formation_recording", {}).get("summary")
     run = json.loads(summary).get("run") if summary else None
     return RecordedRun(path=path, config=cfg, dt_ns=dt_ns, steps=K, followers=followers,

@@ -19,6 +19,7 @@ from .reader import (
     message_class,
     open_bag,
     read_metadata_records,
+    read_payloads,
     topic_stats,
 )
 from .recover import RecoverReport, is_complete, recover
@@ -48,6 +49,7 @@ __all__ = [
     "open_bag",
     "qos_profile",
     "read_metadata_records",
+    "read_payloads",
     "recover",
     "topic_stats",
     "type_hash",

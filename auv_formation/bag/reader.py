@@ -31,6 +31,7 @@ __all__ = [
     "message_class",
     "open_bag",
     "read_metadata_records",
+    "read_payloads",
     "topic_stats",
 ]
 
@@ -205,6 +206,33 @@ def iter_messages(path: BagLike, topics: Iterable[str] | None = None) -> Iterato
         yield from streams[0]
     else:
         yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
+
+
+def read_payloads(path: BagLike, topics: Iterable[str]) -> dict[str, tuple[str, list[bytes]]]:
+    """Every payload of each of ``topics``, in file order: ``topic -> (type, [bytes, ...])``
+    (one pass, no per-message objects beyond the bytes; for columnar decoding).
+
+    Parameters
+    ----------
+    path : str, os.PathLike or Bag
+        See :func:`open_bag`.
+    topics : iterable of str
+        Topics to read (absent ones are left out).
+    """
+    bag = open_bag(path)
+    wanted = list(topics)
+    out: dict[str, tuple[str, list[bytes]]] = {}
+    for f in bag.files:
+        with open(f, "rb") as fh:
+            reader = SeekingReader(fh)
+            _summary(reader, f)
+            for schema, channel, message in reader.iter_messages(topics=wanted,
+                                                                  log_time_order=False):
+                entry = out.get(channel.topic)
+                if entry is None:
+                    entry = out[channel.topic] = (schema.name if schema else "", [])
+                entry[1].append(message.data)
+    return out
 
 
 def topic_stats(path: BagLike) -> dict[str, TopicStats]:
