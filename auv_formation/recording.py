@@ -84,18 +84,43 @@ def read_run(path: str | Path, signals: bool = True) -> RecordedRun:
     that does not share its topic's layout (this project's recorder writes none: only a
     foreign publisher on the topic does), is counted in ``refused`` and not used."""
     path = Path(path)
+    key = _bag_key(path)
+    for want in ((True,) if signals else (False, True)):
+        hit = _RUNS.get((key, want))
+        if hit is not None:
+            return hit
+    run = _read_run(path, signals)
+    _RUNS.clear()  # keep one bag's reading (count and report read the same bag twice)
+    _RUNS[(key, signals)] = run
+    return run
+
+
+_RUNS: dict[tuple[tuple[Any, ...], bool], RecordedRun] = {}
+
+
+def _bag_key(path: Path) -> tuple[Any, ...]:
+    """Identity of a bag on disk: its files with size and modification time."""
+    from auv_formation.bag import open_bag
+
+    files = open_bag(path).files
+    return tuple((str(f.resolve()), f.stat().st_size, f.stat().st_mtime_ns) for f in files)
+
+
+def _read_run(path: Path, signals: bool) -> RecordedRun:
     meta = read_metadata_records(path)
     cfg, dt_ns = _config(meta)
-    stats = topic_stats(path)
-    names = [f.name for f in cfg.followers] if cfg else sorted(
-        t.split("/")[1] for t in stats if t.endswith("/ack"))
+    if cfg:
+        names = [f.name for f in cfg.followers]
+    else:
+        names = sorted(t.split("/")[1] for t in topic_stats(path) if t.endswith("/ack"))
     dt_ns = dt_ns or 10_000_000
     K_max = cfg.simulation.steps if cfg else 0
     wanted = {f"/{n}/ack" for n in names} | {f"/{n}/wrench" for n in names} | {"/diagnostics"}
     if signals:
         wanted |= {f"/{n}/truth" for n in names} | {f"/{n}/estimate" for n in names}
         wanted |= {f"/{n}/disturbance" for n in names} | {"/leader/reference"}
-    payloads = read_payloads(path, [t for t in wanted if t in stats])
+    payloads = read_payloads(path, wanted)
+    stats = topic_stats(path)  # counted by the same pass
     refused: dict[str, int] = {}
     final: dict[str, dict[str, str]] = {}
     for data in payloads.pop("/diagnostics", ("", []))[1]:
@@ -121,18 +146,27 @@ def _first_per_step(steps: np.ndarray, *arrays: np.ndarray) -> tuple[np.ndarray,
 
 
 def _angles(pos_quat: np.ndarray, exact: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """(theta, psi) per row, exactly as the per-message adapters decide, one stream."""
-    from msgs_adapters.attitude import angles_of_array, consistent
+    """(theta, psi) per row, exactly as the per-message adapters decide along one stream:
+    the carried exact angles where they agree with the quaternion, else the quaternion's,
+    with yaw unwrapped against the previous row."""
+    from msgs_adapters.attitude import AGREE_RAD, TWO_PI, angles_of_array
 
     theta_q, psi_w = angles_of_array(pos_quat[:, 3:7])
+    use = np.zeros(len(psi_w), dtype=bool)
+    if exact is not None:
+        with np.errstate(invalid="ignore"):
+            d = exact[:, 1] - psi_w
+            use = (np.isfinite(exact).all(axis=1) & (np.abs(exact[:, 0] - theta_q) <= AGREE_RAD)
+                   & (np.abs(d - TWO_PI * np.round(d / TWO_PI)) <= AGREE_RAD))
+    theta = np.where(use, exact[:, 0] if exact is not None else theta_q, theta_q)
+    if use.all():
+        return theta, exact[:, 1].copy()
     yaw = YawUnwrapper()
-    theta, psi = theta_q.copy(), np.empty_like(psi_w)
-    for r in range(len(psi_w)):
-        if exact is not None and consistent(theta_q[r], psi_w[r], exact[r, 0], exact[r, 1]):
-            theta[r], psi[r] = exact[r, 0], yaw.accept(float(exact[r, 1]))
-        else:
-            psi[r] = yaw(float(psi_w[r]))
-    return theta, psi
+    psi = []
+    ex = exact[:, 1].tolist() if exact is not None else []
+    for r, (pw, u) in enumerate(zip(psi_w.tolist(), use.tolist(), strict=True)):
+        psi.append(yaw.accept(ex[r]) if u else yaw(pw))
+    return theta, np.array(psi)
 
 
 def topic_columns(topic: str, type_name: str, data: list[bytes], dt_ns: int,

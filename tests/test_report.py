@@ -121,3 +121,20 @@ def test_report_of_something_that_is_not_a_bag_exits_2(tmp_path: Path, capsys) -
     assert main(["report", str(tmp_path / "missing")]) == 2
     assert "report:" in capsys.readouterr().err
     assert not (tmp_path / "missing_report").exists()
+
+
+@pytest.mark.ros
+@pytest.mark.timeout(240)
+def test_the_formation_animation_has_frames_that_move(report_dir) -> None:
+    from PIL import Image
+
+    _, out = report_dir
+    gif = Image.open(out / "formation.gif")
+    assert gif.format == "GIF" and gif.n_frames == 30
+    frames = []
+    for i in (0, gif.n_frames - 1):
+        gif.seek(i)
+        frames.append(np.asarray(gif.convert("RGB"), dtype=float))
+    assert float(np.var(frames[0])) > 1e-3
+    assert np.abs(frames[0] - frames[1]).mean() > 0.5  # the vehicles moved
+    assert "formation.gif" in (out / "report.md").read_text()

@@ -10,6 +10,7 @@ from __future__ import annotations
 import heapq
 import importlib
 import os
+import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -34,6 +35,10 @@ __all__ = [
     "read_payloads",
     "topic_stats",
 ]
+
+
+#: libyaml's loader where pyyaml was built with it (5x faster on metadata.yaml)
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
 class BagError(RuntimeError):
@@ -134,7 +139,7 @@ def open_bag(path: BagLike) -> Bag:
     meta_path = p / "metadata.yaml"
     if meta_path.is_file():
         try:
-            doc = yaml.safe_load(meta_path.read_text(encoding="utf-8"))
+            doc = yaml.load(meta_path.read_text(encoding="utf-8"), Loader=_LOADER)
             info = doc["rosbag2_bagfile_information"]
             names = [Path(str(x)).name for x in info["relative_file_paths"]]
         except (yaml.YAMLError, KeyError, TypeError) as exc:
@@ -208,31 +213,100 @@ def iter_messages(path: BagLike, topics: Iterable[str] | None = None) -> Iterato
         yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
 
 
+_MESSAGE_OPCODE = 0x05
+_U16, _U64 = struct.Struct("<H"), struct.Struct("<Q")
+#: channel_id, sequence, log_time, publish_time before a message record's data
+_MESSAGE_HEAD = 22
+
+
+def _chunk_records(fh: Any, index: Any) -> bytes:
+    """The decompressed records of one chunk (located by its chunk index)."""
+    from mcap import stream_reader as sr
+    from mcap.data_stream import ReadDataStream
+    from mcap.records import Chunk
+
+    fh.seek(index.chunk_start_offset + 9)  # opcode (1) + record length (8)
+    chunk = Chunk.read(ReadDataStream(fh))
+    if chunk.compression == "zstd":
+        return sr.zstandard.decompress(chunk.data, chunk.uncompressed_size)
+    if chunk.compression == "lz4":
+        return sr.lz4.decompress(chunk.data)
+    return bytes(chunk.data)
+
+
+def _scan(path: Path, wanted: set[str]) -> tuple[dict[str, TopicStats],
+                                                 dict[str, tuple[str, list[bytes]]]]:
+    """One pass over a finished file's chunks: stats of every topic, payloads of ``wanted``
+    (file order). Record framing only; nothing is decoded."""
+    with open(path, "rb") as fh:
+        reader = SeekingReader(fh)
+        summary = _summary(reader, path)
+        topic_of = {cid: ch.topic for cid, ch in summary.channels.items()}
+        type_of = {cid: (summary.schemas[ch.schema_id].name
+                         if ch.schema_id in summary.schemas else "")
+                   for cid, ch in summary.channels.items()}
+        counts = dict.fromkeys(topic_of, 0)
+        sizes = dict.fromkeys(topic_of, 0)
+        keep: dict[int, list[bytes]] = {cid: [] for cid, t in topic_of.items() if t in wanted}
+        for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
+            data = _chunk_records(fh, index)
+            o, n = 0, len(data)
+            while o < n:
+                length = _U64.unpack_from(data, o + 1)[0]
+                if data[o] == _MESSAGE_OPCODE:
+                    cid = _U16.unpack_from(data, o + 9)[0]
+                    counts[cid] += 1
+                    sizes[cid] += length - _MESSAGE_HEAD
+                    box = keep.get(cid)
+                    if box is not None:
+                        box.append(data[o + 9 + _MESSAGE_HEAD:o + 9 + length])
+                o += 9 + length
+    stats: dict[str, TopicStats] = {}
+    for cid, topic in topic_of.items():
+        old = stats.get(topic)
+        stats[topic] = TopicStats(type_of[cid], counts[cid] + (old.count if old else 0),
+                                  sizes[cid] + (old.bytes if old else 0))
+    payloads: dict[str, tuple[str, list[bytes]]] = {}
+    for cid, box in keep.items():
+        t = topic_of[cid]
+        if t in payloads:
+            payloads[t][1].extend(box)
+        else:
+            payloads[t] = (type_of[cid], box)
+    return stats, payloads
+
+
 def read_payloads(path: BagLike, topics: Iterable[str]) -> dict[str, tuple[str, list[bytes]]]:
     """Every payload of each of ``topics``, in file order: ``topic -> (type, [bytes, ...])``
-    (one pass, no per-message objects beyond the bytes; for columnar decoding).
+    (one pass over the chunks, no per-message objects beyond the bytes; for columnar
+    decoding). Topics without messages are left out.
 
     Parameters
     ----------
     path : str, os.PathLike or Bag
         See :func:`open_bag`.
     topics : iterable of str
-        Topics to read (absent ones are left out).
+        Topics to read.
     """
-    bag = open_bag(path)
-    wanted = list(topics)
+    wanted = set(topics)
     out: dict[str, tuple[str, list[bytes]]] = {}
-    for f in bag.files:
-        with open(f, "rb") as fh:
-            reader = SeekingReader(fh)
-            _summary(reader, f)
-            for schema, channel, message in reader.iter_messages(topics=wanted,
-                                                                  log_time_order=False):
-                entry = out.get(channel.topic)
-                if entry is None:
-                    entry = out[channel.topic] = (schema.name if schema else "", [])
-                entry[1].append(message.data)
+    for f in open_bag(path).files:
+        stats, payloads = _scan(f, wanted)
+        _STATS_CACHE[_file_key(f)] = stats
+        for t, (typ, box) in payloads.items():
+            if t in out:
+                out[t][1].extend(box)
+            elif box:
+                out[t] = (typ, box)
     return out
+
+
+_STATS_CACHE: dict[tuple[str, int, int], dict[str, TopicStats]] = {}
+
+
+def _file_key(f: Path) -> tuple[str, int, int]:
+    st = f.stat()
+    return (str(f.resolve()), st.st_size, st.st_mtime_ns)
 
 
 def topic_stats(path: BagLike) -> dict[str, TopicStats]:
@@ -246,25 +320,19 @@ def topic_stats(path: BagLike) -> dict[str, TopicStats]:
     Returns
     -------
     dict of str to TopicStats
-        Keyed by topic, in channel order.
+        Keyed by topic, in channel order (cached per file size and modification time).
     """
-    bag = open_bag(path)
-    types: dict[str, str] = {}
-    counts: dict[str, int] = {}
-    sizes: dict[str, int] = {}
-    for f in bag.files:
-        with open(f, "rb") as fh:
-            reader = SeekingReader(fh)
-            summary = _summary(reader, f)
-            for channel in summary.channels.values():
-                schema = summary.schemas.get(channel.schema_id)
-                types.setdefault(channel.topic, schema.name if schema is not None else "")
-                counts.setdefault(channel.topic, 0)
-                sizes.setdefault(channel.topic, 0)
-            for _schema, channel, message in reader.iter_messages(log_time_order=False):
-                counts[channel.topic] += 1
-                sizes[channel.topic] += len(message.data)
-    return {t: TopicStats(types[t], counts[t], sizes[t]) for t in types}
+    total: dict[str, TopicStats] = {}
+    for f in open_bag(path).files:
+        key = _file_key(f)
+        stats = _STATS_CACHE.get(key)
+        if stats is None:
+            stats = _STATS_CACHE[key] = _scan(f, set())[0]
+        for t, st in stats.items():
+            old = total.get(t)
+            total[t] = st if old is None else TopicStats(st.type, old.count + st.count,
+                                                         old.bytes + st.bytes)
+    return total
 
 
 def read_metadata_records(path: BagLike) -> dict[str, dict[str, str]]:

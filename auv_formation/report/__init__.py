@@ -21,6 +21,7 @@ from pathlib import Path
 
 from auv_formation.config_loader import ConfigError
 from auv_formation.counting import count_bag
+from auv_formation.report.animation import formation_gif
 from auv_formation.report.data import (
     OBSERVERS,
     ObserverTrace,
@@ -143,6 +144,8 @@ def build_report(bag: str | Path, out: str | Path | None = None,
             traces, i, name, view.kappa1, out_dir / f"fig31-33_observers_{name}.png")))
         figs.append((f"Observer fluctuation in closed loop, {name}", fig_chatter(
             traces, i, name, out_dir / f"observers_chatter_{name}.png")))
+    figs.append(("The formation moving (leader reference and true positions, GIF)",
+                 formation_gif(view, out_dir / "formation.gif", frames=30)))
     md = report_markdown(view, numbers, figs, out_dir, source)
     js = out_dir / "report.json"
     js.write_text(json.dumps(numbers.to_json(), indent=2) + "\n")

@@ -49,9 +49,45 @@ def new_figure(rows: int, cols: int, width: float, height: float, **kw) -> tuple
     return fig, axes
 
 
+#: a line with more points than this is drawn through its per-bucket extremes
+MAX_POINTS = 4000
+
+
+def envelope(x: np.ndarray, y: np.ndarray, buckets: int = MAX_POINTS // 2
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The points of (x, y) that hold each of ``buckets`` consecutive slices' minimum and
+    maximum, in order: at 110 dpi a few hundred pixels wide the drawing is the same (every
+    spike is kept), and drawing costs a fraction."""
+    n = len(y)
+    if n <= 2 * buckets:
+        return x, y
+    width = -(-n // buckets)
+    pad = np.full(buckets * width, np.nan)
+    pad[:n] = np.where(np.isfinite(y), y, np.nan)
+    grid = pad.reshape(buckets, width)
+    live = np.isfinite(grid).any(axis=1)
+    base = np.arange(buckets)[live] * width
+    with np.errstate(invalid="ignore"):
+        lo = base + np.nanargmin(grid[live], axis=1)
+        hi = base + np.nanargmax(grid[live], axis=1)
+    idx = np.unique(np.concatenate([[0, n - 1], lo, hi]))
+    return x[idx], y[idx]
+
+
+def _thin_lines(fig: Figure) -> None:
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            x = np.asarray(line.get_xdata(), dtype=float)
+            y = np.asarray(line.get_ydata(), dtype=float)
+            if x.ndim == 1 and len(x) > MAX_POINTS and len(y) == len(x):
+                line.set_data(*envelope(x, y))
+
+
 def save(fig: Figure, path: Path) -> Path:
     """Write ``fig`` as a PNG (110 dpi) and return the path. Automatic x ticks are thinned
-    to at most 6 so long time labels do not run into each other."""
+    to at most 6 so long time labels do not run into each other; long lines are drawn
+    through their extremes (:func:`envelope`)."""
+    _thin_lines(fig)
     for ax in fig.axes:
         if isinstance(ax.xaxis.get_major_locator(), AutoLocator):
             ax.xaxis.set_major_locator(MaxNLocator(nbins=6))

@@ -5,14 +5,26 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+from nav_msgs.msg import Path
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.base import GraphNode
-from auv_formation.ros.topics import CLOCK, LEADER, REFERENCE, TICK, NodeSpec
+from auv_formation.ros.topics import (
+    CLOCK,
+    LEADER,
+    LEADER_PATH,
+    PATH_SAMPLE_S,
+    REFERENCE,
+    TICK,
+    NodeSpec,
+    every,
+)
 from auv_formation.scenario import build_scenario
 from msgs_adapters import BadMessageError, ns_to_step, reference_to_msg, stamp_ns
 from msgs_adapters.multidof import new_multidof
+from msgs_adapters.viz import path_to_msg
 
 __all__ = ["LeaderNode"]
 
@@ -25,6 +37,7 @@ class LeaderNode(GraphNode):
         self.ref = build_scenario(cfg, validate_config=False).references()
         self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, REFERENCE)
         self._msg = new_multidof("leader")  # reused every step: rclpy serialises at publish
+        self.path_pub = self.lockstep_publisher(Path, LEADER_PATH)
         self.lockstep_subscription(Clock, CLOCK if self.free else TICK, self.on_tick)
 
     def on_tick(self, msg: Clock) -> None:
@@ -36,6 +49,10 @@ class LeaderNode(GraphNode):
         if k >= len(self.ref.x0):
             raise BadMessageError("tick", f"step {k} beyond the horizon")
         self.publish(self.pub, self.compute(k))
+        if k == 0 or (self.free and self.step == 0):
+            n = every(PATH_SAMPLE_S, self.dt_ns * 1e-9)
+            steps = np.arange(0, len(self.ref.x0), n)
+            self.publish(self.path_pub, path_to_msg(k, self.dt_ns, steps, self.ref.x0[steps]))
         self.step = k + 1
         self.progressed()
 

@@ -25,9 +25,10 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, WrenchStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
+from visualization_msgs.msg import MarkerArray
 
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
@@ -36,12 +37,17 @@ from auv_formation.ros.topics import (
     CLOCK,
     DIAGNOSTICS,
     DONE,
+    MARKERS,
+    MARKERS_EVERY_S,
+    PATH_EVERY_S,
+    PATH_SAMPLE_S,
     PLANT,
     READY,
     TICK,
     NodeSpec,
     channel_topic,
     controller_fqn,
+    every,
 )
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
@@ -56,6 +62,7 @@ from msgs_adapters import (
 )
 from msgs_adapters.ack import FLAG_VIOLATION
 from msgs_adapters.odometry import new_odometry
+from msgs_adapters.viz import formation_markers, path_to_msg
 from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError
 from plant_sim.plant import Plant
@@ -86,6 +93,15 @@ class PlantNode(GraphNode):
         self.tick_pub = None if self.free else self.lockstep_publisher(Clock, TICK)
         self.pose_pubs = [self.lockstep_publisher(Odometry, f"/{n}/pose")
                           for n in self.names]
+        # viewer topics: markers and each follower's path so far
+        self.marker_pub = self.lockstep_publisher(MarkerArray, MARKERS)
+        self.path_pubs = [self.lockstep_publisher(Path, f"/{n}/path") for n in self.names]
+        self.x0 = sc.references().x0
+        self.marker_every = every(MARKERS_EVERY_S, sc.dt)
+        self.path_every, self.path_sample = every(PATH_EVERY_S, sc.dt), every(PATH_SAMPLE_S,
+                                                                               sc.dt)
+        self.trail_steps: list[int] = []
+        self.trail: list[np.ndarray] = []
         self.truth_pubs = ([self.lockstep_publisher(Odometry, f"/{n}/truth")
                             for n in self.names] if cfg.ros.publish_truth else None)
         self.acks: list[StepInbox[Ack]] = [StepInbox(f"/{n}/ack") for n in self.names]
@@ -187,6 +203,7 @@ class PlantNode(GraphNode):
             self.publish(self.tick_pub, Clock(clock=stamp))
         for pub, msg in self.state_messages(k):
             self.publish(pub, msg)
+        self.publish_viewer_topics(k)
         self.step_started = time.monotonic()
         if k <= self.K:
             self.pub_wall[k] = self.step_started
@@ -201,6 +218,20 @@ class PlantNode(GraphNode):
                                        self._truth_msgs[i]))
                     for i, pub in enumerate(self.truth_pubs)]
         return out
+
+    def publish_viewer_topics(self, k: int) -> None:
+        """Markers every MARKERS_EVERY_S, each follower's path every PATH_EVERY_S."""
+        if k % self.path_sample == 0:
+            self.trail_steps.append(k)
+            self.trail.append(self.plant.eta.copy())
+        if k % self.marker_every == 0:
+            x0 = self.x0[k] if k < len(self.x0) else None
+            self.publish(self.marker_pub, formation_markers(
+                k, self.dt_ns, self.names, self.plant.eta, x0, 2 * self.marker_every * self.sc.dt))
+        if k % self.path_every == 0:
+            steps, etas = np.asarray(self.trail_steps), np.stack(self.trail)
+            for i, pub in enumerate(self.path_pubs):
+                self.publish(pub, path_to_msg(k, self.dt_ns, steps, etas[:, i]))
 
     def integrate(self) -> None:
         """RK4 from t_k to t_{k+1} with the held inputs."""

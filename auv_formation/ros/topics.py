@@ -26,6 +26,15 @@ TICK, CLOCK, REFERENCE = "/lockstep/tick", "/clock", "/leader/reference"
 READY, DONE, DIAGNOSTICS = "/lockstep/ready", "/lockstep/done", "/diagnostics"
 #: Topics with many publishers that carry run control, not data.
 CONTROL_TOPICS: tuple[str, ...] = (READY, DONE, DIAGNOSTICS)
+MARKERS, LEADER_PATH = "/formation/markers", "/leader/path"
+#: viewer topics (simulated seconds): a path pose every PATH_SAMPLE_S, a path message every
+#: PATH_EVERY_S, the markers every MARKERS_EVERY_S
+PATH_SAMPLE_S, PATH_EVERY_S, MARKERS_EVERY_S = 0.5, 5.0, 0.1
+
+
+def every(seconds: float, dt: float) -> int:
+    """A period in simulated seconds as a whole number of steps (at least 1)."""
+    return max(1, round(seconds / dt))
 
 
 def observer_fqn(follower: str) -> str:
@@ -165,6 +174,20 @@ def graph(cfg: ScenarioConfig) -> Graph:
                                 "every step, after the wrench (if any)", "-",
                                 "step, fired mask, wrench seq, flags, then u_eq, u_bar, e1, "
                                 "e2, v_d, varpi (SI)", n))
+    topics += [
+        TopicSpec(MARKERS, "visualization_msgs/msg/MarkerArray", "lockstep", (PLANT,),
+                  (RECORDER,), f"every {MARKERS_EVERY_S:g} s of simulated time (viewers only)",
+                  "world_ned", "a hull cube per follower, a sphere at the leader's reference "
+                  "point (from the scenario), names, lines leader -> followers"),
+        TopicSpec(LEADER_PATH, "nav_msgs/msg/Path", "lockstep", (LEADER,), (RECORDER,),
+                  "once, at step 0 (viewers only)", "world_ned",
+                  f"the planned reference path, a pose every {PATH_SAMPLE_S:g} s"),
+    ]
+    for n in names:
+        topics.append(TopicSpec(f"/{n}/path", "nav_msgs/msg/Path", "lockstep", (PLANT,),
+                                (RECORDER,), f"every {PATH_EVERY_S:g} s of simulated time "
+                                "(viewers only)", "world_ned",
+                                f"the true path so far, a pose every {PATH_SAMPLE_S:g} s", n))
     topics += [
         TopicSpec(READY, "std_msgs/msg/String", "latched", everyone, (PLANT, RECORDER),
                   "once per node, when all its topics are matched", "-", "node name"),
