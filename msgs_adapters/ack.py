@@ -12,12 +12,15 @@ import array
 from dataclasses import dataclass
 
 import numpy as np
+from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from msgs_adapters.errors import BadMessageError
+from msgs_adapters.raw import RawReader, RawWriter
 from msgs_adapters.vectors import to_seq
 
-__all__ = ["ACK_FIELDS", "Ack", "ack_to_msg", "msg_to_ack", "new_ack_message"]
+__all__ = ["ACK_FIELDS", "Ack", "ack_to_bytes", "ack_to_msg", "ack_writer", "msg_to_ack",
+           "new_ack_message", "raw_to_ack"]
 
 _VEC = ("u_eq", "u_bar", "e1", "e2", "v_d", "varpi")
 #: Field layout of ``data``: 4 scalars, then six 5-vectors.
@@ -74,6 +77,18 @@ def ack_to_msg(ack: Ack, out: Float64MultiArray | None = None) -> Float64MultiAr
     return msg
 
 
+def ack_writer() -> RawWriter:
+    return RawWriter(ack_to_msg(Ack(0, 0, 0, 0, *([np.zeros(5)] * 6))))
+
+
+def ack_to_bytes(ack: Ack, w: RawWriter) -> bytes:
+    """The CDR payload :func:`ack_to_msg` would give (``w`` from :func:`ack_writer`)."""
+    w.values = [float(ack.step), float(ack.fired_mask), float(ack.wrench_seq),
+                float(ack.flags), *np.concatenate([ack.u_eq, ack.u_bar, ack.e1, ack.e2,
+                                                   ack.v_d, ack.varpi]).tolist()]
+    return w.pack()
+
+
 def msg_to_ack(msg: Float64MultiArray) -> Ack:
     """Decode and check an acknowledgement; :class:`BadMessageError` if malformed."""
     data = msg.data
@@ -81,6 +96,18 @@ def msg_to_ack(msg: Float64MultiArray) -> Ack:
         raise BadMessageError("ack", f"{len(data)} values, expected {N_FIELDS}")
     d = np.frombuffer(data, dtype=np.float64) if isinstance(data, array.array) else \
         np.asarray(data, dtype=np.float64)
+    return _ack_of(d)
+
+
+def raw_to_ack(data: bytes, reader: RawReader) -> Ack:
+    """:func:`msg_to_ack` of a raw CDR payload (same checks and result)."""
+    got = reader.read(data)
+    if got is None:
+        return msg_to_ack(deserialize_message(data, Float64MultiArray))
+    return _ack_of(np.array(got[1]))
+
+
+def _ack_of(d: np.ndarray) -> Ack:
     if not np.isfinite(d).all():
         raise BadMessageError("ack", "not finite")
     step, mask, seq, flags = (float(x) for x in d[:4])

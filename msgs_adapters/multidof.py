@@ -27,20 +27,35 @@ from collections.abc import Callable
 
 import numpy as np
 from geometry_msgs.msg import AccelStamped, Transform, Twist
+from rclpy.serialization import deserialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
-from msgs_adapters.attitude import YawUnwrapper, angles_of, consistent, quaternion_of
+from msgs_adapters.attitude import YawUnwrapper, quaternion_of
 from msgs_adapters.errors import BadMessageError
 from msgs_adapters.frames import WORLD_FRAME, body_frame
+from msgs_adapters.odometry import eta_from
+from msgs_adapters.raw import RawReader, RawWriter
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
 from msgs_adapters.twist import read_vec5, write_vec5
 
-__all__ = ["attitude_joint", "disturbance_to_msg", "estimate_to_msg", "msg_to_disturbance",
-           "msg_to_estimate", "msg_to_reference", "new_multidof", "reference_to_msg"]
+__all__ = [
+    "attitude_joint",
+    "disturbance_to_bytes",
+    "disturbance_to_msg",
+    "disturbance_writer",
+    "estimate_to_msg",
+    "msg_to_disturbance",
+    "msg_to_estimate",
+    "msg_to_reference",
+    "multidof_to_bytes",
+    "multidof_writer",
+    "new_multidof",
+    "raw_to_estimate",
+    "raw_to_reference",
+    "reference_to_msg",
+]
 
 Admit = Callable[[int], None]
-#: how far from 1 a received quaternion's norm may be
-NORM_TOL = 1e-6
 
 
 def attitude_joint(vehicle: str) -> str:
@@ -75,6 +90,38 @@ def _encode(vehicle: str, step: int, dt_ns: int, pose: np.ndarray, rate: np.ndar
     return msg
 
 
+def multidof_writer(vehicle: str) -> RawWriter:
+    """A :class:`~msgs_adapters.raw.RawWriter` for ``vehicle``'s reference or estimate."""
+    return RawWriter(new_multidof(vehicle))
+
+
+def _put5(v: list[float], at: int, x: np.ndarray) -> None:
+    v[at], v[at + 1], v[at + 2] = float(x[0]), float(x[1]), float(x[2])
+    v[at + 3], v[at + 4], v[at + 5] = 0.0, float(x[3]), float(x[4])
+
+
+def multidof_to_bytes(step: int, dt_ns: int, pose: np.ndarray, rate: np.ndarray,
+                      acc: np.ndarray, w: RawWriter) -> bytes:
+    """The CDR payload :func:`reference_to_msg` / :func:`estimate_to_msg` would give."""
+    v = w.values  # transforms 0-13, velocities 14-25, accelerations 26-37
+    v[0], v[1], v[2] = float(pose[0]), float(pose[1]), float(pose[2])
+    v[3], v[4], v[5], v[6] = quaternion_of(float(pose[3]), float(pose[4]))
+    v[7], v[8], v[9] = 0.0, float(pose[3]), float(pose[4])
+    _put5(v, 14, rate)
+    _put5(v, 26, acc)
+    return w.pack(step * dt_ns)
+
+
+def disturbance_writer() -> RawWriter:
+    return RawWriter(disturbance_to_msg(0, 1, np.zeros(5)))
+
+
+def disturbance_to_bytes(step: int, dt_ns: int, d_hat: np.ndarray, w: RawWriter) -> bytes:
+    """The CDR payload :func:`disturbance_to_msg` would give."""
+    _put5(w.values, 0, d_hat)
+    return w.pack(step * dt_ns)
+
+
 def _decode(msg: MultiDOFJointTrajectory, dt_ns: int, kind: str, yaw: YawUnwrapper,
             admit: Admit | None) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
     step = ns_to_step(stamp_ns(msg.header.stamp), dt_ns, kind)
@@ -85,26 +132,46 @@ def _decode(msg: MultiDOFJointTrajectory, dt_ns: int, kind: str, yaw: YawUnwrapp
         raise BadMessageError(kind, "joint 0 needs a transform, a velocity and an "
                               "acceleration", step)
     tr, q = pt.transforms[0].translation, pt.transforms[0].rotation
-    vals = (tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w)
-    if not all(math.isfinite(v) for v in vals):
-        raise BadMessageError(kind, "pose is not finite", step)
-    n = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
-    if abs(n - 1.0) > NORM_TOL:
-        raise BadMessageError(kind, f"rotation is not a unit quaternion (norm^2 {n:.6g})", step)
     rate = read_vec5(pt.velocities[0], kind, "velocity", step)
     acc = read_vec5(pt.accelerations[0], kind, "acceleration", step)
-    if admit is not None:
-        try:
-            admit(step)
-        except BadMessageError as exc:
-            raise BadMessageError(kind, exc.reason, step) from None
-    theta_q, psi_w = angles_of(q.x, q.y, q.z, q.w)
-    exact = pt.transforms[1].translation if len(pt.transforms) > 1 else None
-    if exact is not None and consistent(theta_q, psi_w, exact.y, exact.z):
-        theta, psi = exact.y, yaw.accept(exact.z)
-    else:
-        theta, psi = theta_q, yaw(psi_w)
-    return step, np.array([tr.x, tr.y, tr.z, theta, psi]), rate, acc
+    ex = pt.transforms[1].translation if len(pt.transforms) > 1 else None
+    eta = eta_from(kind, step, (tr.x, tr.y, tr.z), (q.x, q.y, q.z, q.w),
+                   (ex.y, ex.z) if ex is not None else None, yaw, admit)
+    return step, eta, rate, acc
+
+
+def _vec5(v: tuple[float, ...], at: int, kind: str, what: str, step: int) -> np.ndarray:
+    out = np.array([v[at], v[at + 1], v[at + 2], v[at + 4], v[at + 5]])
+    if not (np.isfinite(out).all() and math.isfinite(v[at + 3])):
+        raise BadMessageError(kind, f"{what} is not finite", step)
+    return out
+
+
+def _decode_raw(data: bytes, dt_ns: int, kind: str, yaw: YawUnwrapper, reader: RawReader,
+                admit: Admit | None) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    got = reader.read(data)
+    if got is None:
+        return _decode(deserialize_message(data, MultiDOFJointTrajectory), dt_ns, kind, yaw,
+                       admit)
+    ns, v = got  # two joints: transforms 0-13, velocities 14-25, accelerations 26-37
+    step = ns_to_step(ns, dt_ns, kind)
+    rate = _vec5(v, 14, kind, "velocity", step)
+    acc = _vec5(v, 26, kind, "acceleration", step)
+    return step, eta_from(kind, step, v[0:3], v[3:7], (v[8], v[9]), yaw, admit), rate, acc
+
+
+def raw_to_reference(data: bytes, dt_ns: int, yaw: YawUnwrapper, reader: RawReader,
+                     admit: Admit | None = None
+                     ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`msg_to_reference` of a raw CDR payload (same checks and result)."""
+    return _decode_raw(data, dt_ns, "reference", yaw, reader, admit)
+
+
+def raw_to_estimate(data: bytes, dt_ns: int, yaw: YawUnwrapper, reader: RawReader,
+                    admit: Admit | None = None
+                    ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`msg_to_estimate` of a raw CDR payload (same checks and result)."""
+    return _decode_raw(data, dt_ns, "estimate", yaw, reader, admit)
 
 
 def reference_to_msg(step: int, dt_ns: int, x0: np.ndarray, x0_dot: np.ndarray,

@@ -24,14 +24,17 @@ from collections.abc import Callable
 
 import numpy as np
 from nav_msgs.msg import Odometry
+from rclpy.serialization import deserialize_message
 
 from msgs_adapters.attitude import YawUnwrapper, angles_of, consistent, quaternion_of
 from msgs_adapters.errors import BadMessageError
 from msgs_adapters.frames import WORLD_FRAME, body_frame
+from msgs_adapters.raw import RawReader, RawWriter
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
 
-__all__ = ["EXACT_SLOTS", "msg_to_pose", "msg_to_truth", "new_odometry", "pose_to_msg",
-           "truth_to_msg"]
+__all__ = ["EXACT_SLOTS", "eta_from", "msg_to_pose", "msg_to_truth", "new_odometry",
+           "pose_to_bytes", "pose_to_msg", "pose_writer", "raw_to_pose", "truth_to_bytes",
+           "truth_to_msg", "truth_writer"]
 
 #: indices of ``twist.covariance`` carrying the exact theta, psi in a measured pose
 EXACT_SLOTS = (4, 5)
@@ -82,15 +85,16 @@ def truth_to_msg(step: int, dt_ns: int, vehicle: str, eta: np.ndarray, sigma: np
     return msg
 
 
-def _read_pose(msg: Odometry, dt_ns: int, kind: str, yaw: YawUnwrapper,
-               admit: Admit | None) -> tuple[int, np.ndarray]:
-    step = ns_to_step(stamp_ns(msg.header.stamp), dt_ns, kind)
-    p = msg.pose.pose
-    pos, q = p.position, p.orientation
-    vals = (pos.x, pos.y, pos.z, q.x, q.y, q.z, q.w)
-    if not all(math.isfinite(v) for v in vals):
+def eta_from(kind: str, step: int, pos: tuple[float, float, float],
+             q: tuple[float, float, float, float], exact: tuple[float, float] | None,
+             yaw: YawUnwrapper, admit: Admit | None) -> np.ndarray:
+    """The checked 5-DOF pose of a decoded message (shared by every pose-carrying decoder,
+    object or raw): finite, a unit quaternion, the stamp admitted, then the attitude: the
+    carried exact angles when given and consistent with the quaternion, else the
+    quaternion's, yaw unwrapped on ``yaw`` (updated only here, after every check)."""
+    if not all(math.isfinite(v) for v in (*pos, *q)):
         raise BadMessageError(kind, "pose is not finite", step)
-    n = q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w
+    n = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
     if abs(n - 1.0) > NORM_TOL:
         raise BadMessageError(kind, f"orientation is not a unit quaternion (norm^2 {n:.6g})",
                               step)
@@ -99,14 +103,69 @@ def _read_pose(msg: Odometry, dt_ns: int, kind: str, yaw: YawUnwrapper,
             admit(step)
         except BadMessageError as exc:
             raise BadMessageError(kind, exc.reason, step) from None
-    theta_q, psi_w = angles_of(q.x, q.y, q.z, q.w)
-    cov = msg.twist.covariance
-    theta, psi = float(cov[EXACT_SLOTS[0]]), float(cov[EXACT_SLOTS[1]])
-    if cov[0] == -1.0 and consistent(theta_q, psi_w, theta, psi):
-        psi = yaw.accept(psi)
+    theta_q, psi_w = angles_of(*q)
+    if exact is not None and consistent(theta_q, psi_w, exact[0], exact[1]):
+        theta, psi = exact[0], yaw.accept(exact[1])
     else:
         theta, psi = theta_q, yaw(psi_w)
-    return step, np.array([pos.x, pos.y, pos.z, theta, psi])
+    return np.array([pos[0], pos[1], pos[2], theta, psi])
+
+
+def pose_writer(vehicle: str) -> RawWriter:
+    """A :class:`~msgs_adapters.raw.RawWriter` for ``vehicle``'s measured pose."""
+    return RawWriter(new_odometry(vehicle, measured=True))
+
+
+def truth_writer(vehicle: str) -> RawWriter:
+    return RawWriter(new_odometry(vehicle, measured=False))
+
+
+def _put_pose(v: list[float], eta: np.ndarray) -> None:
+    v[0], v[1], v[2] = float(eta[0]), float(eta[1]), float(eta[2])
+    v[3], v[4], v[5], v[6] = quaternion_of(float(eta[3]), float(eta[4]))
+
+
+def pose_to_bytes(step: int, dt_ns: int, eta: np.ndarray, w: RawWriter) -> bytes:
+    """The CDR payload :func:`pose_to_msg` would give (``w`` from :func:`pose_writer`)."""
+    v = w.values
+    _put_pose(v, eta)
+    v[53], v[54] = float(eta[3]), float(eta[4])  # twist.covariance[4], [5]: exact angles
+    return w.pack(step * dt_ns)
+
+
+def truth_to_bytes(step: int, dt_ns: int, eta: np.ndarray, sigma: np.ndarray,
+                   w: RawWriter) -> bytes:
+    """The CDR payload :func:`truth_to_msg` would give (``w`` from :func:`truth_writer`)."""
+    v = w.values
+    _put_pose(v, eta)
+    v[43], v[44], v[45] = float(sigma[0]), float(sigma[1]), float(sigma[2])
+    v[46], v[47], v[48] = 0.0, float(sigma[3]), float(sigma[4])
+    return w.pack(step * dt_ns)
+
+
+def _read_pose(msg: Odometry, dt_ns: int, kind: str, yaw: YawUnwrapper,
+               admit: Admit | None) -> tuple[int, np.ndarray]:
+    step = ns_to_step(stamp_ns(msg.header.stamp), dt_ns, kind)
+    p = msg.pose.pose
+    pos, q = p.position, p.orientation
+    cov = msg.twist.covariance
+    exact = ((float(cov[EXACT_SLOTS[0]]), float(cov[EXACT_SLOTS[1]])) if cov[0] == -1.0
+             else None)
+    return step, eta_from(kind, step, (pos.x, pos.y, pos.z), (q.x, q.y, q.z, q.w), exact, yaw,
+                          admit)
+
+
+def raw_to_pose(data: bytes, dt_ns: int, yaw: YawUnwrapper, reader: RawReader,
+                admit: Admit | None = None) -> tuple[int, np.ndarray]:
+    """:func:`msg_to_pose` of a raw CDR payload (``reader``: this subscription's
+    :class:`~msgs_adapters.raw.RawReader`); the same checks and result."""
+    got = reader.read(data)
+    if got is None:
+        return msg_to_pose(deserialize_message(data, Odometry), dt_ns, yaw, admit)
+    ns, v = got
+    step = ns_to_step(ns, dt_ns, "pose")
+    exact = (v[53], v[54]) if v[49] == -1.0 else None
+    return step, eta_from("pose", step, v[0:3], v[3:7], exact, yaw, admit)
 
 
 def msg_to_pose(msg: Odometry, dt_ns: int, yaw: YawUnwrapper, admit: Admit | None = None

@@ -17,10 +17,11 @@ from geometry_msgs.msg import AccelStamped, WrenchStamped
 
 from msgs_adapters.errors import BadMessageError
 from msgs_adapters.frames import WORLD_FRAME, body_frame
+from msgs_adapters.raw import RawWriter
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
 
 __all__ = ["CHANNEL_SLOTS", "body_frame", "channel_to_msg", "msg_to_channel", "msg_to_wrench",
-           "wrench_to_msg"]
+           "wrench_to_bytes", "wrench_to_msg", "wrench_writer"]
 
 #: (vector, component) of AccelStamped.accel holding channel j.
 CHANNEL_SLOTS: tuple[tuple[str, str], ...] = (
@@ -37,6 +38,18 @@ def wrench_to_msg(step: int, dt_ns: int, vehicle: str, tau: np.ndarray,
     f.x, f.y, f.z = float(tau[0]), float(tau[1]), float(tau[2])
     t.x, t.y, t.z = 0.0, float(tau[3]), float(tau[4])
     return msg
+
+
+def wrench_writer(vehicle: str) -> RawWriter:
+    return RawWriter(wrench_to_msg(0, 1, vehicle, np.zeros(5)))
+
+
+def wrench_to_bytes(step: int, dt_ns: int, tau: np.ndarray, w: RawWriter) -> bytes:
+    """The CDR payload :func:`wrench_to_msg` would give (``w`` from :func:`wrench_writer`)."""
+    v = w.values
+    v[0], v[1], v[2] = float(tau[0]), float(tau[1]), float(tau[2])
+    v[3], v[4], v[5] = 0.0, float(tau[3]), float(tau[4])
+    return w.pack(step * dt_ns)
 
 
 def msg_to_wrench(msg: WrenchStamped, dt_ns: int) -> tuple[int, np.ndarray]:

@@ -265,3 +265,86 @@ def test_rosbags_deserialises_every_published_message() -> None:
         # rosbags' own bytes, read by rclpy, give the message back (padding bytes may differ)
         again = deserialize_message(bytes(TYPESTORE.serialize_cdr(back, type_name)), type(msg))
         assert again == msg, type_name
+
+
+def test_raw_decoding_gives_what_the_object_decoders_give() -> None:
+    """The raw (bytes) fast path and rclpy's objects: same values, same refusals, and a
+    payload of another shape falls back to the object path."""
+    from msgs_adapters.ack import raw_to_ack
+    from msgs_adapters.multidof import raw_to_estimate, raw_to_reference
+    from msgs_adapters.odometry import raw_to_pose
+    from msgs_adapters.raw import RawReader
+
+    rng = np.random.default_rng(1)
+    readers = {k: RawReader(t) for k, t in (
+        ("pose", "nav_msgs/msg/Odometry"), ("ref", "trajectory_msgs/msg/MultiDOFJointTrajectory"),
+        ("ack", "std_msgs/msg/Float64MultiArray"))}
+    y1, y2, y3, y4 = (ma.YawUnwrapper() for _ in range(4))
+    for k in range(60):
+        v = rng.normal(size=(4, 5))
+        v[0, 3] = 0.3
+        v[0, 4] = 0.4 * k
+        pose = ma.pose_to_msg(k, DT_NS, "auv1", v[0])
+        if k % 7 == 3:
+            pose.twist.covariance = np.zeros(36)  # read from the quaternion
+        if k % 11 == 5:
+            pose.child_frame_id = "other_vehicle/base_link"  # another layout: fallback
+        raw = bytes(serialize_message(pose))
+        a, b = raw_to_pose(raw, DT_NS, y1, readers["pose"]), ma.msg_to_pose(pose, DT_NS, y2)
+        assert a[0] == b[0] and np.array_equal(a[1], b[1]), k
+        ref = ma.reference_to_msg(k, DT_NS, v[0], v[1], v[2])
+        if k % 13 == 4:
+            ref.points[0].transforms = ref.points[0].transforms[:1]  # one joint: fallback
+            ref.points[0].velocities = ref.points[0].velocities[:1]
+            ref.points[0].accelerations = ref.points[0].accelerations[:1]
+        raw = bytes(serialize_message(ref))
+        a, b = raw_to_reference(raw, DT_NS, y3, readers["ref"]), ma.msg_to_reference(ref,
+                                                                                   DT_NS, y4)
+        assert a[0] == b[0] and all(np.array_equal(x, z) for x, z in zip(a[1:], b[1:],
+                                                                          strict=True)), k
+        ack = ma.Ack(k, k % 32, k, 0, *v[:4], v[0], v[1])
+        got = raw_to_ack(bytes(serialize_message(ma.ack_to_msg(ack))), readers["ack"])
+        assert got.step == k and np.array_equal(got.u_eq, ack.u_eq)
+    w = np.arange(5.0)
+    w[1] = np.nan
+    with pytest.raises(ma.BadMessageError, match="not finite"):
+        raw_to_pose(bytes(serialize_message(ma.pose_to_msg(1, DT_NS, "auv1", w))), DT_NS,
+                    ma.YawUnwrapper(), readers["pose"])
+    with pytest.raises(ma.BadMessageError, match="not finite"):
+        raw_to_estimate(bytes(serialize_message(ma.estimate_to_msg(1, DT_NS, "auv1", v[0], w,
+                                                                   v[1]))),
+                        DT_NS, ma.YawUnwrapper(), readers["ref"])
+    short = ma.ack_to_msg(ma.Ack(1, 0, 0, 0, *[np.zeros(5)] * 6))
+    short.data = short.data[:7]
+    with pytest.raises(ma.BadMessageError, match="7 values"):
+        raw_to_ack(bytes(serialize_message(short)), readers["ack"])
+
+
+def test_raw_writers_give_the_messages_the_object_encoders_give() -> None:
+    from rclpy.serialization import deserialize_message
+
+    from msgs_adapters import ack as ack_mod
+    from msgs_adapters import multidof as md
+    from msgs_adapters import odometry as od
+    from msgs_adapters import wrench as wr
+
+    rng = np.random.default_rng(2)
+    pw, tw, mw, dw = od.pose_writer("auv1"), od.truth_writer("auv1"), md.multidof_writer(
+        "auv1"), md.disturbance_writer()
+    aw, ww = ack_mod.ack_writer(), wr.wrench_writer("auv1")
+    for k in range(30):
+        v = rng.normal(size=(6, 5))
+        v[0, 3] = 0.2
+        cases = [
+            (od.pose_to_bytes(k, DT_NS, v[0], pw), ma.pose_to_msg(k, DT_NS, "auv1", v[0])),
+            (od.truth_to_bytes(k, DT_NS, v[0], v[1], tw),
+             ma.truth_to_msg(k, DT_NS, "auv1", v[0], v[1])),
+            (md.multidof_to_bytes(k, DT_NS, v[0], v[1], v[2], mw),
+             ma.estimate_to_msg(k, DT_NS, "auv1", v[0], v[1], v[2])),
+            (md.disturbance_to_bytes(k, DT_NS, v[3], dw), ma.disturbance_to_msg(k, DT_NS, v[3])),
+            (wr.wrench_to_bytes(k, DT_NS, v[4], ww), ma.wrench_to_msg(k, DT_NS, "auv1", v[4])),
+        ]
+        ack = ma.Ack(k, 3, k, 1, *v)
+        cases.append((ack_mod.ack_to_bytes(ack, aw), ma.ack_to_msg(ack)))
+        for raw, msg in cases:
+            assert deserialize_message(raw, type(msg)) == msg, (k, type(msg).__name__)

@@ -26,14 +26,13 @@ from msgs_adapters import (
     Ack,
     BadMessageError,
     YawUnwrapper,
-    ack_to_msg,
     channel_to_msg,
-    msg_to_estimate,
-    msg_to_pose,
-    msg_to_reference,
-    wrench_to_msg,
 )
-from msgs_adapters.ack import FLAG_VIOLATION, mask_of, new_ack_message
+from msgs_adapters.ack import FLAG_VIOLATION, ack_to_bytes, ack_writer, mask_of
+from msgs_adapters.multidof import raw_to_estimate, raw_to_reference
+from msgs_adapters.odometry import raw_to_pose
+from msgs_adapters.raw import RawReader
+from msgs_adapters.wrench import wrench_to_bytes, wrench_writer
 
 __all__ = ["ControllerNode"]
 
@@ -63,50 +62,57 @@ class ControllerNode(GraphNode):
             self.channel_pubs = [self.lockstep_publisher(AccelStamped, channel_topic(follower, j))
                                  for j in range(5)]
         self.ack_pub = self.lockstep_publisher(Float64MultiArray, f"/{follower}/ack")
-        self._ack_msg = new_ack_message()  # reused every step: rclpy serialises at publish
-        self._wrench_msg = WrenchStamped()
+        # serialised into template payloads (msgs_adapters.raw)
+        self._ack_w = ack_writer()
+        self._wrench_w = wrench_writer(follower)
         # free-running: newest (step, value) per input, counters
         self.latest: dict[str, tuple[int, Any]] = {}
         self.stale_refs = 0
         self.skipped = 0
         #: continuous yaw of each received stream (state of the quaternion decoding)
         self.pose_yaw, self.estimate_yaw, self.ref_yaw = (YawUnwrapper() for _ in range(3))
-        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose)
+        # received as CDR bytes and read at fixed offsets (msgs_adapters.raw)
+        self._raw = {k: RawReader(t) for k, t in (
+            ("pose", "nav_msgs/msg/Odometry"),
+            ("estimate", "trajectory_msgs/msg/MultiDOFJointTrajectory"),
+            ("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory"))}
+        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose, raw=True)
         self.lockstep_subscription(MultiDOFJointTrajectory, f"/{follower}/estimate",
-                                   self.on_estimate)
-        self.lockstep_subscription(MultiDOFJointTrajectory, REFERENCE, self.on_reference)
+                                   self.on_estimate, raw=True)
+        self.lockstep_subscription(MultiDOFJointTrajectory, REFERENCE, self.on_reference,
+                                   raw=True)
 
-    def on_pose(self, msg: Odometry) -> None:
+    def on_pose(self, data: bytes) -> None:
         if self.free:
-            k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self._newer("pose"))
+            k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._raw["pose"],
+                                 self._newer("pose"))
             self.latest["pose"] = (k, eta)
             self._free_advance()
             return
-        k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self.poses.admit)
+        k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._raw["pose"],
+                             self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
-    def on_estimate(self, msg: MultiDOFJointTrajectory) -> None:
+    def on_estimate(self, data: bytes) -> None:
+        admit = self._newer("estimate") if self.free else self.estimates.admit
+        k, _x_hat, v_hat, drift = raw_to_estimate(data, self.dt_ns, self.estimate_yaw,
+                                                  self._raw["estimate"], admit)
         if self.free:
-            k, _x_hat, v_hat, drift = msg_to_estimate(msg, self.dt_ns, self.estimate_yaw,
-                                                      self._newer("estimate"))
             self.latest["estimate"] = (k, (v_hat, drift))
             self._free_advance()
             return
-        k, _x_hat, v_hat, drift = msg_to_estimate(msg, self.dt_ns, self.estimate_yaw,
-                                                  self.estimates.admit)
         self.estimates.put(k, (v_hat, drift))
         self._advance()
 
-    def on_reference(self, msg: MultiDOFJointTrajectory) -> None:
+    def on_reference(self, data: bytes) -> None:
+        admit = self._newer("reference") if self.free else self.refs.admit
+        k, x0, x0_dot, x0_ddot = raw_to_reference(data, self.dt_ns, self.ref_yaw,
+                                                  self._raw["reference"], admit)
         if self.free:
-            k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns, self.ref_yaw,
-                                                      self._newer("reference"))
             self.latest["reference"] = (k, (x0, x0_dot, x0_ddot))
             self._free_advance()
             return
-        k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns, self.ref_yaw,
-                                                  self.refs.admit)
         self.refs.put(k, (x0, x0_dot, x0_ddot))
         self._advance()
 
@@ -158,8 +164,8 @@ class ControllerNode(GraphNode):
         out: list[tuple[Any, Any]] = []
         if self.cfg.transport.mode == "wrench":
             if cs.send[0]:
-                out.append((self.wrench_pub, wrench_to_msg(k, self.dt_ns, self.follower,
-                                                           cs.tau[0], self._wrench_msg)))
+                out.append((self.wrench_pub, wrench_to_bytes(k, self.dt_ns, cs.tau[0],
+                                                             self._wrench_w)))
                 self.sent += 1
         else:
             for j in np.flatnonzero(fired):
@@ -173,7 +179,7 @@ class ControllerNode(GraphNode):
         ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
                   cs.applied[0], ctl.u_bar[0], ctl.e1[0], ctl.e2[0], ctl.v_d[0],
                   cs.decision.varpi[0])
-        out.append((self.ack_pub, ack_to_msg(ack, self._ack_msg)))
+        out.append((self.ack_pub, ack_to_bytes(ack, self._ack_w)))
         self.hold = cs.state
         return out
 

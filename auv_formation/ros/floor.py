@@ -1,36 +1,29 @@
 """The bare-DDS floor of the graph, for the benchmark: the same nodes, topics, message types,
 QoS and lockstep pattern, but callbacks that do no computation. Each node restamps prebuilt
-messages; inputs are read for their stamp only. The controller "fires" on 7 steps out of 10
+payloads with the same raw writers the stack uses; inputs (raw bytes, as in the stack) are read
+for their stamp only. The controller "fires" on 7 steps out of 10
 (the paper scenario sends a wrench on 66-71 % of the steps), so the traffic is comparable.
 """
 
 from __future__ import annotations
 
+import struct
 from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
-from nav_msgs.msg import Odometry
-from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.controller_node import ControllerNode
 from auv_formation.ros.leader_node import LeaderNode
 from auv_formation.ros.observer_node import ObserverNode
 from auv_formation.ros.plant_node import PlantNode
-from msgs_adapters import (
-    Ack,
-    ack_to_msg,
-    disturbance_to_msg,
-    estimate_to_msg,
-    ns_to_step,
-    pose_to_msg,
-    reference_to_msg,
-    stamp_ns,
-    step_stamp,
-    truth_to_msg,
-    wrench_to_msg,
-)
+from msgs_adapters import Ack, ns_to_step, stamp_ns
+from msgs_adapters.ack import ack_to_bytes
+from msgs_adapters.columns import layout
+from msgs_adapters.multidof import disturbance_to_bytes, multidof_to_bytes
+from msgs_adapters.odometry import pose_to_bytes, truth_to_bytes
+from msgs_adapters.raw import stamp_of
+from msgs_adapters.wrench import wrench_to_bytes
 
 __all__ = ["FloorController", "FloorLeader", "FloorObserver", "FloorPlant", "fires"]
 
@@ -43,59 +36,69 @@ def fires(k: int) -> bool:
     return k % 10 < 7
 
 
-def _stamped(msg: Any, k: int, dt_ns: int) -> Any:
-    step_stamp(k, dt_ns, msg.header.stamp)
-    return msg
-
-
 def _step_of(msg: Any, dt_ns: int) -> int:
+    if isinstance(msg, bytes):  # a raw subscription (as the stack's)
+        return ns_to_step(stamp_of(msg), dt_ns)
     return ns_to_step(stamp_ns(msg.header.stamp), dt_ns)
+
+
+_ACK_HEAD = None
+
+
+def _ack_fields(data: bytes) -> tuple[float, float, float]:
+    """step, fired mask, wrench seq of a raw acknowledgement (its first three values)."""
+    global _ACK_HEAD
+    if _ACK_HEAD is None:
+        w = layout("std_msgs/msg/Float64MultiArray", data)
+        _ACK_HEAD = (4 + w.doubles[0][0], struct.Struct("<3d"))
+    off, s = _ACK_HEAD
+    return s.unpack_from(data, off)
 
 
 class FloorLeader(LeaderNode):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
-        self._msg = reference_to_msg(0, self.dt_ns, _V, _V, _V)
+        multidof_to_bytes(0, self.dt_ns, _V, _V, _V, self._w)
 
-    def compute(self, k: int) -> MultiDOFJointTrajectory:
-        return _stamped(self._msg, k, self.dt_ns)
+    def compute(self, k: int) -> bytes:
+        return self._w.pack(k * self.dt_ns)
 
 
 class FloorObserver(ObserverNode):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
-        self._msg = estimate_to_msg(0, self.dt_ns, self.follower, _V, _V, _V)
-        self._dist_msg = disturbance_to_msg(0, self.dt_ns, _V)
+        multidof_to_bytes(0, self.dt_ns, _V, _V, _V, self._est_w)
+        disturbance_to_bytes(0, self.dt_ns, _V, self._dist_w)
 
-    def on_pose(self, msg: Odometry) -> None:
+    def on_pose(self, msg: bytes) -> None:
         self.poses.put(_step_of(msg, self.dt_ns), _ZERO)
         self._advance()
 
-    def on_ack(self, msg: Float64MultiArray) -> None:
-        self.acks.put(int(msg.data[0]), _ZERO)
+    def on_ack(self, msg: bytes) -> None:
+        self.acks.put(int(_ack_fields(msg)[0]), _ZERO)
         self._advance()
 
     def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None, gap: int = 1
                 ) -> list[tuple[Any, Any]]:
-        return [(self.pub, _stamped(self._msg, k, self.dt_ns)),
-                (self.dist_pub, _stamped(self._dist_msg, k, self.dt_ns))]
+        ns = k * self.dt_ns
+        return [(self.pub, self._est_w.pack(ns)), (self.dist_pub, self._dist_w.pack(ns))]
 
 
 class FloorController(ControllerNode):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
-        self._wrench = wrench_to_msg(0, self.dt_ns, self.follower, _V)
-        self._ack = ack_to_msg(Ack(0, 0, 0, 0, *([_V] * 6)))
+        wrench_to_bytes(0, self.dt_ns, _V, self._wrench_w)
+        ack_to_bytes(Ack(0, 0, 0, 0, *([_V] * 6)), self._ack_w)
 
-    def on_pose(self, msg: Odometry) -> None:
+    def on_pose(self, msg: bytes) -> None:
         self.poses.put(_step_of(msg, self.dt_ns), _ZERO)
         self._advance()
 
-    def on_estimate(self, msg: MultiDOFJointTrajectory) -> None:
+    def on_estimate(self, msg: bytes) -> None:
         self.estimates.put(_step_of(msg, self.dt_ns), (_ZERO, _ZERO))
         self._advance()
 
-    def on_reference(self, msg: MultiDOFJointTrajectory) -> None:
+    def on_reference(self, msg: bytes) -> None:
         self.refs.put(_step_of(msg, self.dt_ns), (_ZERO, _ZERO, _ZERO))
         self._advance()
 
@@ -103,33 +106,34 @@ class FloorController(ControllerNode):
         out: list[tuple[Any, Any]] = []
         fired = fires(k) or k == 0
         if fired:
-            out.append((self.wrench_pub, _stamped(self._wrench, k, self.dt_ns)))
+            out.append((self.wrench_pub, self._wrench_w.pack(k * self.dt_ns)))
             self.sent += 1
-        data = self._ack.data
-        data[0], data[1], data[2] = float(k), 31.0 if fired else 0.0, float(self.sent)
-        out.append((self.ack_pub, self._ack))
+        v = self._ack_w.values
+        v[0], v[1], v[2] = float(k), 31.0 if fired else 0.0, float(self.sent)
+        out.append((self.ack_pub, self._ack_w.pack()))
         return out
 
 
 class FloorPlant(PlantNode):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
-        self._poses = [pose_to_msg(0, self.dt_ns, n, _V) for n in self.names]
-        self._truth = [truth_to_msg(0, self.dt_ns, n, _V, _V) for n in self.names]
+        for w in self._pose_w:
+            pose_to_bytes(0, self.dt_ns, _V, w)
+        for w in self._truth_w:
+            truth_to_bytes(0, self.dt_ns, _V, _V, w)
 
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
-        out = [(p, _stamped(m, k, self.dt_ns)) for p, m in zip(self.pose_pubs, self._poses,
-                                                               strict=True)]
+        ns = k * self.dt_ns
+        out = [(p, w.pack(ns)) for p, w in zip(self.pose_pubs, self._pose_w, strict=True)]
         if self.truth_pubs is not None:
-            out += [(p, _stamped(m, k, self.dt_ns))
-                    for p, m in zip(self.truth_pubs, self._truth, strict=True)]
+            out += [(p, w.pack(ns)) for p, w in zip(self.truth_pubs, self._truth_w, strict=True)]
         return out
 
     def integrate(self) -> None:
         """No dynamics in the floor."""
 
-    def on_ack(self, i: int, msg: Float64MultiArray) -> None:
-        d = msg.data
+    def on_ack(self, i: int, msg: bytes) -> None:
+        d = _ack_fields(msg)
         self.acks[i].put(int(d[0]), Ack(int(d[0]), int(d[1]), int(d[2]), 0, *([_ZERO] * 6)))
         self.try_advance()
 

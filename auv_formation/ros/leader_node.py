@@ -22,8 +22,8 @@ from auv_formation.ros.topics import (
     every,
 )
 from auv_formation.scenario import build_scenario
-from msgs_adapters import BadMessageError, ns_to_step, reference_to_msg, stamp_ns
-from msgs_adapters.multidof import new_multidof
+from msgs_adapters import BadMessageError, ns_to_step, stamp_ns
+from msgs_adapters.multidof import multidof_to_bytes, multidof_writer
 from msgs_adapters.viz import path_to_msg
 
 __all__ = ["LeaderNode"]
@@ -36,7 +36,7 @@ class LeaderNode(GraphNode):
         super().__init__(NodeSpec(LEADER, "leader"), cfg, graph, **kwargs)
         self.ref = build_scenario(cfg, validate_config=False).references()
         self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, REFERENCE)
-        self._msg = new_multidof("leader")  # reused every step: rclpy serialises at publish
+        self._w = multidof_writer("leader")  # serialised into a template payload
         self.path_pub = self.lockstep_publisher(Path, LEADER_PATH)
         self.lockstep_subscription(Clock, CLOCK if self.free else TICK, self.on_tick)
 
@@ -56,10 +56,10 @@ class LeaderNode(GraphNode):
         self.step = k + 1
         self.progressed()
 
-    def compute(self, k: int) -> MultiDOFJointTrajectory:
-        """The reference of step k, from the precomputed time grid."""
+    def compute(self, k: int) -> bytes:
+        """The reference of step k, from the precomputed time grid (its CDR payload)."""
         r = self.ref
-        return reference_to_msg(k, self.dt_ns, r.x0[k], r.x0_dot[k], r.x0_ddot[k], self._msg)
+        return multidof_to_bytes(k, self.dt_ns, r.x0[k], r.x0_dot[k], r.x0_ddot[k], self._w)
 
     def waiting_for(self) -> str:
         return f"{'clock' if self.free else 'tick'} {self.step} from /plant"

@@ -21,15 +21,16 @@ from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import NodeSpec, observer_fqn
 from auv_formation.scenario import build_scenario
-from msgs_adapters import (
-    BadMessageError,
-    YawUnwrapper,
-    disturbance_to_msg,
-    estimate_to_msg,
-    msg_to_ack,
-    msg_to_pose,
+from msgs_adapters import BadMessageError, YawUnwrapper
+from msgs_adapters.ack import raw_to_ack
+from msgs_adapters.multidof import (
+    disturbance_to_bytes,
+    disturbance_writer,
+    multidof_to_bytes,
+    multidof_writer,
 )
-from msgs_adapters.multidof import new_multidof
+from msgs_adapters.odometry import raw_to_pose
+from msgs_adapters.raw import RawReader
 
 __all__ = ["ObserverNode"]
 
@@ -51,8 +52,8 @@ class ObserverNode(GraphNode):
         self.inboxes[f"/{follower}/pose"] = self.poses
         self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, f"/{follower}/estimate")
         self.dist_pub = self.lockstep_publisher(AccelStamped, f"/{follower}/disturbance")
-        self._msg = new_multidof(follower)  # reused every step: rclpy serialises at publish
-        self._dist_msg = AccelStamped()
+        self._est_w = multidof_writer(follower)  # serialised into a template payload
+        self._dist_w = disturbance_writer()
         #: continuous yaw of the received pose stream (state of the quaternion decoding)
         self.pose_yaw = YawUnwrapper()
         # free-running: newest pose step used, newest (step, u_eq) acknowledged, counters
@@ -60,20 +61,25 @@ class ObserverNode(GraphNode):
         self.latest_ack: tuple[int, np.ndarray] | None = None
         self.stale_inputs = 0
         self.skipped = 0
-        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose)
-        self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack)
+        # received as CDR bytes and read at fixed offsets (msgs_adapters.raw): no message
+        # objects per step; another layout falls back to the ordinary decoder
+        self._pose_raw = RawReader("nav_msgs/msg/Odometry")
+        self._ack_raw = RawReader("std_msgs/msg/Float64MultiArray")
+        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose, raw=True)
+        self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack, raw=True)
 
-    def on_pose(self, msg: Odometry) -> None:
+    def on_pose(self, data: bytes) -> None:
         if self.free:
-            k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self._admit_newer)
+            k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._pose_raw,
+                                 self._admit_newer)
             self._free_step(k, eta)
             return
-        k, eta = msg_to_pose(msg, self.dt_ns, self.pose_yaw, self.poses.admit)
+        k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._pose_raw, self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
-    def on_ack(self, msg: Float64MultiArray) -> None:
-        ack = msg_to_ack(msg)
+    def on_ack(self, data: bytes) -> None:
+        ack = raw_to_ack(data, self._ack_raw)
         if self.free:
             if self.latest_ack is None or ack.step > self.latest_ack[0]:
                 self.latest_ack = (ack.step, ack.u_eq)
@@ -132,9 +138,9 @@ class ObserverNode(GraphNode):
         out = self.obs.output(self.state, eta[None, :])
         self.prev_out = out
         s = out.state
-        return [(self.pub, estimate_to_msg(k, self.dt_ns, self.follower, s.x_hat[0],
-                                           s.v_hat[0], out.drift[0], self._msg)),
-                (self.dist_pub, disturbance_to_msg(k, self.dt_ns, s.d_hat[0], self._dist_msg))]
+        return [(self.pub, multidof_to_bytes(k, self.dt_ns, s.x_hat[0], s.v_hat[0],
+                                             out.drift[0], self._est_w)),
+                (self.dist_pub, disturbance_to_bytes(k, self.dt_ns, s.d_hat[0], self._dist_w))]
 
     def extra_diagnostics(self) -> dict[str, str]:
         if not self.free:

@@ -53,15 +53,13 @@ from auv_formation.scenario import build_scenario
 from msgs_adapters import (
     Ack,
     BadMessageError,
-    msg_to_ack,
     msg_to_channel,
     msg_to_wrench,
-    pose_to_msg,
     step_stamp,
-    truth_to_msg,
 )
-from msgs_adapters.ack import FLAG_VIOLATION
-from msgs_adapters.odometry import new_odometry
+from msgs_adapters.ack import FLAG_VIOLATION, raw_to_ack
+from msgs_adapters.odometry import pose_to_bytes, pose_writer, truth_to_bytes, truth_writer
+from msgs_adapters.raw import RawReader
 from msgs_adapters.viz import formation_markers, path_to_msg
 from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError
@@ -105,6 +103,7 @@ class PlantNode(GraphNode):
         self.truth_pubs = ([self.lockstep_publisher(Odometry, f"/{n}/truth")
                             for n in self.names] if cfg.ros.publish_truth else None)
         self.acks: list[StepInbox[Ack]] = [StepInbox(f"/{n}/ack") for n in self.names]
+        self._ack_raw = [RawReader("std_msgs/msg/Float64MultiArray") for _ in self.names]
         self.inputs: list[StepInbox[Any]] = [StepInbox(f"/{n}/input", window=2)
                                              for n in self.names]
         self.channel_inputs: list[list[StepInbox[float]]] = [
@@ -117,7 +116,7 @@ class PlantNode(GraphNode):
             else:
                 self.inboxes.update({b.kind: b for b in self.channel_inputs[i]})
             self.lockstep_subscription(Float64MultiArray, f"/{n}/ack",
-                                       lambda m, i=i: self.on_ack(i, m))
+                                       lambda m, i=i: self.on_ack(i, m), raw=True)
             if sc.transport == "wrench":
                 self.lockstep_subscription(WrenchStamped, f"/{n}/wrench",
                                            lambda m, i=i: self.on_wrench(i, m))
@@ -146,8 +145,10 @@ class PlantNode(GraphNode):
         self.intruder_timer = self.create_timer(INTRUDER_CHECK_S, self.check_intruders)
         self.bar = None
         self.latency = np.zeros(self.K)  # s, from publishing step k to its last answer
-        self._pose_msgs = [new_odometry(n, measured=True) for n in self.names]  # reused
-        self._truth_msgs = [new_odometry(n, measured=False) for n in self.names]
+        # serialised straight into template payloads (msgs_adapters.raw): standard types on
+        # the wire without building message objects every step
+        self._pose_w = [pose_writer(n) for n in self.names]
+        self._truth_w = [truth_writer(n) for n in self.names]
         # free-running bookkeeping (wall times are time.monotonic(), s)
         N = len(self.names)
         self.pub_wall = np.full(self.K + 1, np.nan)  # when pose k was published
@@ -210,12 +211,11 @@ class PlantNode(GraphNode):
 
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
         """Every vehicle's measured pose (and true state) at step k."""
-        eta, sigma, names = self.plant.eta, self.plant.sigma, self.names
-        out = [(pub, pose_to_msg(k, self.dt_ns, names[i], eta[i], self._pose_msgs[i]))
+        eta, sigma = self.plant.eta, self.plant.sigma
+        out = [(pub, pose_to_bytes(k, self.dt_ns, eta[i], self._pose_w[i]))
                for i, pub in enumerate(self.pose_pubs)]
         if self.truth_pubs is not None:
-            out += [(pub, truth_to_msg(k, self.dt_ns, names[i], eta[i], sigma[i],
-                                       self._truth_msgs[i]))
+            out += [(pub, truth_to_bytes(k, self.dt_ns, eta[i], sigma[i], self._truth_w[i]))
                     for i, pub in enumerate(self.truth_pubs)]
         return out
 
@@ -237,8 +237,8 @@ class PlantNode(GraphNode):
         """RK4 from t_k to t_{k+1} with the held inputs."""
         self.plant.step()
 
-    def on_ack(self, i: int, msg: Float64MultiArray) -> None:
-        ack = msg_to_ack(msg)
+    def on_ack(self, i: int, data: bytes) -> None:
+        ack = raw_to_ack(data, self._ack_raw[i])
         if self.free:
             self.free_ack(i, ack)
             return

@@ -1,0 +1,117 @@
+"""Reading received messages straight from their CDR bytes (``raw=True`` subscriptions).
+
+rclpy turns every received message into a tree of Python objects (an ``Odometry`` is eleven
+of them, a two-joint ``MultiDOFJointTrajectory`` twenty-one); at a few microseconds each that
+was most of the graph's per-step cost once the standard types replaced the flat
+``JointTrajectory``. The values of this project's messages sit at fixed offsets
+(:mod:`msgs_adapters.columns` finds them), so a subscriber can take the bytes and read the
+stamp and the float64 fields with one ``struct`` call. :class:`RawReader` keeps, per
+subscription, the layout of each payload length it has seen; a payload whose structure bytes
+(string contents, sequence counts) differ from that layout, or of a shape it does not expect
+(another publisher's joint count, say), is handed back as ``None`` and the caller decodes it
+the ordinary way: the fast path never changes what is read, only how fast.
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+
+from msgs_adapters.columns import layout
+
+__all__ = ["RawReader", "RawWriter", "stamp_of"]
+
+_HEAD = 4
+_STAMP = struct.Struct("<iI")
+#: float64 fields expected per type (this project's shape of each message)
+EXPECTED = {"nav_msgs/msg/Odometry": 85, "trajectory_msgs/msg/MultiDOFJointTrajectory": 38,
+            "geometry_msgs/msg/WrenchStamped": 6, "geometry_msgs/msg/AccelStamped": 6,
+            "std_msgs/msg/Float64MultiArray": 34}
+MAX_TEMPLATES = 4
+
+
+def stamp_of(data: bytes) -> int:
+    """Header stamp (ns) of a raw message whose first field is a ``std_msgs/Header``."""
+    sec, nsec = _STAMP.unpack_from(data, _HEAD)
+    return sec * 1_000_000_000 + nsec
+
+
+@dataclass(frozen=True)
+class _Template:
+    fixed: tuple[tuple[int, bytes], ...]
+    blocks: tuple[tuple[int, struct.Struct], ...]
+
+
+class RawReader:
+    """Fixed-layout reader for one subscription of ``type_name``."""
+
+    def __init__(self, type_name: str) -> None:
+        self.type_name = type_name
+        self.expected = EXPECTED[type_name]
+        self.has_header = type_name != "std_msgs/msg/Float64MultiArray"
+        self._templates: dict[int, _Template | None] = {}
+
+    def _template(self, data: bytes) -> _Template | None:
+        try:
+            w = layout(self.type_name, data)
+        except (struct.error, IndexError, KeyError, ValueError):
+            return None
+        if w.o != len(data) - _HEAD or sum(n for _, n in w.doubles) != self.expected:
+            return None
+        return _Template(tuple((_HEAD + o, bytes(data[_HEAD + o:_HEAD + o + n]))
+                               for o, n in w.fixed),
+                         tuple((_HEAD + o, struct.Struct(f"<{n}d")) for o, n in w.doubles))
+
+    def read(self, data: bytes) -> tuple[int | None, tuple[float, ...]] | None:
+        """``(stamp_ns or None, every float64 in wire order)``, or None: decode it as usual."""
+        n = len(data)
+        if n not in self._templates and len(self._templates) < MAX_TEMPLATES:
+            self._templates[n] = self._template(data)
+        t = self._templates.get(n)
+        if t is None or data[0] != 0 or data[1] != 1:
+            return None
+        for off, b in t.fixed:
+            if data[off:off + len(b)] != b:
+                return None
+        if len(t.blocks) == 1:
+            off, s = t.blocks[0]
+            vals = s.unpack_from(data, off)
+        else:
+            vals = tuple(v for off, s in t.blocks for v in s.unpack_from(data, off))
+        return (stamp_of(data) if self.has_header else None), vals
+
+
+class RawWriter:
+    """Serialises one publisher's messages by writing the stamp and the float64 fields into
+    a template payload (the message rclpy serialised first: same strings and sequence
+    lengths), so publishing costs a ``struct`` call instead of rclpy's conversion of a tree of
+    Python objects. :attr:`values` is every float64 field in wire order (as
+    :class:`RawReader` returns them), starting as the template's; encoders set the slots
+    they own and call :meth:`pack`."""
+
+    def __init__(self, msg: object) -> None:
+        from rclpy.serialization import serialize_message
+
+        cls = type(msg)
+        self.type_name = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+        data = bytes(serialize_message(msg))
+        got = RawReader(self.type_name).read(data)
+        if got is None:
+            raise ValueError(f"{self.type_name}: the template message has an unexpected shape")
+        self.values: list[float] = list(got[1])
+        self.has_header = self.type_name != "std_msgs/msg/Float64MultiArray"
+        self._buf = bytearray(data)
+        self._blocks: list[tuple[int, int, int, struct.Struct]] = []
+        start = 0
+        for off, n in layout(self.type_name, data).doubles:
+            self._blocks.append((_HEAD + off, start, start + n, struct.Struct(f"<{n}d")))
+            start += n
+
+    def pack(self, stamp_ns: int | None = None) -> bytes:
+        """The payload with ``stamp_ns`` (kept as is when None) and :attr:`values`."""
+        buf, vals = self._buf, self.values
+        if self.has_header and stamp_ns is not None:
+            _STAMP.pack_into(buf, _HEAD, *divmod(stamp_ns, 1_000_000_000))
+        for off, a, b, s in self._blocks:
+            s.pack_into(buf, off, *vals[a:b])
+        return bytes(buf)
