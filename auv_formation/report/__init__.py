@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,7 +49,32 @@ from auv_formation.report.markdown import report_markdown
 from auv_formation.report.numbers import compute_numbers
 from auv_formation.report.replay import replay_observers
 
-__all__ = ["ReportOutput", "build_report", "default_out"]
+__all__ = ["ReportOutput", "build_report", "default_out", "draw_all"]
+
+#: the figure jobs of the running report, inherited by forked workers (no pickling of data)
+_JOBS: list[Callable[[], Path]] = []
+
+
+def _draw(i: int) -> Path:
+    return _JOBS[i]()
+
+
+def draw_all(jobs_list: list[Callable[[], Path]], processes: int) -> list[Path]:
+    """Run figure jobs, on ``processes`` forked workers where the platform forks (each
+    figure is independent; the arrays are shared copy-on-write), else in this process. The
+    slowest jobs go first."""
+    import multiprocessing as mp
+
+    if processes <= 1 or "fork" not in mp.get_all_start_methods():
+        return [fn() for fn in jobs_list]
+    _JOBS[:] = jobs_list
+    try:
+        with mp.get_context("fork").Pool(processes) as pool:
+            order = list(range(len(jobs_list)))[::-1]  # the GIF and observer figures last-built
+            done = dict(zip(order, pool.map(_draw, order, chunksize=1), strict=True))
+    finally:
+        _JOBS.clear()
+    return [done[i] for i in range(len(jobs_list))]
 
 
 @dataclass(frozen=True)
@@ -107,7 +133,7 @@ def build_report(bag: str | Path, out: str | Path | None = None,
         measured updates instead of one update per step.
     observer_runs : bags differing only in ``observer.kind`` for Figs. 31-33 (default:
         engine runs).
-    jobs : processes for the engine runs.
+    jobs : processes for the engine runs and for drawing the figures.
     """
     t0 = time.perf_counter()
     out_dir = Path(out) if out else default_out(bag)
@@ -115,37 +141,45 @@ def build_report(bag: str | Path, out: str | Path | None = None,
     view = run_view(bag)
     out_dir.mkdir(parents=True, exist_ok=True)
     counts = count_bag(bag, baseline)
+    _log(f"{time.perf_counter() - t0:.1f} s: bag read", quiet)
     traces, source = _observer_traces(view, observer_runs, jobs, quiet)
+    _log(f"{time.perf_counter() - t0:.1f} s: observer runs done", quiet)
     replay = replay_observers(view)
     numbers = compute_numbers(view, counts, traces, replay)
-    _log("drawing figures", quiet)
-    figs: list[tuple[str, Path]] = [
-        ("Fig. 1: 3-D trajectories", fig_trajectories(view, out_dir / "fig01_trajectories.png")),
+    _log(f"{time.perf_counter() - t0:.1f} s: drawing figures ({jobs} processes)", quiet)
+    o = out_dir
+    jobs_list: list[tuple[str, Callable[[], Path]]] = [
+        ("Fig. 1: 3-D trajectories", lambda: fig_trajectories(view, o / "fig01_trajectories.png")),
         ("Figs. 2-6: pose errors e1 with ±κ1 and the 1 % band",
-         fig_errors(view, out_dir / "fig02-06_e1.png")),
-        ("Figs. 7-11: velocities against v_d", fig_velocities(view,
-                                                               out_dir / "fig07-11_velocity.png")),
-        ("Figs. 12-16: held input u_eq against ū", fig_inputs(view,
-                                                               out_dir / "fig12-16_inputs.png")),
-        ("Held body wrench (N, N m)", fig_wrench(view, out_dir / "wrench.png")),
-        ("Figs. 17-21: observer pose error", fig_observer_error(
-            view, out_dir / "fig17-21_observer_x.png")),
-        ("Figs. 22-24: estimated against true velocity", fig_velocity_estimate(
-            view, out_dir / "fig22-24_velocity_estimate.png")),
-        ("Figs. 25-29: inter-event intervals", fig_intervals(view,
-                                                              out_dir / "fig25-29_intervals.png")),
-        ("Fig. 30: updates per channel", fig_updates(counts, numbers.paper,
-                                                     out_dir / "fig30_updates.png")),
+         lambda: fig_errors(view, o / "fig02-06_e1.png")),
+        ("Figs. 7-11: velocities against v_d",
+         lambda: fig_velocities(view, o / "fig07-11_velocity.png")),
+        ("Figs. 12-16: held input u_eq against ū",
+         lambda: fig_inputs(view, o / "fig12-16_inputs.png")),
+        ("Held body wrench (N, N m)", lambda: fig_wrench(view, o / "wrench.png")),
+        ("Figs. 17-21: observer pose error",
+         lambda: fig_observer_error(view, o / "fig17-21_observer_x.png")),
+        ("Figs. 22-24: estimated against true velocity",
+         lambda: fig_velocity_estimate(view, o / "fig22-24_velocity_estimate.png")),
+        ("Figs. 25-29: inter-event intervals",
+         lambda: fig_intervals(view, o / "fig25-29_intervals.png")),
+        ("Fig. 30: updates per channel",
+         lambda: fig_updates(counts, numbers.paper, o / "fig30_updates.png")),
+        ("Observer convergence from an initial error (replay)",
+         lambda: fig_replay(replay, numbers.t1, view.names[0], o / "observers_replay.png")),
     ]
-    figs.append(("Observer convergence from an initial error (replay)", fig_replay(
-        replay, numbers.t1, view.names[0], out_dir / "observers_replay.png")))
     for i, name in enumerate(view.names):
-        figs.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}", fig_observer_comparison(
-            traces, i, name, view.kappa1, out_dir / f"fig31-33_observers_{name}.png")))
-        figs.append((f"Observer fluctuation in closed loop, {name}", fig_chatter(
-            traces, i, name, out_dir / f"observers_chatter_{name}.png")))
-    figs.append(("The formation moving (leader reference and true positions, GIF)",
-                 formation_gif(view, out_dir / "formation.gif", frames=30)))
+        jobs_list.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}",
+                          lambda i=i, name=name: fig_observer_comparison(
+                              traces, i, name, view.kappa1,
+                              o / f"fig31-33_observers_{name}.png")))
+        jobs_list.append((f"Observer fluctuation in closed loop, {name}",
+                          lambda i=i, name=name: fig_chatter(
+                              traces, i, name, o / f"observers_chatter_{name}.png")))
+    jobs_list.append(("The formation moving (leader reference and true positions, GIF)",
+                      lambda: formation_gif(view, o / "formation.gif", frames=30)))
+    paths = draw_all([fn for _, fn in jobs_list], jobs)
+    figs = [(title, p) for (title, _), p in zip(jobs_list, paths, strict=True)]
     md = report_markdown(view, numbers, figs, out_dir, source)
     js = out_dir / "report.json"
     js.write_text(json.dumps(numbers.to_json(), indent=2) + "\n")

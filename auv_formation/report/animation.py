@@ -51,12 +51,14 @@ def formation_gif(view: RunView, path: Path, frames: int = 40, fps: int = 8) -> 
     ax.legend(loc="upper left", fontsize=8)
     title = ax.set_title("")
     images = []
+    stride = max(1, K // 1500)  # a trail needs no more than ~1,500 points at this size
     for k in idx:
-        s = slice(0, k + 1)
-        lead_path.set_data_3d(x0[s, 0], x0[s, 1], x0[s, 2])
+        s = slice(0, k + 1, stride)
+        lead_path.set_data_3d(np.append(x0[s, 0], x0[k, 0]), np.append(x0[s, 1], x0[k, 1]),
+                              np.append(x0[s, 2], x0[k, 2]))
         lead_dot.set_data_3d([x0[k, 0]], [x0[k, 1]], [x0[k, 2]])
         for e, tr, dot, ln in zip(etas, trails, dots, links, strict=True):
-            tr.set_data_3d(e[s, 0], e[s, 1], e[s, 2])
+            tr.set_data_3d(*(np.append(e[s, j], e[k, j]) for j in range(3)))
             dot.set_data_3d([e[k, 0]], [e[k, 1]], [e[k, 2]])
             ln.set_data_3d([x0[k, 0], e[k, 0]], [x0[k, 1], e[k, 1]], [x0[k, 2], e[k, 2]])
         title.set_text(f"formation at t = {view.t[k]:.0f} s")
