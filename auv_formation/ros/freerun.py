@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -66,8 +67,11 @@ def compare_clocks(cfg: ScenarioConfig, out: Path, composed: bool = False) -> di
     doc: dict[str, Any] = {"composed": composed}
     for clock, name in (("sim", "lockstep"), ("wall", "free")):
         c = with_changes(cfg, ros=replace(cfg.ros, clock=clock))
+        load0 = os.getloadavg()[0]
         res = launch(c, str(out / name), composed=composed, quiet=True)
-        doc[name] = {"exit": res.code, "message": res.message, **clock_figures(out / name)}
+        doc[name] = {"exit": res.code, "message": res.message,
+                     "load_average_1min": [load0, os.getloadavg()[0]],
+                     **clock_figures(out / name)}
     a, b = read_run(out / "lockstep"), read_run(out / "free")
     n = min(a.steps, b.steps)
     doc["max_abs_eta_difference"] = float(max(
@@ -80,14 +84,18 @@ def compare_clocks(cfg: ScenarioConfig, out: Path, composed: bool = False) -> di
 
 
 def table(doc: dict[str, Any]) -> str:
-    rows = [("wrench messages", lambda d: ", ".join(f"{v}" for v in d["wrench_messages"].values())),
+    rows = [("steps", lambda d: str(d["steps"])),
+            ("wrench messages", lambda d: ", ".join(f"{v}" for v in d["wrench_messages"].values())),
             ("tail RMS e1 (worst channel)",
              lambda d: ", ".join(f"{v:.3g}" for v in d["tail_rms_e1"].values())),
             ("late steps / inputs / ticks",
              lambda d: f"{d['late_steps']} / {d['late_inputs']} / {d['late_ticks']}"),
             ("loop latency p50 / p99 (ms)",
              lambda d: f"{d['latency_p50_us'] / 1e3:.2f} / {d['latency_p99_us'] / 1e3:.2f}"),
-            ("wall (s)", lambda d: f"{d['wall_s']:.1f}")]
+            ("wall (s)", lambda d: f"{d['wall_s']:.1f}"),
+            ("load average before / after", lambda d: "{:.1f} / {:.1f}".format(
+                *d["load_average_1min"])),
+            ("run", lambda d: "ok" if d["ok"] else d["message"][:80])]
     lines = ["| | lockstep | free-running |", "|---|---|---|"]
     for label, get in rows:
         lines.append(f"| {label} | {get(doc['lockstep'])} | {get(doc['free'])} |")
