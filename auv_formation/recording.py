@@ -180,11 +180,12 @@ def topic_columns(topic: str, type_name: str, data: list[bytes], dt_ns: int,
     good = np.isfinite(v).all(axis=1) if v.size else np.ones(len(c.rows), bool)
     out: dict[str, np.ndarray] = {}
     if type_name == "std_msgs/msg/Float64MultiArray":
-        good &= v.shape[1] == 34 if v.size else good
-        if v.size and v.shape[1] == 34:
-            ints = v[:, :4]
-            good &= (ints >= 0).all(axis=1) & (ints == np.floor(ints)).all(axis=1)
-        steps = v[:, 0].astype(np.int64) if v.size else np.zeros(0, np.int64)
+        if v.ndim != 2 or v.shape[1] != 34:  # not acknowledgements: nothing usable
+            v = np.zeros((len(c.rows), 34))
+            good[:] = False
+        ints = v[:, :4]
+        good &= (ints >= 0).all(axis=1) & (ints == np.floor(ints)).all(axis=1)
+        steps = v[:, 0].astype(np.int64)
         out["ack"] = v
     else:
         ns = c.stamp_ns

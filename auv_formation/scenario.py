@@ -16,23 +16,11 @@ from auv_formation.controller import BarrierGains
 from auv_formation.leader import LeaderReference, Reference, leader_from_config
 from auv_formation.observers import FDO, FTDO, RSDASO, Observer
 from auv_formation.triggers import TriggerParams
-from plant_sim.disturbance import paper_disturbance, zero_disturbance
+from plant_sim.disturbance import Disturbance
 from plant_sim.model import AUVParams
 
-__all__ = ["SHARED_SECTIONS", "Scenario", "build_observer", "build_scenario",
+__all__ = ["SHARED_KEYS", "SHARED_SECTIONS", "Scenario", "build_observer", "build_scenario",
            "stack_scenarios"]
-
-
-@dataclass(frozen=True)
-class ScaledDisturbance:
-    """``scale * psi_d(t)`` for a named disturbance (body frame, N and N m)."""
-
-    kind: str = "paper"
-    scale: float = 1.0
-
-    def __call__(self, t: float) -> np.ndarray:
-        base = paper_disturbance(t) if self.kind == "paper" else zero_disturbance(t)
-        return base if self.scale == 1.0 else self.scale * base
 
 
 def build_observer(cfg: ScenarioConfig) -> Observer:
@@ -62,13 +50,41 @@ class Scenario:
     names: tuple[str, ...]
     params: AUVParams
     leader: LeaderReference
-    disturbance: Callable[[float], np.ndarray]
+    disturbance: Disturbance
     observer: Observer
     gains: BarrierGains
     trigger: TriggerParams
     offsets: np.ndarray  # (N, 5) m, rad
     eta0: np.ndarray  # (N, 5) m, rad
     sigma0: np.ndarray  # (N, 5) m/s, rad/s
+    #: rows per group (a scenario of a batch: its followers stop together); None = one group
+    groups: tuple[int, ...] | None = None
+    noise_std: np.ndarray | None = None  # (N, 5) pose noise (m, rad); None = none
+    noise_seed: np.ndarray | None = None  # (N,) seed of each row's noise
+    row_ids: np.ndarray | None = None  # (N,) index of each row in its scenario (draws)
+    link_seeds: np.ndarray | None = None  # (N,) seed of each row's link
+    #: the plant's model of each row, (N, MODEL_SIZE) (model error: the controller keeps
+    #: ``params``); None = ``params`` for every row
+    plant_models: np.ndarray | None = None
+    #: each row's disturbance coefficients (plant_sim.disturbance): const (N, 5), sin and cos
+    #: (N, F, 5) on the frequencies of ``disturbance``; None = ``disturbance`` for every row
+    dist_rows: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def row_models(self) -> np.ndarray:
+        """(N, MODEL_SIZE) the plant's model vector of every row."""
+        if self.plant_models is not None:
+            return np.ascontiguousarray(self.plant_models)
+        v = self.params.vector
+        return np.ascontiguousarray(np.broadcast_to(v, (self.n, v.size)))
+
+    def row_disturbances(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every row's disturbance coefficients (const, sin, cos)."""
+        if self.dist_rows is not None:
+            return tuple(np.ascontiguousarray(a) for a in self.dist_rows)  # type: ignore
+        d, n = self.disturbance, self.n
+        return (np.ascontiguousarray(np.broadcast_to(d.const, (n, 5))),
+                np.ascontiguousarray(np.broadcast_to(d.a_sin, (n, *d.a_sin.shape))),
+                np.ascontiguousarray(np.broadcast_to(d.a_cos, (n, *d.a_cos.shape))))
 
     @property
     def n(self) -> int:
@@ -85,6 +101,15 @@ class Scenario:
     @property
     def transport(self) -> str:
         return self.config.transport.mode
+
+    @property
+    def law_options(self) -> np.ndarray:
+        """The law kernel's option vector (exponents, margin, v_d_dot choice)."""
+        return self.gains.options(backward=self.config.controller.vd_dot == "backward")
+
+    @property
+    def group_sizes(self) -> tuple[int, ...]:
+        return self.groups if self.groups is not None else (self.n,)
 
     def time_grid(self) -> np.ndarray:
         """``t_k = k dt`` for k = 0..K (s); every path evaluates references on this grid."""
@@ -104,10 +129,19 @@ class Scenario:
             gains=replace(g, kappa1=g.kappa1[idx], kappa2=g.kappa2[idx], b1=g.b1[idx],
                           c1=g.c1[idx], b2=g.b2[idx], c2=g.c2[idx]),
             trigger=replace(tp, delta=tp.delta[idx], ell=tp.ell[idx], s1=tp.s1[idx],
-                            s2=tp.s2[idx], chi=tp.chi[idx]),
+                            s2=tp.s2[idx], chi=tp.chi[idx],
+                            row_modes=None if tp.row_modes is None
+                            else tuple(tp.row_modes[i] for i in idx)),
             offsets=self.offsets[idx],
             eta0=self.eta0[idx],
             sigma0=self.sigma0[idx],
+            groups=None,
+            noise_std=self.noise_std[idx],
+            noise_seed=self.noise_seed[idx],
+            row_ids=self.row_ids[idx],
+            link_seeds=self.link_seeds[idx],
+            plant_models=None if self.plant_models is None else self.plant_models[idx],
+            dist_rows=None if self.dist_rows is None else tuple(a[idx] for a in self.dist_rows),
         )
 
 
@@ -138,24 +172,34 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
         names=tuple(f.name for f in fs),
         params=cfg.model,
         leader=leader,
-        disturbance=ScaledDisturbance(cfg.disturbance.kind, cfg.disturbance.scale),
+        disturbance=(Disturbance.paper() if cfg.disturbance.kind == "paper"
+                     else Disturbance()).scaled(cfg.disturbance.scale),
         observer=build_observer(cfg),
         gains=gains,
         trigger=trig,
         offsets=offsets,
         eta0=eta0,
         sigma0=_rows([f.initial_velocity for f in fs]),
+        noise_std=_channels(cfg.sensors.pose_noise_std, n),
+        noise_seed=np.full(n, cfg.sensors.seed, dtype=np.int64),
+        row_ids=np.arange(n, dtype=np.int64),
+        link_seeds=np.full(n, cfg.transport.seed, dtype=np.int64),
     )
 
 
 #: Configuration sections that every scenario of a batch must share.
-SHARED_SECTIONS = ("simulation", "model", "disturbance", "leader", "observer", "transport")
+SHARED_SECTIONS = ("simulation", "model", "leader", "observer")
+#: Keys of other sections that must be equal too (what the loop shares: the disturbance's
+#: frequencies, the link); the rest of those sections may differ per scenario.
+SHARED_KEYS = (("disturbance", "kind"), ("transport", "mode"), ("transport", "drop_probability"),
+               ("transport", "delay_steps"))
 
 
 def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice]]:
     """Many scenarios as the rows of one (batch run): followers are concatenated; trigger
-    constants, gains, offsets and initial states stay per row. Everything in
-    :data:`SHARED_SECTIONS`, the controller's exponents and options must be equal.
+    constants, gains, offsets, initial states, noise, seeds, the plant's model and the
+    disturbance coefficients stay per row. Everything in :data:`SHARED_SECTIONS` and
+    :data:`SHARED_KEYS`, the controller's exponents and options must be equal.
     Returns the stacked scenario and, per input, the slice of its rows."""
     first = scenarios[0]
     c0 = first.config
@@ -163,9 +207,12 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
         for sec in SHARED_SECTIONS:
             if getattr(sc.config, sec) != getattr(c0, sec):
                 raise ValueError(f"scenario {i} differs from scenario 0 in '{sec}'")
+        for sec, key in SHARED_KEYS:
+            if getattr(getattr(sc.config, sec), key) != getattr(getattr(c0, sec), key):
+                raise ValueError(f"scenario {i} differs from scenario 0 in '{sec}.{key}'")
         a, b = sc.config.controller, c0.controller
-        if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin) != (
-                b.alpha, b.beta, b.vd_dot, b.on_violation, b.saturation_margin):
+        if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin, a.pose) != (
+                b.alpha, b.beta, b.vd_dot, b.on_violation, b.saturation_margin, b.pose):
             raise ValueError(f"scenario {i} differs from scenario 0 in the controller options")
     slices, start = [], 0
     for sc in scenarios:
@@ -186,5 +233,13 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
     names = tuple(f"{i}/{n}" for i, sc in enumerate(scenarios) for n in sc.names)
     stacked = replace(first, names=names, gains=gains, trigger=trig,
                       offsets=cat(lambda sc: sc.offsets), eta0=cat(lambda sc: sc.eta0),
-                      sigma0=cat(lambda sc: sc.sigma0))
+                      sigma0=cat(lambda sc: sc.sigma0),
+                      groups=tuple(sc.n for sc in scenarios),
+                      noise_std=cat(lambda sc: sc.noise_std),
+                      noise_seed=cat(lambda sc: sc.noise_seed),
+                      row_ids=cat(lambda sc: sc.row_ids),
+                      link_seeds=cat(lambda sc: sc.link_seeds),
+                      plant_models=cat(lambda sc: sc.row_models()),
+                      dist_rows=tuple(np.concatenate([sc.row_disturbances()[i]
+                                                      for sc in scenarios]) for i in range(3)))
     return stacked, slices

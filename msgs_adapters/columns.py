@@ -2,7 +2,8 @@
 
 Every message this project records on a topic has the same layout (frame ids, joint names and
 sequence lengths are constant per topic), so the float64 fields sit at the same byte offsets in
-every payload. :func:`decode_columns` finds those offsets by walking the first payload's CDR
+every payload. :func:`decode_columns` finds those offsets by walking the CDR of the first
+payload of the topic's most common length (a foreign message recorded first does not decide)
 (little-endian, XCDR1 alignment: 8-byte fields aligned relative to the body after the 4-byte
 encapsulation header), checks that every payload has the same length and the same structural
 bytes (string contents, sequence counts; never padding, which Fast CDR leaves uninitialised),
@@ -129,17 +130,20 @@ def decode_columns(type_name: str, payloads: list[bytes]) -> Columns:
     K = len(payloads)
     if K == 0:
         return Columns(np.zeros(0, np.int64), None, np.zeros((0, 0)), np.zeros(0, np.int64))
-    w = layout(type_name, payloads[0])
-    L = len(payloads[0])
     lengths = np.fromiter((len(p) for p in payloads), dtype=np.int64, count=K)
+    sizes, counts = np.unique(lengths, return_counts=True)
+    L = int(sizes[np.argmax(counts)])  # the topic's own layout: its most common length
+    first = int(np.flatnonzero(lengths == L)[0])
+    w = layout(type_name, payloads[first])
     same = lengths == L
     rows = np.flatnonzero(same)
     buf = np.frombuffer(b"".join(payloads[i] for i in rows) if not same.all()
                         else b"".join(payloads), dtype=np.uint8).reshape(len(rows), L)
     ok = (buf[:, 1] == 1) & (buf[:, 0] == 0)  # little-endian CDR
+    ref = buf[np.flatnonzero(rows == first)[0]]
     for off, n in w.fixed:
         seg = buf[:, _HEAD + off:_HEAD + off + n]
-        ok &= (seg == seg[0]).all(axis=1)
+        ok &= (seg == ref[_HEAD + off:_HEAD + off + n]).all(axis=1)
     if not ok.all():
         buf, rows = buf[ok], rows[ok]
     rest = np.setdiff1d(np.arange(K), rows)

@@ -125,3 +125,14 @@ def test_topic_columns_decides_attitude_and_refusals_like_the_adapters() -> None
     yaw = ma.YawUnwrapper()
     for r, k in enumerate(cols["step"]):  # carried exact angles: bit for bit
         np.testing.assert_array_equal(cols["eta"][r], ma.msg_to_pose(msgs[k], DT_NS, yaw)[1])
+
+
+def test_a_foreign_payload_recorded_first_does_not_decide_the_layout() -> None:
+    type_name, raw, _ = _payloads("ack", 30)
+    short = ma.ack_to_msg(ma.Ack(0, 0, 0, 0, *[np.zeros(5)] * 6))
+    short.data = short.data[:7]  # an injected, malformed acknowledgement, recorded first
+    c = decode_columns(type_name, [bytes(serialize_message(short)), *raw])
+    assert c.rest.tolist() == [0] and c.values.shape == (30, 34)
+    refused: dict[str, int] = {}
+    cols = topic_columns("/a/ack", type_name, [bytes(serialize_message(short))], DT_NS, refused)
+    assert refused == {"/a/ack": 1} and cols["step"].size == 0

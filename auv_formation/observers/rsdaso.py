@@ -8,6 +8,15 @@
 
 with ``x~ = x - x_hat``, ``a_i = i a_bar - (i - 1)`` and ``b_i = i b_bar - (i - 1)``.
 ``N1`` and ``N2`` of Theorem 1 must be Hurwitz (checked by the configuration loader).
+The kernel :func:`rsdaso_rates` evaluates one vehicle. Because ``a_i = 1 - i (1 - a_bar)`` and
+``b_i = 1 + i (b_bar - 1)``, every power is ``x~`` times a power of two numbers::
+
+    sig^a_i(x~) = x~ r^i,   r = |x~|^-(1 - a_bar);     sig^b_i(x~) = x~ q^i,   q = |x~|^(b_bar - 1)
+
+so the six signed powers of a channel cost one log and two exps (at x~ = 0, r is large but
+finite, r^3 < 1e300 for the admissible a_bar > 2/3, and every term is exactly 0). Parameters are
+packed by :meth:`RSDASO.vector` (layout :data:`P_RB`, :data:`P_GAIN`, :data:`P_GAMMA`,
+:data:`P_WIDTH`).
 """
 
 from __future__ import annotations
@@ -18,14 +27,19 @@ from functools import cached_property
 import numpy as np
 
 from auv_formation.observers.base import (
-    ObserverOutput,
-    ObserverState,
-    euler_advance,
-    start_from_pose,
+    OBS_RSDASO_SGN,
+    OBS_RSDASO_TANH,
+    OBS_SIZE,
+    KernelObserver,
 )
-from auv_formation.sig import sig_powers
+from auv_formation.sig import log_abs, sgn
+from plant_sim.jit import kernel
 
-__all__ = ["RSDASO", "exponents", "hurwitz_matrix"]
+__all__ = ["RSDASO", "exponents", "hurwitz_matrix", "rsdaso_rates"]
+
+#: Layout of the parameter vector: -(1 - a_bar) and b_bar - 1 (the exponents of r and q), the
+#: gains (mu1, eps1, mu2, eps2, mu3, eps3), gamma, the tanh width (m).
+P_RB, P_GAIN, P_GAMMA, P_WIDTH = 0, 6, 12, 13
 
 
 def exponents(a_bar: float, b_bar: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -40,8 +54,34 @@ def hurwitz_matrix(g1: float, g2: float, g3: float) -> np.ndarray:
     return np.array([[-g1, 1.0, 0.0], [-g2, 0.0, 1.0], [-g3, 0.0, 0.0]])
 
 
+@kernel
+def rsdaso_rates(op: np.ndarray, smooth: bool, xh: np.ndarray, vh: np.ndarray,
+                 dh: np.ndarray, x: np.ndarray, xt: np.ndarray, xhd: np.ndarray,
+                 drift: np.ndarray, dhd: np.ndarray) -> None:
+    """Eq. (11) for one vehicle at the measured pose ``x``: ``xt = x - x_hat``, the rates
+    ``x_hat_dot`` and ``d_hat_dot``, and ``drift = v_hat_dot - u_eq``. ``smooth`` replaces
+    ``sgn(x~)`` with ``tanh(x~ / width)``."""
+    gamma = op[P_GAMMA]
+    mu1, eps1, mu2, eps2, mu3, eps3 = (op[P_GAIN], op[P_GAIN + 1], op[P_GAIN + 2],
+                                       op[P_GAIN + 3], op[P_GAIN + 4], op[P_GAIN + 5])
+    for j in range(5):
+        e = x[j] - xh[j]
+        xt[j] = e
+        la = log_abs(e)
+        r = np.exp(op[P_RB] * la)  # |x~|^-(1 - a_bar)
+        q = np.exp(op[P_RB + 1] * la)  # |x~|^(b_bar - 1)
+        ea1 = e * r  # sig^a1(x~)
+        eb1 = e * q  # sig^b1(x~)
+        ea2 = ea1 * r
+        eb2 = eb1 * q
+        robust = np.tanh(e / op[P_WIDTH]) if smooth else sgn(e)
+        xhd[j] = vh[j] + mu1 * ea1 + eps1 * eb1
+        drift[j] = dh[j] + mu2 * ea2 + eps2 * eb2
+        dhd[j] = mu3 * (ea2 * r) + eps3 * (eb2 * q) + gamma * robust
+
+
 @dataclass(frozen=True)
-class RSDASO:
+class RSDASO(KernelObserver):
     """Rapid and stable dimension-augmented state observer, Eq. (11).
 
     Gains are dimensionless in the paper's normalisation; ``gamma`` is the robust gain on
@@ -58,34 +98,16 @@ class RSDASO:
     switch_width: float = 1e-3  # m (only for switch = "tanh")
     name: str = "rsdaso"
 
+    @property
+    def kind(self) -> int:
+        return OBS_RSDASO_TANH if self.switch == "tanh" else OBS_RSDASO_SGN
+
     @cached_property
-    def _powers(self) -> tuple[np.ndarray, np.ndarray]:
-        """Exponents (a1, b1, a2, b2, a3, b3) and their gains (mu1, eps1, ...), as arrays."""
-        a, b = exponents(self.a_bar, self.b_bar)
-        p = np.array([a[0], b[0], a[1], b[1], a[2], b[2]])
-        g = np.array([self.mu[0], self.eps[0], self.mu[1], self.eps[1], self.mu[2],
-                      self.eps[2]])
-        return p, g
-
-    def initial_state(self, x0: np.ndarray) -> ObserverState:
-        return start_from_pose(x0)
-
-    def output(self, state: ObserverState, x: np.ndarray) -> ObserverOutput:
-        p, g = self._powers
-        xt = x - state.x_hat
-        # terms[i] = g_i sig^{p_i}(x~): mu1 sig^a1, eps1 sig^b1, mu2 sig^a2, ... (Eq. (11))
-        terms = g.reshape(6, 1, 1) * sig_powers(xt, p)
-        if self.switch == "sgn":
-            robust = np.sign(xt)
-        else:
-            robust = np.tanh(xt / self.switch_width)
-        return ObserverOutput(
-            state=state,
-            x_tilde=xt,
-            x_hat_dot=state.v_hat + terms[0] + terms[1],
-            drift=state.d_hat + terms[2] + terms[3],
-            d_hat_dot=terms[4] + terms[5] + self.gamma * robust,
-        )
-
-    def advance(self, out: ObserverOutput, u_eq: np.ndarray, dt: float) -> ObserverState:
-        return euler_advance(out, u_eq, dt)
+    def vector(self) -> np.ndarray:
+        v = np.zeros(OBS_SIZE)
+        v[P_RB:P_RB + 2] = [-(1.0 - self.a_bar), self.b_bar - 1.0]
+        v[P_GAIN:P_GAIN + 6] = [self.mu[0], self.eps[0], self.mu[1], self.eps[1],
+                                self.mu[2], self.eps[2]]
+        v[P_GAMMA] = self.gamma
+        v[P_WIDTH] = self.switch_width
+        return v

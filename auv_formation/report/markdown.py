@@ -57,10 +57,8 @@ def _table1(n: ReportNumbers) -> list[str]:
               "fire at mostly different steps; the paper reports only the per-channel number.",
               ""]
     for f in c.followers:
-        state = "agree" if f.counts_agree else "**DISAGREE**"
-        lines.append(f"- {f.name}: wrench messages counted by the controller "
-                     f"{f.controller_count}, received by the plant {f.plant_count}, in the bag "
-                     f"{f.bag_count}: {state}.")
+        lines.append(f"- {f.agreement_text().replace('DISAGREE', '**DISAGREE**')}.")
+    lines += [f"- note: {n}" for n in c.notes]
     lines += [f"- problem: {p}" for p in c.problems]
     return lines
 
@@ -151,7 +149,8 @@ def _observer(view: RunView, n: ReportNumbers) -> list[str]:
     lines = [f"Observer in this bag: `{o.kind}`. Settling time: the first time after which the "
              "error stays inside the band (`metrics.settling_time`, bands from the config's "
              "`metrics` section). In this scenario the observer starts on the measured pose "
-             "with v̂(0) = v(0) = 0 (spec §7), so x − x̂ and v − v̂ start at zero and the "
+             "with v̂(0) = v(0) = 0 (docs/equations.md §7), so x − x̂ and v − v̂ start at zero and "
+             "the "
              "closed-loop settling times only say that the errors never leave the bands; the "
              "replay below measures convergence from a real initial error.", "",
              *_table(head, rows), ""]

@@ -1,7 +1,7 @@
 """What every node of the graph shares: the ready/done protocol, counters, diagnostics and
 the watchdog that makes sure no node waits forever.
 
-Protocol (spec ros-graph "Lockstep"): a node publishes its name on ``/lockstep/ready`` once all
+Protocol (docs/ros.md, "Lockstep"): a node publishes its name on ``/lockstep/ready`` once all
 its topics are matched; the plant starts when every node is ready; the plant publishes
 ``/lockstep/done`` when the run ends; each node then publishes its final counters on
 ``/diagnostics`` and stops. Every wait has a timeout that names what is missing.
@@ -10,6 +10,7 @@ its topics are matched; the plant starts when every node is ready; the plant pub
 from __future__ import annotations
 
 import json
+import os
 import resource
 import time
 from collections import Counter
@@ -41,6 +42,18 @@ def peak_rss_kb() -> int:
     except OSError:
         pass
     return int(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+
+
+def process_age_s() -> float:
+    """Seconds since this process started (from /proc; 0 where it is not available)."""
+    try:
+        with open("/proc/self/stat") as fh:
+            start_ticks = int(fh.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/uptime") as fh:
+            uptime = float(fh.read().split()[0])
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return 0.0
 
 
 class RunOutcome:
@@ -78,6 +91,7 @@ class GraphNode(Node):
         self.substituted: Counter[str] = Counter()
         self._expected: list[tuple[Any, str, int]] = []  # (endpoint, kind, peers)
         self._ready_sent = False
+        self.startup_s = 0.0  # process start -> every topic matched (s)
         self._stalled_at: int | None = None
         self._created = time.monotonic()
         self._last_progress = time.monotonic()
@@ -156,6 +170,7 @@ class GraphNode(Node):
             return
         missing = self._missing_peers()
         if not missing:
+            self.startup_s = process_age_s()
             self._ready_sent = True
             self._ready_timer.cancel()
             self._ready_pub.publish(String(data=self.spec.fqn))
@@ -241,6 +256,7 @@ class GraphNode(Node):
                   **{f"rejected:{t}:{r}": str(n) for (t, r), n in sorted(self.rejected.items())},
                   **{f"substituted:{t}": str(n) for t, n in sorted(self.substituted.items())},
                   "peak_rss_kb": str(peak_rss_kb()),
+                  "startup_s": f"{self.startup_s:.3f}",
                   **self.extra_diagnostics()}
         arr = DiagnosticArray()
         arr.header.stamp.sec, arr.header.stamp.nanosec = divmod(self.step * self.dt_ns,

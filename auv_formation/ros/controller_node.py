@@ -17,11 +17,11 @@ from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from auv_formation.event_controller import control_step, initial_hold
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import REFERENCE, NodeSpec, channel_topic, controller_fqn
 from auv_formation.scenario import build_scenario
+from auv_formation.stepper import ControllerStepper
 from msgs_adapters import (
     Ack,
     BadMessageError,
@@ -46,12 +46,12 @@ class ControllerNode(GraphNode):
         sc = build_scenario(cfg, validate_config=False)
         self.row = sc.rows(sc.names.index(follower))
         self.follower = follower
-        self.hold = initial_hold(1)
+        self.ctl = ControllerStepper(self.row)
         self.sent = 0  # wrench (or channel) messages sent
         self.updates = np.zeros(5, dtype=np.int64)  # trigger events per channel
         self.violations = 0
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
-        self.estimates: StepInbox[tuple[np.ndarray, np.ndarray]] = StepInbox(
+        self.estimates: StepInbox[tuple[np.ndarray, np.ndarray, np.ndarray]] = StepInbox(
             f"/{follower}/estimate")
         self.refs: StepInbox[tuple[np.ndarray, ...]] = StepInbox(REFERENCE)
         self.inboxes.update({f"/{follower}/pose": self.poses,
@@ -96,13 +96,13 @@ class ControllerNode(GraphNode):
 
     def on_estimate(self, data: bytes) -> None:
         admit = self._newer("estimate") if self.free else self.estimates.admit
-        k, _x_hat, v_hat, drift = raw_to_estimate(data, self.dt_ns, self.estimate_yaw,
-                                                  self._raw["estimate"], admit)
+        k, x_hat, v_hat, drift = raw_to_estimate(data, self.dt_ns, self.estimate_yaw,
+                                                 self._raw["estimate"], admit)
         if self.free:
-            self.latest["estimate"] = (k, (v_hat, drift))
+            self.latest["estimate"] = (k, (x_hat, v_hat, drift))
             self._free_advance()
             return
-        self.estimates.put(k, (v_hat, drift))
+        self.estimates.put(k, (x_hat, v_hat, drift))
         self._advance()
 
     def on_reference(self, data: bytes) -> None:
@@ -135,7 +135,9 @@ class ControllerNode(GraphNode):
         if ref[0] != k:
             self.stale_refs += 1
         self.skipped += k - self.step
-        for pub, msg in self.compute(k, pose[1], *est[1], ref[1]):
+        x_hat, v_hat, drift = est[1]
+        eta = x_hat if self.cfg.controller.pose == "estimate" else pose[1]
+        for pub, msg in self.compute(k, eta, v_hat, drift, ref[1]):
             self.publish(pub, msg)
         self.step = k + 1
         self.progressed()
@@ -147,7 +149,9 @@ class ControllerNode(GraphNode):
         k = self.step
         while self.poses.has(k) and self.estimates.has(k) and self.refs.has(k):
             eta = self.poses.take(k)
-            v_hat, drift = self.estimates.take(k)
+            x_hat, v_hat, drift = self.estimates.take(k)
+            if self.cfg.controller.pose == "estimate":
+                eta = x_hat
             ref = self.refs.take(k)
             for pub, msg in self.compute(k, eta, v_hat, drift, ref):
                 self.publish(pub, msg)  # the wrench (if any) first, the ack last
@@ -158,29 +162,26 @@ class ControllerNode(GraphNode):
                 ref: tuple[np.ndarray, ...]) -> list[tuple[Any, Any]]:
         """Law (23) and the trigger at step k: the messages to publish, in order."""
         x0, x0_dot, x0_ddot = ref
-        cs = control_step(self.row, self.hold, eta[None, :], x0, x0_dot, x0_ddot,
-                          v_hat[None, :], drift[None, :])
-        fired = cs.decision.fired[0]
+        c = self.ctl
+        send = c.step(k, eta, x0, x0_dot, x0_ddot, v_hat, drift)
+        fired = c.fired
         out: list[tuple[Any, Any]] = []
         if self.cfg.transport.mode == "wrench":
-            if cs.send[0]:
-                out.append((self.wrench_pub, wrench_to_bytes(k, self.dt_ns, cs.tau[0],
+            if send:
+                out.append((self.wrench_pub, wrench_to_bytes(k, self.dt_ns, c.tau,
                                                              self._wrench_w)))
                 self.sent += 1
         else:
             for j in np.flatnonzero(fired):
                 out.append((self.channel_pubs[j],
-                            channel_to_msg(k, self.dt_ns, int(j), cs.applied[0, j])))
+                            channel_to_msg(k, self.dt_ns, int(j), c.applied[j])))
                 self.sent += 1
         self.updates += fired
-        ctl = cs.control
-        violated = bool(ctl.violated1.any() or ctl.violated2.any())
-        self.violations += int(ctl.violated1.sum() + ctl.violated2.sum())
+        violated = c.violated
+        self.violations += int(c.bad.sum())
         ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
-                  cs.applied[0], ctl.u_bar[0], ctl.e1[0], ctl.e2[0], ctl.v_d[0],
-                  cs.decision.varpi[0])
+                  c.applied, c.u_bar, c.e1, c.e2, c.v_d, c.varpi)
         out.append((self.ack_pub, ack_to_bytes(ack, self._ack_w)))
-        self.hold = cs.state
         return out
 
     def waiting_for(self) -> str:

@@ -21,6 +21,7 @@ from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import NodeSpec, observer_fqn
 from auv_formation.scenario import build_scenario
+from auv_formation.stepper import ObserverStepper
 from msgs_adapters import BadMessageError, YawUnwrapper
 from msgs_adapters.ack import raw_to_ack
 from msgs_adapters.multidof import (
@@ -43,10 +44,8 @@ class ObserverNode(GraphNode):
                          **kwargs)
         sc = build_scenario(cfg, validate_config=False)
         self.row = sc.rows(sc.names.index(follower))
-        self.obs = self.row.observer
+        self.obs = ObserverStepper(self.row)
         self.follower = follower
-        self.state = None
-        self.prev_out = None
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
         self.acks: StepInbox[np.ndarray] = StepInbox(f"/{follower}/ack")
         self.inboxes[f"/{follower}/pose"] = self.poses
@@ -131,16 +130,20 @@ class ObserverNode(GraphNode):
                 ) -> list[tuple[Any, Any]]:
         """Euler step (of ``gap`` dt) with the input applied since the previous pose, then the
         estimate of step k: the messages to publish (estimate, disturbance)."""
-        if u_eq is None:
-            self.state = self.obs.initial_state(eta[None, :])
-        else:
-            self.state = self.obs.advance(self.prev_out, u_eq[None, :], self.row.dt * gap)
-        out = self.obs.output(self.state, eta[None, :])
-        self.prev_out = out
-        s = out.state
-        return [(self.pub, multidof_to_bytes(k, self.dt_ns, s.x_hat[0], s.v_hat[0],
-                                             out.drift[0], self._est_w)),
-                (self.dist_pub, disturbance_to_bytes(k, self.dt_ns, s.d_hat[0], self._dist_w))]
+        o = self.obs
+        if u_eq is not None:
+            if gap == 1:
+                o.advance(u_eq)
+            else:  # free-running after a missed pose: one Euler step over the gap
+                o.dt = self.row.dt * gap
+                try:
+                    o.advance(u_eq)
+                finally:
+                    o.dt = self.row.dt
+        o.output(eta)
+        return [(self.pub, multidof_to_bytes(k, self.dt_ns, o.x_hat, o.v_hat, o.drift,
+                                             self._est_w)),
+                (self.dist_pub, disturbance_to_bytes(k, self.dt_ns, o.d_hat, self._dist_w))]
 
     def extra_diagnostics(self) -> dict[str, str]:
         if not self.free:

@@ -84,7 +84,8 @@ class PlantNode(GraphNode):
         tr = cfg.transport
         self.plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
                            cfg.simulation.plant_substeps, sc.transport,
-                           Link(tr.drop_probability, tr.delay_steps, tr.seed))
+                           Link(tr.drop_probability, tr.delay_steps, tr.seed),
+                           noise_std=sc.noise_std, noise_seed=sc.noise_seed)
         self.names = sc.names
         self.K = sc.steps
         self.clock_pub = self.lockstep_publisher(Clock, CLOCK)
@@ -212,7 +213,8 @@ class PlantNode(GraphNode):
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
         """Every vehicle's measured pose (and true state) at step k."""
         eta, sigma = self.plant.eta, self.plant.sigma
-        out = [(pub, pose_to_bytes(k, self.dt_ns, eta[i], self._pose_w[i]))
+        measured = self.plant.measured()
+        out = [(pub, pose_to_bytes(k, self.dt_ns, measured[i], self._pose_w[i]))
                for i, pub in enumerate(self.pose_pubs)]
         if self.truth_pubs is not None:
             out += [(pub, truth_to_bytes(k, self.dt_ns, eta[i], sigma[i], self._truth_w[i]))
@@ -476,9 +478,9 @@ class PlantNode(GraphNode):
         return "acknowledgements" if self.started else "nodes to be ready"
 
     def extra_diagnostics(self) -> dict[str, str]:
-        out = {"steps": str(self.step), "link_offered": str(self.plant.link.offered),
+        out = {"steps": str(self.step), "link_offered": str(self.plant.offered),
                "intruders": "; ".join(f"{w} on {t}" for w, t in sorted(self.intruders)),
-               "link_dropped": str(self.plant.link.dropped),
+               "link_dropped": str(self.plant.dropped),
                "wall_s": f"{time.monotonic() - self.wall_start:.6f}" if self.wall_start else "0"}
         lat = self.free_latency() if self.free else self.latency[: self.step]
         if self.free:
