@@ -59,22 +59,34 @@ def _draw(i: int) -> Path:
     return _JOBS[i]()
 
 
-def draw_all(jobs_list: list[Callable[[], Path]], processes: int) -> list[Path]:
-    """Run figure jobs, on ``processes`` forked workers where the platform forks (each
-    figure is independent; the arrays are shared copy-on-write), else in this process. The
-    slowest jobs go first."""
-    import multiprocessing as mp
+class Drawing:
+    """Figure jobs drawn on ``processes`` forked workers while the caller goes on (each
+    figure is independent; the arrays are shared copy-on-write); in this process, at
+    :meth:`get`, where there is one process or the platform does not fork."""
 
-    if processes <= 1 or "fork" not in mp.get_all_start_methods():
-        return [fn() for fn in jobs_list]
-    _JOBS[:] = jobs_list
-    try:
-        with mp.get_context("fork").Pool(processes) as pool:
-            order = list(range(len(jobs_list)))[::-1]  # the GIF and observer figures last-built
-            done = dict(zip(order, pool.map(_draw, order, chunksize=1), strict=True))
-    finally:
-        _JOBS.clear()
-    return [done[i] for i in range(len(jobs_list))]
+    def __init__(self, jobs_list: list[Callable[[], Path]], processes: int) -> None:
+        import multiprocessing as mp
+
+        self.jobs, self.pool, self.result = jobs_list, None, None
+        if processes > 1 and "fork" in mp.get_all_start_methods() and jobs_list:
+            _JOBS[:] = jobs_list
+            self.pool = mp.get_context("fork").Pool(min(processes, len(jobs_list)))
+            self.result = self.pool.map_async(_draw, range(len(jobs_list)), chunksize=1)
+
+    def get(self) -> list[Path]:
+        if self.pool is None:
+            return [fn() for fn in self.jobs]
+        try:
+            return self.result.get()
+        finally:
+            self.pool.close()
+            self.pool.join()
+            _JOBS.clear()
+
+
+def draw_all(jobs_list: list[Callable[[], Path]], processes: int) -> list[Path]:
+    """Draw every job and return the paths, in order."""
+    return Drawing(jobs_list, processes).get()
 
 
 @dataclass(frozen=True)
@@ -111,8 +123,9 @@ def _observer_traces(view, observer_runs: list[str] | None, jobs: int,
         return traces, ("From the recorded bags " + ", ".join(f"`{t.source}` ({t.observer})"
                                                              for t in traces) + ".")
     _log(f"engine runs of the bag's config with observer {', '.join(OBSERVERS)} "
-         f"({view.steps} steps, {jobs} processes)", quiet)
-    traces = engine_traces(view.config, view.steps, jobs)
+         f"({view.steps} steps, in this process: the compiled engine takes well under a "
+         "second per run, less than starting a worker)", quiet)
+    traces = engine_traces(view.config, view.steps, 1)
     src = (f"Three in-process engine runs (`auv_formation.engine.simulate`) of the bag's own "
            f"configuration, {view.steps} steps, differing only in `observer.kind`. A lockstep "
            "ROS run gives the same states as the engine run (tests/test_ros_stack.py requires "
@@ -133,7 +146,7 @@ def build_report(bag: str | Path, out: str | Path | None = None,
         measured updates instead of one update per step.
     observer_runs : bags differing only in ``observer.kind`` for Figs. 31-33 (default:
         engine runs).
-    jobs : processes for the engine runs and for drawing the figures.
+    jobs : processes for drawing the figures (the engine runs stay in this process).
     """
     t0 = time.perf_counter()
     out_dir = Path(out) if out else default_out(bag)
@@ -141,14 +154,10 @@ def build_report(bag: str | Path, out: str | Path | None = None,
     view = run_view(bag)
     out_dir.mkdir(parents=True, exist_ok=True)
     counts = count_bag(bag, baseline)
-    _log(f"{time.perf_counter() - t0:.1f} s: bag read", quiet)
-    traces, source = _observer_traces(view, observer_runs, jobs, quiet)
-    _log(f"{time.perf_counter() - t0:.1f} s: observer runs done", quiet)
-    replay = replay_observers(view)
-    numbers = compute_numbers(view, counts, traces, replay)
-    _log(f"{time.perf_counter() - t0:.1f} s: drawing figures ({jobs} processes)", quiet)
+    _log(f"{time.perf_counter() - t0:.1f} s: bag read; drawing its figures on {jobs} "
+         "processes meanwhile", quiet)
     o = out_dir
-    jobs_list: list[tuple[str, Callable[[], Path]]] = [
+    from_bag: list[tuple[str, Callable[[], Path]]] = [
         ("Fig. 1: 3-D trajectories", lambda: fig_trajectories(view, o / "fig01_trajectories.png")),
         ("Figs. 2-6: pose errors e1 with ±κ1 and the 1 % band",
          lambda: fig_errors(view, o / "fig02-06_e1.png")),
@@ -163,23 +172,27 @@ def build_report(bag: str | Path, out: str | Path | None = None,
          lambda: fig_velocity_estimate(view, o / "fig22-24_velocity_estimate.png")),
         ("Figs. 25-29: inter-event intervals",
          lambda: fig_intervals(view, o / "fig25-29_intervals.png")),
+        ("The formation moving (leader reference and true positions, GIF)",
+         lambda: formation_gif(view, o / "formation.gif", frames=30)),
+    ]
+    drawing = Drawing([fn for _, fn in from_bag], jobs)
+    traces, source = _observer_traces(view, observer_runs, jobs, quiet)
+    replay = replay_observers(view)
+    numbers = compute_numbers(view, counts, traces, replay)
+    _log(f"{time.perf_counter() - t0:.1f} s: observer runs and replay done", quiet)
+    later: list[tuple[str, Path]] = [
         ("Fig. 30: updates per channel",
-         lambda: fig_updates(counts, numbers.paper, o / "fig30_updates.png")),
+         fig_updates(counts, numbers.paper, o / "fig30_updates.png")),
         ("Observer convergence from an initial error (replay)",
-         lambda: fig_replay(replay, numbers.t1, view.names[0], o / "observers_replay.png")),
+         fig_replay(replay, numbers.t1, view.names[0], o / "observers_replay.png")),
     ]
     for i, name in enumerate(view.names):
-        jobs_list.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}",
-                          lambda i=i, name=name: fig_observer_comparison(
-                              traces, i, name, view.kappa1,
-                              o / f"fig31-33_observers_{name}.png")))
-        jobs_list.append((f"Observer fluctuation in closed loop, {name}",
-                          lambda i=i, name=name: fig_chatter(
-                              traces, i, name, o / f"observers_chatter_{name}.png")))
-    jobs_list.append(("The formation moving (leader reference and true positions, GIF)",
-                      lambda: formation_gif(view, o / "formation.gif", frames=30)))
-    paths = draw_all([fn for _, fn in jobs_list], jobs)
-    figs = [(title, p) for (title, _), p in zip(jobs_list, paths, strict=True)]
+        later.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}", fig_observer_comparison(
+            traces, i, name, view.kappa1, o / f"fig31-33_observers_{name}.png")))
+        later.append((f"Observer fluctuation in closed loop, {name}", fig_chatter(
+            traces, i, name, o / f"observers_chatter_{name}.png")))
+    drawn = list(zip([t for t, _ in from_bag], drawing.get(), strict=True))
+    figs = drawn[:-1] + later + drawn[-1:]  # the paper's order, the animation last
     md = report_markdown(view, numbers, figs, out_dir, source)
     js = out_dir / "report.json"
     js.write_text(json.dumps(numbers.to_json(), indent=2) + "\n")
