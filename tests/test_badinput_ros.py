@@ -117,7 +117,8 @@ def test_a_bag_ending_where_a_killed_recorder_stops(short_bag: Path, tmp_path: P
 
 def test_count_shows_the_refused_messages(tmp_path: Path,
                                           capsys: pytest.CaptureFixture[str]) -> None:
-    cfg = paper_config("simulation.duration=8.0", *FAST)
+    # the injector also publishes on /auv2/wrench and /auv1/ack: reported, not stopped
+    cfg = paper_config("simulation.duration=8.0", "ros.on_intruder=report", *FAST)
     bag = tmp_path / "bag"
     with isolated_ros_env():
         inj = Injector(cfg.simulation.dt_ns, every=40)

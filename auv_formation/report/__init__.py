@@ -16,11 +16,13 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from auv_formation.config_loader import ConfigError
 from auv_formation.counting import count_bag
+from auv_formation.report.animation import formation_gif
 from auv_formation.report.data import (
     OBSERVERS,
     ObserverTrace,
@@ -47,7 +49,44 @@ from auv_formation.report.markdown import report_markdown
 from auv_formation.report.numbers import compute_numbers
 from auv_formation.report.replay import replay_observers
 
-__all__ = ["ReportOutput", "build_report", "default_out"]
+__all__ = ["ReportOutput", "build_report", "default_out", "draw_all"]
+
+#: the figure jobs of the running report, inherited by forked workers (no pickling of data)
+_JOBS: list[Callable[[], Path]] = []
+
+
+def _draw(i: int) -> Path:
+    return _JOBS[i]()
+
+
+class Drawing:
+    """Figure jobs drawn on ``processes`` forked workers while the caller goes on (each
+    figure is independent; the arrays are shared copy-on-write); in this process, at
+    :meth:`get`, where there is one process or the platform does not fork."""
+
+    def __init__(self, jobs_list: list[Callable[[], Path]], processes: int) -> None:
+        import multiprocessing as mp
+
+        self.jobs, self.pool, self.result = jobs_list, None, None
+        if processes > 1 and "fork" in mp.get_all_start_methods() and jobs_list:
+            _JOBS[:] = jobs_list
+            self.pool = mp.get_context("fork").Pool(min(processes, len(jobs_list)))
+            self.result = self.pool.map_async(_draw, range(len(jobs_list)), chunksize=1)
+
+    def get(self) -> list[Path]:
+        if self.pool is None:
+            return [fn() for fn in self.jobs]
+        try:
+            return self.result.get()
+        finally:
+            self.pool.close()
+            self.pool.join()
+            _JOBS.clear()
+
+
+def draw_all(jobs_list: list[Callable[[], Path]], processes: int) -> list[Path]:
+    """Draw every job and return the paths, in order."""
+    return Drawing(jobs_list, processes).get()
 
 
 @dataclass(frozen=True)
@@ -84,8 +123,9 @@ def _observer_traces(view, observer_runs: list[str] | None, jobs: int,
         return traces, ("From the recorded bags " + ", ".join(f"`{t.source}` ({t.observer})"
                                                              for t in traces) + ".")
     _log(f"engine runs of the bag's config with observer {', '.join(OBSERVERS)} "
-         f"({view.steps} steps, {jobs} processes)", quiet)
-    traces = engine_traces(view.config, view.steps, jobs)
+         f"({view.steps} steps, in this process: the compiled engine takes well under a "
+         "second per run, less than starting a worker)", quiet)
+    traces = engine_traces(view.config, view.steps, 1)
     src = (f"Three in-process engine runs (`auv_formation.engine.simulate`) of the bag's own "
            f"configuration, {view.steps} steps, differing only in `observer.kind`. A lockstep "
            "ROS run gives the same states as the engine run (tests/test_ros_stack.py requires "
@@ -106,7 +146,7 @@ def build_report(bag: str | Path, out: str | Path | None = None,
         measured updates instead of one update per step.
     observer_runs : bags differing only in ``observer.kind`` for Figs. 31-33 (default:
         engine runs).
-    jobs : processes for the engine runs.
+    jobs : processes for drawing the figures (the engine runs stay in this process).
     """
     t0 = time.perf_counter()
     out_dir = Path(out) if out else default_out(bag)
@@ -114,35 +154,45 @@ def build_report(bag: str | Path, out: str | Path | None = None,
     view = run_view(bag)
     out_dir.mkdir(parents=True, exist_ok=True)
     counts = count_bag(bag, baseline)
+    _log(f"{time.perf_counter() - t0:.1f} s: bag read; drawing its figures on {jobs} "
+         "processes meanwhile", quiet)
+    o = out_dir
+    from_bag: list[tuple[str, Callable[[], Path]]] = [
+        ("Fig. 1: 3-D trajectories", lambda: fig_trajectories(view, o / "fig01_trajectories.png")),
+        ("Figs. 2-6: pose errors e1 with ±κ1 and the 1 % band",
+         lambda: fig_errors(view, o / "fig02-06_e1.png")),
+        ("Figs. 7-11: velocities against v_d",
+         lambda: fig_velocities(view, o / "fig07-11_velocity.png")),
+        ("Figs. 12-16: held input u_eq against ū",
+         lambda: fig_inputs(view, o / "fig12-16_inputs.png")),
+        ("Held body wrench (N, N m)", lambda: fig_wrench(view, o / "wrench.png")),
+        ("Figs. 17-21: observer pose error",
+         lambda: fig_observer_error(view, o / "fig17-21_observer_x.png")),
+        ("Figs. 22-24: estimated against true velocity",
+         lambda: fig_velocity_estimate(view, o / "fig22-24_velocity_estimate.png")),
+        ("Figs. 25-29: inter-event intervals",
+         lambda: fig_intervals(view, o / "fig25-29_intervals.png")),
+        ("The formation moving (leader reference and true positions, GIF)",
+         lambda: formation_gif(view, o / "formation.gif", frames=30)),
+    ]
+    drawing = Drawing([fn for _, fn in from_bag], jobs)
     traces, source = _observer_traces(view, observer_runs, jobs, quiet)
     replay = replay_observers(view)
     numbers = compute_numbers(view, counts, traces, replay)
-    _log("drawing figures", quiet)
-    figs: list[tuple[str, Path]] = [
-        ("Fig. 1: 3-D trajectories", fig_trajectories(view, out_dir / "fig01_trajectories.png")),
-        ("Figs. 2-6: pose errors e1 with ±κ1 and the 1 % band",
-         fig_errors(view, out_dir / "fig02-06_e1.png")),
-        ("Figs. 7-11: velocities against v_d", fig_velocities(view,
-                                                               out_dir / "fig07-11_velocity.png")),
-        ("Figs. 12-16: held input u_eq against ū", fig_inputs(view,
-                                                               out_dir / "fig12-16_inputs.png")),
-        ("Held body wrench (N, N m)", fig_wrench(view, out_dir / "wrench.png")),
-        ("Figs. 17-21: observer pose error", fig_observer_error(
-            view, out_dir / "fig17-21_observer_x.png")),
-        ("Figs. 22-24: estimated against true velocity", fig_velocity_estimate(
-            view, out_dir / "fig22-24_velocity_estimate.png")),
-        ("Figs. 25-29: inter-event intervals", fig_intervals(view,
-                                                              out_dir / "fig25-29_intervals.png")),
-        ("Fig. 30: updates per channel", fig_updates(counts, numbers.paper,
-                                                     out_dir / "fig30_updates.png")),
+    _log(f"{time.perf_counter() - t0:.1f} s: observer runs and replay done", quiet)
+    later: list[tuple[str, Path]] = [
+        ("Fig. 30: updates per channel",
+         fig_updates(counts, numbers.paper, o / "fig30_updates.png")),
+        ("Observer convergence from an initial error (replay)",
+         fig_replay(replay, numbers.t1, view.names[0], o / "observers_replay.png")),
     ]
-    figs.append(("Observer convergence from an initial error (replay)", fig_replay(
-        replay, numbers.t1, view.names[0], out_dir / "observers_replay.png")))
     for i, name in enumerate(view.names):
-        figs.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}", fig_observer_comparison(
-            traces, i, name, view.kappa1, out_dir / f"fig31-33_observers_{name}.png")))
-        figs.append((f"Observer fluctuation in closed loop, {name}", fig_chatter(
-            traces, i, name, out_dir / f"observers_chatter_{name}.png")))
+        later.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}", fig_observer_comparison(
+            traces, i, name, view.kappa1, o / f"fig31-33_observers_{name}.png")))
+        later.append((f"Observer fluctuation in closed loop, {name}", fig_chatter(
+            traces, i, name, o / f"observers_chatter_{name}.png")))
+    drawn = list(zip([t for t, _ in from_bag], drawing.get(), strict=True))
+    figs = drawn[:-1] + later + drawn[-1:]  # the paper's order, the animation last
     md = report_markdown(view, numbers, figs, out_dir, source)
     js = out_dir / "report.json"
     js.write_text(json.dumps(numbers.to_json(), indent=2) + "\n")

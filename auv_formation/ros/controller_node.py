@@ -1,5 +1,11 @@
 """Controller node of one follower: law (23) + event trigger; the wrench is published only
-at steps where the trigger fires, then a per-step acknowledgement."""
+at steps where the trigger fires, then a per-step acknowledgement.
+
+Lockstep: step k waits for the pose, the estimate and the reference of step k. Free-running:
+step k runs as soon as the pose and the estimate of step k are both in, with the newest
+reference received (one older than k is counted as stale); a step is computed at most once and
+steps whose pair never completes are skipped.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +13,9 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import AccelStamped, WrenchStamped
+from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
@@ -17,14 +24,15 @@ from auv_formation.scenario import build_scenario
 from auv_formation.stepper import ControllerStepper
 from msgs_adapters import (
     Ack,
-    ack_to_msg,
+    BadMessageError,
+    YawUnwrapper,
     channel_to_msg,
-    msg_to_estimate,
-    msg_to_pose,
-    msg_to_reference,
-    wrench_to_msg,
 )
-from msgs_adapters.ack import FLAG_VIOLATION, mask_of, new_ack_message
+from msgs_adapters.ack import FLAG_VIOLATION, ack_to_bytes, ack_writer, mask_of
+from msgs_adapters.multidof import raw_to_estimate, raw_to_reference
+from msgs_adapters.odometry import raw_to_pose
+from msgs_adapters.raw import RawReader
+from msgs_adapters.wrench import wrench_to_bytes, wrench_writer
 
 __all__ = ["ControllerNode"]
 
@@ -54,26 +62,85 @@ class ControllerNode(GraphNode):
             self.channel_pubs = [self.lockstep_publisher(AccelStamped, channel_topic(follower, j))
                                  for j in range(5)]
         self.ack_pub = self.lockstep_publisher(Float64MultiArray, f"/{follower}/ack")
-        self._ack_msg = new_ack_message()  # reused every step: rclpy serialises at publish
-        self._wrench_msg = WrenchStamped()
-        self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
-        self.lockstep_subscription(JointTrajectory, f"/{follower}/estimate", self.on_estimate)
-        self.lockstep_subscription(JointTrajectory, REFERENCE, self.on_reference)
+        # serialised into template payloads (msgs_adapters.raw)
+        self._ack_w = ack_writer()
+        self._wrench_w = wrench_writer(follower)
+        # free-running: newest (step, value) per input, counters
+        self.latest: dict[str, tuple[int, Any]] = {}
+        self.stale_refs = 0
+        self.skipped = 0
+        #: continuous yaw of each received stream (state of the quaternion decoding)
+        self.pose_yaw, self.estimate_yaw, self.ref_yaw = (YawUnwrapper() for _ in range(3))
+        # received as CDR bytes and read at fixed offsets (msgs_adapters.raw)
+        self._raw = {k: RawReader(t) for k, t in (
+            ("pose", "nav_msgs/msg/Odometry"),
+            ("estimate", "trajectory_msgs/msg/MultiDOFJointTrajectory"),
+            ("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory"))}
+        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose, raw=True)
+        self.lockstep_subscription(MultiDOFJointTrajectory, f"/{follower}/estimate",
+                                   self.on_estimate, raw=True)
+        self.lockstep_subscription(MultiDOFJointTrajectory, REFERENCE, self.on_reference,
+                                   raw=True)
 
-    def on_pose(self, msg: JointTrajectory) -> None:
-        k, eta = msg_to_pose(msg, self.dt_ns)
+    def on_pose(self, data: bytes) -> None:
+        if self.free:
+            k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._raw["pose"],
+                                 self._newer("pose"))
+            self.latest["pose"] = (k, eta)
+            self._free_advance()
+            return
+        k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._raw["pose"],
+                             self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
-    def on_estimate(self, msg: JointTrajectory) -> None:
-        k, x_hat, v_hat, drift, _d_hat = msg_to_estimate(msg, self.dt_ns)
+    def on_estimate(self, data: bytes) -> None:
+        admit = self._newer("estimate") if self.free else self.estimates.admit
+        k, x_hat, v_hat, drift = raw_to_estimate(data, self.dt_ns, self.estimate_yaw,
+                                                 self._raw["estimate"], admit)
+        if self.free:
+            self.latest["estimate"] = (k, (x_hat, v_hat, drift))
+            self._free_advance()
+            return
         self.estimates.put(k, (x_hat, v_hat, drift))
         self._advance()
 
-    def on_reference(self, msg: JointTrajectory) -> None:
-        k, x0, x0_dot, x0_ddot = msg_to_reference(msg, self.dt_ns)
+    def on_reference(self, data: bytes) -> None:
+        admit = self._newer("reference") if self.free else self.refs.admit
+        k, x0, x0_dot, x0_ddot = raw_to_reference(data, self.dt_ns, self.ref_yaw,
+                                                  self._raw["reference"], admit)
+        if self.free:
+            self.latest["reference"] = (k, (x0, x0_dot, x0_ddot))
+            self._free_advance()
+            return
         self.refs.put(k, (x0, x0_dot, x0_ddot))
         self._advance()
+
+    # ------------------------------------------------------------------ free-running
+
+    def _newer(self, kind: str) -> Any:
+        def admit(k: int) -> None:
+            have = self.latest.get(kind)
+            if have is not None and k <= have[0]:
+                raise BadMessageError(kind, f"stamp from the past (step {k} <= {have[0]})", k)
+        return admit
+
+    def _free_advance(self) -> None:
+        pose, est, ref = (self.latest.get(x) for x in ("pose", "estimate", "reference"))
+        if pose is None or est is None or ref is None or pose[0] != est[0]:
+            return
+        k = pose[0]
+        if k < self.step:  # already computed
+            return
+        if ref[0] != k:
+            self.stale_refs += 1
+        self.skipped += k - self.step
+        x_hat, v_hat, drift = est[1]
+        eta = x_hat if self.cfg.controller.pose == "estimate" else pose[1]
+        for pub, msg in self.compute(k, eta, v_hat, drift, ref[1]):
+            self.publish(pub, msg)
+        self.step = k + 1
+        self.progressed()
 
     def resume(self) -> None:
         self._advance()
@@ -101,8 +168,8 @@ class ControllerNode(GraphNode):
         out: list[tuple[Any, Any]] = []
         if self.cfg.transport.mode == "wrench":
             if send:
-                out.append((self.wrench_pub, wrench_to_msg(k, self.dt_ns, self.follower,
-                                                           c.tau, self._wrench_msg)))
+                out.append((self.wrench_pub, wrench_to_bytes(k, self.dt_ns, c.tau,
+                                                             self._wrench_w)))
                 self.sent += 1
         else:
             for j in np.flatnonzero(fired):
@@ -114,10 +181,13 @@ class ControllerNode(GraphNode):
         self.violations += int(c.bad.sum())
         ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
                   c.applied, c.u_bar, c.e1, c.e2, c.v_d, c.varpi)
-        out.append((self.ack_pub, ack_to_msg(ack, self._ack_msg)))
+        out.append((self.ack_pub, ack_to_bytes(ack, self._ack_w)))
         return out
 
     def waiting_for(self) -> str:
+        if self.free:
+            have = {x: v[0] for x, v in self.latest.items()}
+            return f"a pose and estimate of one step newer than {self.step - 1} (have {have})"
         k = self.step
         need = [name for name, box in (("pose from /plant", self.poses),
                                        (f"estimate from /{self.follower}/observer",
@@ -126,6 +196,8 @@ class ControllerNode(GraphNode):
         return f"step {k}: " + (", ".join(need) or "nothing")
 
     def extra_diagnostics(self) -> dict[str, str]:
-        return {"messages_sent": str(self.sent),
+        free = ({"stale_references": str(self.stale_refs), "skipped_steps": str(self.skipped)}
+                if self.free else {})
+        return {**free, "messages_sent": str(self.sent),
                 "channel_updates": ",".join(str(int(u)) for u in self.updates),
                 "constraint_violations": str(self.violations)}

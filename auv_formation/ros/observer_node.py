@@ -1,7 +1,10 @@
 """Observer node of one follower: pose (and the applied input) in, estimate out.
 
-Step k needs the measured pose of step k and, for k > 0, the controller's acknowledgement of
-step k-1 (which carries the input applied from t_{k-1}: what the Euler step integrates).
+Lockstep: step k needs the measured pose of step k and, for k > 0, the controller's
+acknowledgement of step k-1 (which carries the input applied from t_{k-1}: what the Euler step
+integrates). Free-running: every pose newer than the last is used on arrival, with the input of
+the newest acknowledgement received so far (an older one than k-1 is counted as stale); a gap of
+g steps since the previous pose is integrated as one Euler step of g dt.
 """
 
 from __future__ import annotations
@@ -9,16 +12,26 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
 from std_msgs.msg import Float64MultiArray
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.topics import NodeSpec, observer_fqn
 from auv_formation.scenario import build_scenario
 from auv_formation.stepper import ObserverStepper
-from msgs_adapters import estimate_to_msg, msg_to_ack, msg_to_pose
-from msgs_adapters.trajectory import new_point_message
+from msgs_adapters import BadMessageError, YawUnwrapper
+from msgs_adapters.ack import raw_to_ack
+from msgs_adapters.multidof import (
+    disturbance_to_bytes,
+    disturbance_writer,
+    multidof_to_bytes,
+    multidof_writer,
+)
+from msgs_adapters.odometry import raw_to_pose
+from msgs_adapters.raw import RawReader
 
 __all__ = ["ObserverNode"]
 
@@ -36,20 +49,69 @@ class ObserverNode(GraphNode):
         self.poses: StepInbox[np.ndarray] = StepInbox(f"/{follower}/pose")
         self.acks: StepInbox[np.ndarray] = StepInbox(f"/{follower}/ack")
         self.inboxes[f"/{follower}/pose"] = self.poses
-        self.pub = self.lockstep_publisher(JointTrajectory, f"/{follower}/estimate")
-        self._msg = new_point_message()  # reused every step: rclpy serialises at publish
-        self.lockstep_subscription(JointTrajectory, f"/{follower}/pose", self.on_pose)
-        self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack)
+        self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, f"/{follower}/estimate")
+        self.dist_pub = self.lockstep_publisher(AccelStamped, f"/{follower}/disturbance")
+        self._est_w = multidof_writer(follower)  # serialised into a template payload
+        self._dist_w = disturbance_writer()
+        #: continuous yaw of the received pose stream (state of the quaternion decoding)
+        self.pose_yaw = YawUnwrapper()
+        # free-running: newest pose step used, newest (step, u_eq) acknowledged, counters
+        self.last_pose_step: int | None = None
+        self.latest_ack: tuple[int, np.ndarray] | None = None
+        self.stale_inputs = 0
+        self.skipped = 0
+        # received as CDR bytes and read at fixed offsets (msgs_adapters.raw): no message
+        # objects per step; another layout falls back to the ordinary decoder
+        self._pose_raw = RawReader("nav_msgs/msg/Odometry")
+        self._ack_raw = RawReader("std_msgs/msg/Float64MultiArray")
+        self.lockstep_subscription(Odometry, f"/{follower}/pose", self.on_pose, raw=True)
+        self.lockstep_subscription(Float64MultiArray, f"/{follower}/ack", self.on_ack, raw=True)
 
-    def on_pose(self, msg: JointTrajectory) -> None:
-        k, eta = msg_to_pose(msg, self.dt_ns)
+    def on_pose(self, data: bytes) -> None:
+        if self.free:
+            k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._pose_raw,
+                                 self._admit_newer)
+            self._free_step(k, eta)
+            return
+        k, eta = raw_to_pose(data, self.dt_ns, self.pose_yaw, self._pose_raw, self.poses.admit)
         self.poses.put(k, eta)
         self._advance()
 
-    def on_ack(self, msg: Float64MultiArray) -> None:
-        ack = msg_to_ack(msg)
+    def on_ack(self, data: bytes) -> None:
+        ack = raw_to_ack(data, self._ack_raw)
+        if self.free:
+            if self.latest_ack is None or ack.step > self.latest_ack[0]:
+                self.latest_ack = (ack.step, ack.u_eq)
+            return
         self.acks.put(ack.step, ack.u_eq)
         self._advance()
+
+    # ------------------------------------------------------------------ free-running
+
+    def _admit_newer(self, k: int) -> None:
+        if self.last_pose_step is not None and k <= self.last_pose_step:
+            raise BadMessageError("pose", f"stamp from the past (step {k} <= "
+                                  f"{self.last_pose_step})", k)
+
+    def _free_step(self, k: int, eta: np.ndarray) -> None:
+        """Estimate of step k from the pose of k and the newest input received."""
+        if self.last_pose_step is None:
+            u_eq, gap = None, 1
+        else:
+            gap = k - self.last_pose_step
+            self.skipped += gap - 1
+            if self.latest_ack is None:
+                u_eq = np.zeros(5)
+                self.stale_inputs += 1
+            else:
+                if self.latest_ack[0] != k - 1:
+                    self.stale_inputs += 1
+                u_eq = self.latest_ack[1]
+        self.last_pose_step = k
+        for pub, msg in self.compute(k, eta, u_eq, gap):
+            self.publish(pub, msg)
+        self.step = k + 1
+        self.progressed()
 
     def resume(self) -> None:
         self._advance()
@@ -59,19 +121,38 @@ class ObserverNode(GraphNode):
         while self.poses.has(k) and (k == 0 or self.acks.has(k - 1)):
             eta = self.poses.take(k)
             u_eq = self.acks.take(k - 1) if k > 0 else None
-            self.publish(self.pub, self.compute(k, eta, u_eq))
+            for pub, msg in self.compute(k, eta, u_eq):
+                self.publish(pub, msg)
             k = self.step = k + 1
             self.progressed()
 
-    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None) -> JointTrajectory:
-        """Euler step with the input applied since step k-1, then the estimate of step k."""
+    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None, gap: int = 1
+                ) -> list[tuple[Any, Any]]:
+        """Euler step (of ``gap`` dt) with the input applied since the previous pose, then the
+        estimate of step k: the messages to publish (estimate, disturbance)."""
         o = self.obs
         if u_eq is not None:
-            o.advance(u_eq)
+            if gap == 1:
+                o.advance(u_eq)
+            else:  # free-running after a missed pose: one Euler step over the gap
+                o.dt = self.row.dt * gap
+                try:
+                    o.advance(u_eq)
+                finally:
+                    o.dt = self.row.dt
         o.output(eta)
-        return estimate_to_msg(k, self.dt_ns, o.x_hat, o.v_hat, o.drift, o.d_hat, self._msg)
+        return [(self.pub, multidof_to_bytes(k, self.dt_ns, o.x_hat, o.v_hat, o.drift,
+                                             self._est_w)),
+                (self.dist_pub, disturbance_to_bytes(k, self.dt_ns, o.d_hat, self._dist_w))]
+
+    def extra_diagnostics(self) -> dict[str, str]:
+        if not self.free:
+            return {}
+        return {"stale_inputs": str(self.stale_inputs), "skipped_poses": str(self.skipped)}
 
     def waiting_for(self) -> str:
+        if self.free:
+            return f"a pose newer than step {self.last_pose_step}"
         k = self.step
         need = [] if self.poses.has(k) else [f"pose {k} from /plant"]
         if k > 0 and not self.acks.has(k - 1):

@@ -1,10 +1,18 @@
 """Plant simulator node: owns simulated time and every vehicle's dynamics.
 
-At step k it publishes ``/lockstep/tick``, ``/clock`` and every vehicle's measured pose (and
-true state); it then waits for every controller's acknowledgement of step k and, where the
-acknowledgement says a wrench (or channel value) was sent, for that message, matched by stamp.
-Then it integrates to k+1 with the inputs it holds (zero-order hold). A wait longer than
-``ros.step_timeout`` ends the run with a message naming who did not answer.
+Lockstep (``ros.clock: sim``): at step k it publishes ``/lockstep/tick``, ``/clock`` and every
+vehicle's measured pose (and true state); it then waits for every controller's acknowledgement
+of step k and, where the acknowledgement says a wrench (or channel value) was sent, for that
+message, matched by stamp. Then it integrates to k+1 with the inputs it holds (zero-order
+hold). A wait longer than ``ros.step_timeout`` ends the run with a message naming who did not
+answer.
+
+Free-running (``ros.clock: wall``): a wall-clock timer at 1/dt integrates k -> k+1 with whatever
+inputs have arrived by then and publishes step k+1; nothing waits. A wrench is applied the
+moment it arrives (to the next integration); one stamped k that arrives after the integration
+of step k is *late*. Acknowledgements are only watched (barrier crossings, loop latency): a
+step whose acknowledgement is not in when its integration starts is a *late step* (deadline
+miss); a tick published more than dt behind its schedule is a *late tick*.
 """
 
 from __future__ import annotations
@@ -17,9 +25,10 @@ from typing import Any
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, WrenchStamped
+from nav_msgs.msg import Odometry, Path
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
-from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
 
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
@@ -28,30 +37,41 @@ from auv_formation.ros.topics import (
     CLOCK,
     DIAGNOSTICS,
     DONE,
+    MARKERS,
+    MARKERS_EVERY_S,
+    PATH_EVERY_S,
+    PATH_SAMPLE_S,
     PLANT,
     READY,
     TICK,
     NodeSpec,
     channel_topic,
     controller_fqn,
+    every,
 )
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
     Ack,
-    msg_to_ack,
+    BadMessageError,
     msg_to_channel,
     msg_to_wrench,
-    pose_to_msg,
     step_stamp,
-    truth_to_msg,
 )
-from msgs_adapters.ack import FLAG_VIOLATION
-from msgs_adapters.trajectory import new_point_message
+from msgs_adapters.ack import FLAG_VIOLATION, raw_to_ack
+from msgs_adapters.odometry import pose_to_bytes, pose_writer, truth_to_bytes, truth_writer
+from msgs_adapters.raw import RawReader
+from msgs_adapters.viz import formation_markers, path_to_msg
 from plant_sim.link import Link
-from plant_sim.model import SingularAttitudeError, kinematics
+from plant_sim.model import SingularAttitudeError
 from plant_sim.plant import Plant
 
-__all__ = ["PlantNode"]
+__all__ = ["INTRUDER_CHECK_S", "PlantNode"]
+
+#: how often the plant looks at who publishes on the topics it obeys (s)
+INTRUDER_CHECK_S = 0.25
+#: how long a publisher may stay without a node name before it counts as an intruder (s)
+UNNAMED_GRACE_S = 2.0
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
 class PlantNode(GraphNode):
@@ -69,12 +89,22 @@ class PlantNode(GraphNode):
         self.names = sc.names
         self.K = sc.steps
         self.clock_pub = self.lockstep_publisher(Clock, CLOCK)
-        self.tick_pub = self.lockstep_publisher(Clock, TICK)
-        self.pose_pubs = [self.lockstep_publisher(JointTrajectory, f"/{n}/pose")
+        self.tick_pub = None if self.free else self.lockstep_publisher(Clock, TICK)
+        self.pose_pubs = [self.lockstep_publisher(Odometry, f"/{n}/pose")
                           for n in self.names]
-        self.truth_pubs = ([self.lockstep_publisher(JointTrajectory, f"/{n}/truth")
+        # viewer topics: markers and each follower's path so far
+        self.marker_pub = self.lockstep_publisher(MarkerArray, MARKERS)
+        self.path_pubs = [self.lockstep_publisher(Path, f"/{n}/path") for n in self.names]
+        self.x0 = sc.references().x0
+        self.marker_every = every(MARKERS_EVERY_S, sc.dt)
+        self.path_every, self.path_sample = every(PATH_EVERY_S, sc.dt), every(PATH_SAMPLE_S,
+                                                                               sc.dt)
+        self.trail_steps: list[int] = []
+        self.trail: list[np.ndarray] = []
+        self.truth_pubs = ([self.lockstep_publisher(Odometry, f"/{n}/truth")
                             for n in self.names] if cfg.ros.publish_truth else None)
         self.acks: list[StepInbox[Ack]] = [StepInbox(f"/{n}/ack") for n in self.names]
+        self._ack_raw = [RawReader("std_msgs/msg/Float64MultiArray") for _ in self.names]
         self.inputs: list[StepInbox[Any]] = [StepInbox(f"/{n}/input", window=2)
                                              for n in self.names]
         self.channel_inputs: list[list[StepInbox[float]]] = [
@@ -87,7 +117,7 @@ class PlantNode(GraphNode):
             else:
                 self.inboxes.update({b.kind: b for b in self.channel_inputs[i]})
             self.lockstep_subscription(Float64MultiArray, f"/{n}/ack",
-                                       lambda m, i=i: self.on_ack(i, m))
+                                       lambda m, i=i: self.on_ack(i, m), raw=True)
             if sc.transport == "wrench":
                 self.lockstep_subscription(WrenchStamped, f"/{n}/wrench",
                                            lambda m, i=i: self.on_wrench(i, m))
@@ -107,10 +137,29 @@ class PlantNode(GraphNode):
         self.created = time.monotonic()
         self.wall_start = 0.0
         self.step_timer = self.create_timer(0.2, self.check_step_timeout)
+        #: (node, topic) -> first seen: publishers on topics the plant obeys that the graph
+        #: does not name (ros.on_intruder decides whether that stops the run)
+        self.intruders: dict[tuple[str, str], float] = {}
+        self._unnamed: dict[tuple[str, str], float] = {}
+        self._obeyed = [(self.resolve_topic_name(t.name), set(t.publishers))
+                        for t in graph.subscribed_by(PLANT)]
+        self.intruder_timer = self.create_timer(INTRUDER_CHECK_S, self.check_intruders)
         self.bar = None
         self.latency = np.zeros(self.K)  # s, from publishing step k to its last answer
-        self._pose_msgs = [new_point_message() for _ in self.names]  # reused every step
-        self._truth_msgs = [new_point_message() for _ in self.names]
+        # serialised straight into template payloads (msgs_adapters.raw): standard types on
+        # the wire without building message objects every step
+        self._pose_w = [pose_writer(n) for n in self.names]
+        self._truth_w = [truth_writer(n) for n in self.names]
+        # free-running bookkeeping (wall times are time.monotonic(), s)
+        N = len(self.names)
+        self.pub_wall = np.full(self.K + 1, np.nan)  # when pose k was published
+        self.ack_wall = np.full((N, self.K + 1), np.nan)  # when ack k of follower i arrived
+        self.input_step = np.full((N, 5), -1, dtype=np.int64)  # newest input stamp applied
+        self.late_steps = 0  # integration of k began before every ack of k was in
+        self.late_inputs = 0  # wrench/channel messages that arrived after their step
+        self.late_ticks = 0  # steps published more than dt behind schedule
+        self.input_latency: list[float] = []  # s, pose k published -> its wrench arrived
+        self.free_timer = None
 
     # ------------------------------------------------------------------ start
 
@@ -125,6 +174,9 @@ class PlantNode(GraphNode):
     def maybe_start(self) -> None:
         if self.started or not self.self_ready or not self.expected_ready <= self.ready:
             return
+        self.check_intruders()
+        if self.outcome.done():
+            return
         self.started = True
         self.wall_start = time.monotonic()
         self.get_logger().info(f"all {len(self.expected_ready)} nodes ready: running "
@@ -132,9 +184,11 @@ class PlantNode(GraphNode):
         if sys.stderr.isatty() and self.K >= 5000:
             from tqdm import tqdm
 
-            self.bar = tqdm(total=self.K, desc="lockstep", unit="step", unit_scale=True,
-                            leave=False, mininterval=0.5)
+            self.bar = tqdm(total=self.K, desc="free-running" if self.free else "lockstep",
+                            unit="step", unit_scale=True, leave=False, mininterval=0.5)
         self.publish_step()
+        if self.free:
+            self.free_timer = self.create_timer(self.sc.dt, self.on_tick)
 
     def on_diagnostics(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -147,46 +201,141 @@ class PlantNode(GraphNode):
         k = self.step
         stamp = step_stamp(k, self.dt_ns)
         self.publish(self.clock_pub, Clock(clock=stamp))
-        self.publish(self.tick_pub, Clock(clock=stamp))
+        if self.tick_pub is not None:
+            self.publish(self.tick_pub, Clock(clock=stamp))
         for pub, msg in self.state_messages(k):
             self.publish(pub, msg)
+        self.publish_viewer_topics(k)
         self.step_started = time.monotonic()
+        if k <= self.K:
+            self.pub_wall[k] = self.step_started
 
     def state_messages(self, k: int) -> list[tuple[Any, Any]]:
         """Every vehicle's measured pose (and true state) at step k."""
         eta, sigma = self.plant.eta, self.plant.sigma
         measured = self.plant.measured()
-        out = [(pub, pose_to_msg(k, self.dt_ns, measured[i], self._pose_msgs[i]))
+        out = [(pub, pose_to_bytes(k, self.dt_ns, measured[i], self._pose_w[i]))
                for i, pub in enumerate(self.pose_pubs)]
         if self.truth_pubs is not None:
-            rate = kinematics(eta, sigma)
-            out += [(pub, truth_to_msg(k, self.dt_ns, eta[i], rate[i], self._truth_msgs[i]))
+            out += [(pub, truth_to_bytes(k, self.dt_ns, eta[i], sigma[i], self._truth_w[i]))
                     for i, pub in enumerate(self.truth_pubs)]
         return out
+
+    def publish_viewer_topics(self, k: int) -> None:
+        """Markers every MARKERS_EVERY_S, each follower's path every PATH_EVERY_S."""
+        if k % self.path_sample == 0:
+            self.trail_steps.append(k)
+            self.trail.append(self.plant.eta.copy())
+        if k % self.marker_every == 0:
+            x0 = self.x0[k] if k < len(self.x0) else None
+            self.publish(self.marker_pub, formation_markers(
+                k, self.dt_ns, self.names, self.plant.eta, x0, 2 * self.marker_every * self.sc.dt))
+        if k % self.path_every == 0:
+            steps, etas = np.asarray(self.trail_steps), np.stack(self.trail)
+            for i, pub in enumerate(self.path_pubs):
+                self.publish(pub, path_to_msg(k, self.dt_ns, steps, etas[:, i]))
 
     def integrate(self) -> None:
         """RK4 from t_k to t_{k+1} with the held inputs."""
         self.plant.step()
 
-    def on_ack(self, i: int, msg: Float64MultiArray) -> None:
-        ack = msg_to_ack(msg)
+    def on_ack(self, i: int, data: bytes) -> None:
+        ack = raw_to_ack(data, self._ack_raw[i])
+        if self.free:
+            self.free_ack(i, ack)
+            return
         self.acks[i].put(ack.step, ack)
         self.try_advance()
 
     def on_wrench(self, i: int, msg: WrenchStamped) -> None:
         k, tau = msg_to_wrench(msg, self.dt_ns)
+        if self.free:
+            self.free_input(i, k, range(5))
+            self.plant.offer_wrench(i, tau)
+            return
         self.inputs[i].put(k, tau)
         self.wrenches_received[i] += 1
         self.try_advance()
 
     def on_channel(self, i: int, j: int, msg: AccelStamped) -> None:
         k, value = msg_to_channel(msg, self.dt_ns, j)
+        if self.free:
+            self.free_input(i, k, (j,))
+            self.plant.offer_channel(i, j, value)
+            return
         self.channel_inputs[i][j].put(k, value)
         self.wrenches_received[i] += 1
         self.try_advance()
 
     def resume(self) -> None:
-        self.try_advance()
+        if not self.free:
+            self.try_advance()
+
+    # ------------------------------------------------------------------ free-running
+
+    def free_input(self, i: int, k: int, channels: Any) -> None:
+        """Check and count an input message stamped k (raises BadMessageError to refuse);
+        the caller then hands it to the plant, which applies it to the next integration."""
+        if k > self.step:
+            raise BadMessageError("wrench", f"stamp from the future (step {k} > {self.step})", k)
+        newest = int(max(self.input_step[i, j] for j in channels))
+        if k <= newest:
+            raise BadMessageError("wrench", f"stamp from the past (step {k} <= {newest})", k)
+        for j in channels:
+            self.input_step[i, j] = k
+        self.wrenches_received[i] += 1
+        now = time.monotonic()
+        if k < self.step:
+            self.late_inputs += 1
+        if np.isfinite(self.pub_wall[k]):
+            self.input_latency.append(now - self.pub_wall[k])
+
+    def free_ack(self, i: int, ack: Ack) -> None:
+        """Watch an acknowledgement (never wait for one): loop latency, barrier crossings."""
+        k = ack.step
+        if k > self.step:
+            raise BadMessageError("ack", f"stamp from the future (step {k} > {self.step})", k)
+        if np.isfinite(self.ack_wall[i, k]):
+            raise BadMessageError("ack", f"duplicate for step {k}", k)
+        self.ack_wall[i, k] = time.monotonic()
+        if ack.flags & FLAG_VIOLATION and self.cfg.controller.on_violation == "stop":
+            j = int(np.flatnonzero((np.abs(ack.e1) >= self.sc.gains.kappa1[i])
+                                   | (np.abs(ack.e2) >= self.sc.gains.kappa2[i]))[0])
+            self.end_run(False, f"barrier crossed: follower {self.names[i]} channel {j + 1} "
+                         f"at t = {k * self.sc.dt:.2f} s (step {k})")
+
+    def on_tick(self) -> None:
+        """Wall-clock timer: integrate every step that is due, publishing each new one."""
+        if self.outcome.done():
+            return
+        now = time.monotonic()
+        due = int((now - self.wall_start) / self.sc.dt)
+        while self.step < due and not self.outcome.done():
+            k = self.step
+            acks = self.ack_wall[:, k]
+            if not np.isfinite(acks).all():
+                self.late_steps += 1
+            self.progressed()
+            try:
+                self.integrate()
+            except SingularAttitudeError as exc:
+                self.end_run(False, f"step {k}: {exc}")
+                return
+            self.step = k + 1
+            if self.bar is not None and self.step % 500 == 0:
+                self.bar.update(500)
+            if self.step >= self.K:
+                self.end_run(True, None)
+                return
+            self.publish_step()
+            if self.step_started - (self.wall_start + self.step * self.sc.dt) > self.sc.dt:
+                self.late_ticks += 1
+
+    def free_latency(self) -> np.ndarray:
+        """Per step: pose k published -> the last acknowledgement of k arrived (s)."""
+        n = min(self.step + 1, self.K)
+        lat = np.max(self.ack_wall[:, :n], axis=0) - self.pub_wall[:n]
+        return lat[np.isfinite(lat)]
 
     def _inputs_complete(self, i: int, ack: Ack) -> bool:
         new = ack.wrench_seq - int(self.last_seq[i])
@@ -242,10 +391,42 @@ class PlantNode(GraphNode):
         else:
             self.publish_step()
 
+    # ------------------------------------------------------------------ who commands
+
+    def check_intruders(self) -> None:
+        """Every publisher on a wrench / channel / ack topic must be the controller the graph
+        names for it. DDS here has no security plugin: this is a check, not a protection (a
+        node can take the controller's name); see README "Security"."""
+        if self.outcome.done():
+            return
+        now = time.monotonic()
+        for topic, allowed in self._obeyed:
+            for info in self.get_publishers_info_by_topic(topic):
+                if info.node_name == UNKNOWN_NODE:
+                    # discovery has the endpoint but not (yet) its node's name: our own
+                    # controller looks like this for a moment; a bare DDS writer forever
+                    gid = bytes(info.endpoint_gid).hex()[:24]
+                    first = self._unnamed.setdefault((gid, topic), now)
+                    if now - first < UNNAMED_GRACE_S:
+                        continue
+                    who = f"an unnamed DDS participant (writer {gid})"
+                else:
+                    ns = info.node_namespace.rstrip("/")
+                    who = f"{ns}/{info.node_name}"
+                if who in allowed or (who, topic) in self.intruders:
+                    continue
+                self.intruders[(who, topic)] = now
+                what = (f"intruder: node {who} publishes on {topic}, which only "
+                        f"{', '.join(sorted(allowed))} may command")
+                if self.cfg.ros.on_intruder == "stop":
+                    self.end_run(False, what + " (ros.on_intruder: stop)")
+                    return
+                self.get_logger().error(what + "; going on (ros.on_intruder: report)")
+
     # ------------------------------------------------------------------ timeouts / end
 
     def check_step_timeout(self) -> None:
-        if self.outcome.done():
+        if self.outcome.done() or (self.free and self.started):
             return
         now = time.monotonic()
         if not self.started:
@@ -278,6 +459,8 @@ class PlantNode(GraphNode):
             return
         if self.bar is not None:
             self.bar.close()
+        if self.free_timer is not None:
+            self.free_timer.cancel()
         wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
         if reason:
             self.get_logger().error(reason)
@@ -296,9 +479,17 @@ class PlantNode(GraphNode):
 
     def extra_diagnostics(self) -> dict[str, str]:
         out = {"steps": str(self.step), "link_offered": str(self.plant.offered),
+               "intruders": "; ".join(f"{w} on {t}" for w, t in sorted(self.intruders)),
                "link_dropped": str(self.plant.dropped),
                "wall_s": f"{time.monotonic() - self.wall_start:.6f}" if self.wall_start else "0"}
-        lat = self.latency[: self.step]
+        lat = self.free_latency() if self.free else self.latency[: self.step]
+        if self.free:
+            out.update({"clock": "wall", "late_steps": str(self.late_steps),
+                        "late_inputs": str(self.late_inputs), "late_ticks": str(self.late_ticks)})
+            il = np.asarray(self.input_latency)
+            if il.size:
+                for q in (50, 99):
+                    out[f"input_latency_p{q}_us"] = f"{np.percentile(il, q) * 1e6:.1f}"
         if lat.size:
             for q in (50, 90, 99):
                 out[f"step_latency_p{q}_us"] = f"{np.percentile(lat, q) * 1e6:.1f}"

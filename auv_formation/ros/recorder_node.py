@@ -32,9 +32,10 @@ CHUNK_BYTES = 256 * 1024
 CHUNK_MAX_AGE_S = 0.5
 
 _STAMP = struct.Struct("<iI")
-_HEADER_FIRST = {"trajectory_msgs/msg/JointTrajectory", "geometry_msgs/msg/WrenchStamped",
-                 "geometry_msgs/msg/AccelStamped", "rosgraph_msgs/msg/Clock",
-                 "diagnostic_msgs/msg/DiagnosticArray"}
+_HEADER_FIRST = {"trajectory_msgs/msg/MultiDOFJointTrajectory", "nav_msgs/msg/Odometry",
+                 "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/AccelStamped",
+                 "rosgraph_msgs/msg/Clock", "diagnostic_msgs/msg/DiagnosticArray",
+                 "nav_msgs/msg/Path", "visualization_msgs/msg/MarkerArray"}
 
 
 class RecorderNode(GraphNode):
@@ -58,11 +59,13 @@ class RecorderNode(GraphNode):
         self.create_timer(CHUNK_MAX_AGE_S / 2, self._flush)
         for t in graph.topics:
             qos = profile(t.qos)
-            self.writer.add_topic(t.name, t.type, offered_qos_yaml(
+            # recorded under the name actually subscribed (after --ros-args -r remaps)
+            name = self.resolve_topic_name(t.name)
+            self.writer.add_topic(name, t.type, offered_qos_yaml(
                 "reliable", "transient_local" if t.qos == "latched" else "volatile",
                 "keep_last" if t.qos == "latched" else "keep_all",
                 qos.depth if t.qos == "latched" else 0))
-            cb = self._make_callback(t.name, t.type)
+            cb = self._make_callback(name, t.type)
             if t.name in CONTROL_TOPICS:
                 self.create_subscription(message_class(t.type), t.name, cb, qos, raw=True)
             else:

@@ -26,6 +26,15 @@ TICK, CLOCK, REFERENCE = "/lockstep/tick", "/clock", "/leader/reference"
 READY, DONE, DIAGNOSTICS = "/lockstep/ready", "/lockstep/done", "/diagnostics"
 #: Topics with many publishers that carry run control, not data.
 CONTROL_TOPICS: tuple[str, ...] = (READY, DONE, DIAGNOSTICS)
+MARKERS, LEADER_PATH = "/formation/markers", "/leader/path"
+#: viewer topics (simulated seconds): a path pose every PATH_SAMPLE_S, a path message every
+#: PATH_EVERY_S, the markers every MARKERS_EVERY_S
+PATH_SAMPLE_S, PATH_EVERY_S, MARKERS_EVERY_S = 0.5, 5.0, 0.1
+
+
+def every(seconds: float, dt: float) -> int:
+    """A period in simulated seconds as a whole number of steps (at least 1)."""
+    return max(1, round(seconds / dt))
 
 
 def observer_fqn(follower: str) -> str:
@@ -103,33 +112,50 @@ def graph(cfg: ScenarioConfig) -> Graph:
                   NodeSpec(controller_fqn(n), "controller", n)]
     nodes.append(NodeSpec(RECORDER, "recorder"))
     everyone = tuple(x.fqn for x in nodes)
-    traj = "trajectory_msgs/msg/JointTrajectory"
-    topics = [
-        TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (RECORDER,),
-                  "every step, first", "-", "s (simulated time)"),
-        TopicSpec(TICK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (LEADER, RECORDER),
-                  "every step: asks the leader for the reference of t_k", "-", "s"),
-        TopicSpec(REFERENCE, traj, "lockstep", (LEADER,), (*ctl, RECORDER),
+    multidof = "trajectory_msgs/msg/MultiDOFJointTrajectory"
+    odom = "nav_msgs/msg/Odometry"
+    if cfg.ros.clock == "sim":
+        topics = [
+            TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (RECORDER,),
+                      "every step, first", "-", "s (simulated time)"),
+            TopicSpec(TICK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,), (LEADER, RECORDER),
+                      "every step: asks the leader for the reference of t_k", "-", "s"),
+        ]
+    else:  # free-running: the leader follows /clock, there is no tick
+        topics = [TopicSpec(CLOCK, "rosgraph_msgs/msg/Clock", "lockstep", (PLANT,),
+                            (LEADER, RECORDER), "every step, first (wall-clock timer at 1/dt)",
+                            "-", "s (simulated time)")]
+    topics += [
+        TopicSpec(REFERENCE, multidof, "lockstep", (LEADER,), (*ctl, RECORDER),
                   "every step, in answer to the tick", "world_ned",
-                  "positions x0 (m, rad), velocities x0_dot (m/s, rad/s), accelerations "
-                  "x0_ddot (m/s^2, rad/s^2)"),
+                  "joint leader/base_link_fsd: transform x0 (m; quaternion), velocity x0_dot "
+                  "(m/s, rad/s), acceleration x0_ddot (m/s^2, rad/s^2); joint "
+                  "leader/attitude_rpy: exact (0, theta0, psi0) (rad)"),
     ]
     for n, o, c in zip(names, obs, ctl, strict=True):
-        topics.append(TopicSpec(f"/{n}/pose", traj, "lockstep", (PLANT,), (o, c, RECORDER),
-                                "every step", "world_ned",
-                                "positions eta (m, rad); velocities empty: unmeasured", n))
+        topics.append(TopicSpec(f"/{n}/pose", odom, "lockstep", (PLANT,), (o, c, RECORDER),
+                                "every step", f"world_ned -> {n}/base_link_fsd",
+                                "pose eta (m; quaternion, roll 0); twist unmeasured "
+                                "(covariance diagonal -1), exact theta, psi in "
+                                "twist.covariance[4], [5] (rad)", n))
         if cfg.ros.publish_truth:
-            topics.append(TopicSpec(f"/{n}/truth", traj, "lockstep", (PLANT,), (RECORDER,),
+            topics.append(TopicSpec(f"/{n}/truth", odom, "lockstep", (PLANT,), (RECORDER,),
                                     "every step (evaluation only; no controller reads it)",
-                                    "world_ned",
-                                    "positions eta (m, rad), velocities R(eta) sigma (m/s, "
-                                    "rad/s)", n))
-        topics.append(TopicSpec(f"/{n}/estimate", traj, "lockstep", (o,), (c, RECORDER),
+                                    f"world_ned -> {n}/base_link_fsd",
+                                    "pose eta (m; quaternion), twist: body velocity sigma = "
+                                    "(u, v, w; p = 0, q, r) (m/s, rad/s)", n))
+        topics.append(TopicSpec(f"/{n}/estimate", multidof, "lockstep", (o,), (c, RECORDER),
                                 "every step, once the pose (and the previous ack) is in",
                                 "world_ned",
-                                "positions x_hat (m, rad), velocities v_hat (m/s, rad/s), "
-                                "accelerations drift v_hat_dot - u_eq, effort d_hat "
-                                "(m/s^2, rad/s^2)", n))
+                                f"joint {n}/base_link_fsd: transform x_hat (m; quaternion), "
+                                "velocity v_hat (m/s, rad/s), acceleration drift "
+                                "v_hat_dot - u_eq (m/s^2, rad/s^2); joint "
+                                f"{n}/attitude_rpy: exact (0, theta, psi) of x_hat", n))
+        topics.append(TopicSpec(f"/{n}/disturbance", "geometry_msgs/msg/AccelStamped",
+                                "lockstep", (o,), (RECORDER,), "every step, with the estimate",
+                                "world_ned", "d_hat, the lumped disturbance estimate "
+                                "(m/s^2, rad/s^2): linear x, y, z; angular.y theta, "
+                                "angular.z psi", n))
         if cfg.transport.mode == "wrench":
             topics.append(TopicSpec(f"/{n}/wrench", "geometry_msgs/msg/WrenchStamped",
                                     "lockstep", (c,), (PLANT, RECORDER),
@@ -148,6 +174,20 @@ def graph(cfg: ScenarioConfig) -> Graph:
                                 "every step, after the wrench (if any)", "-",
                                 "step, fired mask, wrench seq, flags, then u_eq, u_bar, e1, "
                                 "e2, v_d, varpi (SI)", n))
+    topics += [
+        TopicSpec(MARKERS, "visualization_msgs/msg/MarkerArray", "lockstep", (PLANT,),
+                  (RECORDER,), f"every {MARKERS_EVERY_S:g} s of simulated time (viewers only)",
+                  "world_ned", "a hull cube per follower, a sphere at the leader's reference "
+                  "point (from the scenario), names, lines leader -> followers"),
+        TopicSpec(LEADER_PATH, "nav_msgs/msg/Path", "lockstep", (LEADER,), (RECORDER,),
+                  "once, at step 0 (viewers only)", "world_ned",
+                  f"the planned reference path, a pose every {PATH_SAMPLE_S:g} s"),
+    ]
+    for n in names:
+        topics.append(TopicSpec(f"/{n}/path", "nav_msgs/msg/Path", "lockstep", (PLANT,),
+                                (RECORDER,), f"every {PATH_EVERY_S:g} s of simulated time "
+                                "(viewers only)", "world_ned",
+                                f"the true path so far, a pose every {PATH_SAMPLE_S:g} s", n))
     topics += [
         TopicSpec(READY, "std_msgs/msg/String", "latched", everyone, (PLANT, RECORDER),
                   "once per node, when all its topics are matched", "-", "node name"),
