@@ -15,7 +15,7 @@ from auv_formation.observers.levant import fdo_rates, ftdo_rates
 from auv_formation.observers.rsdaso import rsdaso_rates
 from plant_sim.jit import kernel
 
-__all__ = ["advance_rows", "observer_advance", "observer_output", "output_rows"]
+__all__ = ["advance_rows", "observer_advance", "observer_output", "output_rows", "run_open_loop"]
 
 
 @kernel
@@ -60,3 +60,32 @@ def advance_rows(kind: int, op: np.ndarray, xh: np.ndarray, vh: np.ndarray, dh: 
     for i in range(xh.shape[0]):
         observer_advance(kind, op, xh[i], vh[i], dh[i], x[i], xt[i], xhd[i], drift[i],
                          dhd[i], u_eq[i], dt)
+
+
+@kernel
+def run_open_loop(kind: int, op: np.ndarray, x: np.ndarray, u_eq: np.ndarray,
+                  x_hat0: np.ndarray, v_hat0: np.ndarray, dt: float, x_hat: np.ndarray,
+                  v_hat: np.ndarray) -> None:
+    """The observer run open loop on recorded measurements ``x`` and applied inputs ``u_eq``
+    (K, M, 5) from the state ``(x_hat0, v_hat0, 0)`` (M, 5); writes the estimates x_hat,
+    v_hat at every step (K, M, 5). Rows are independent (e.g. several initial errors)."""
+    K, M = x.shape[0], x.shape[1]
+    xh = np.empty(5)
+    vh = np.empty(5)
+    dh = np.empty(5)
+    xt = np.empty(5)
+    xhd = np.empty(5)
+    drift = np.empty(5)
+    dhd = np.empty(5)
+    for i in range(M):
+        for j in range(5):
+            xh[j] = x_hat0[i, j]
+            vh[j] = v_hat0[i, j]
+            dh[j] = 0.0
+        for k in range(K):
+            for j in range(5):
+                x_hat[k, i, j] = xh[j]
+                v_hat[k, i, j] = vh[j]
+            observer_output(kind, op, xh, vh, dh, x[k, i], xt, xhd, drift, dhd)
+            observer_advance(kind, op, xh, vh, dh, x[k, i], xt, xhd, drift, dhd, u_eq[k, i],
+                             dt)

@@ -52,11 +52,11 @@ from auv_formation.report.replay import replay_observers
 __all__ = ["ReportOutput", "build_report", "default_out", "draw_all"]
 
 #: the figure jobs of the running report, inherited by forked workers (no pickling of data)
-_JOBS: list[Callable[[], Path]] = []
+_JOBS: dict[int, list[Callable[[], Path]]] = {}
 
 
-def _draw(i: int) -> Path:
-    return _JOBS[i]()
+def _draw(i: tuple[int, int]) -> Path:
+    return _JOBS[i[0]][i[1]]()
 
 
 class Drawing:
@@ -69,9 +69,11 @@ class Drawing:
 
         self.jobs, self.pool, self.result = jobs_list, None, None
         if processes > 1 and "fork" in mp.get_all_start_methods() and jobs_list:
-            _JOBS[:] = jobs_list
+            self.key = max(_JOBS, default=0) + 1
+            _JOBS[self.key] = jobs_list  # seen by the workers forked below
             self.pool = mp.get_context("fork").Pool(min(processes, len(jobs_list)))
-            self.result = self.pool.map_async(_draw, range(len(jobs_list)), chunksize=1)
+            self.result = self.pool.map_async(_draw, [(self.key, i) for i in
+                                                      range(len(jobs_list))], chunksize=1)
 
     def get(self) -> list[Path]:
         if self.pool is None:
@@ -81,7 +83,7 @@ class Drawing:
         finally:
             self.pool.close()
             self.pool.join()
-            _JOBS.clear()
+            _JOBS.pop(self.key, None)
 
 
 def draw_all(jobs_list: list[Callable[[], Path]], processes: int) -> list[Path]:
@@ -180,19 +182,23 @@ def build_report(bag: str | Path, out: str | Path | None = None,
     replay = replay_observers(view)
     numbers = compute_numbers(view, counts, traces, replay)
     _log(f"{time.perf_counter() - t0:.1f} s: observer runs and replay done", quiet)
-    later: list[tuple[str, Path]] = [
+    later: list[tuple[str, Callable[[], Path]]] = [
         ("Fig. 30: updates per channel",
-         fig_updates(counts, numbers.paper, o / "fig30_updates.png")),
+         lambda: fig_updates(counts, numbers.paper, o / "fig30_updates.png")),
         ("Observer convergence from an initial error (replay)",
-         fig_replay(replay, numbers.t1, view.names[0], o / "observers_replay.png")),
+         lambda: fig_replay(replay, numbers.t1, view.names[0], o / "observers_replay.png")),
     ]
     for i, name in enumerate(view.names):
-        later.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}", fig_observer_comparison(
-            traces, i, name, view.kappa1, o / f"fig31-33_observers_{name}.png")))
-        later.append((f"Observer fluctuation in closed loop, {name}", fig_chatter(
-            traces, i, name, o / f"observers_chatter_{name}.png")))
+        later.append((f"Figs. 31-33: RSDASO, FTDO, FDO, {name}",
+                      lambda i=i, name=name: fig_observer_comparison(
+                          traces, i, name, view.kappa1, o / f"fig31-33_observers_{name}.png")))
+        later.append((f"Observer fluctuation in closed loop, {name}",
+                      lambda i=i, name=name: fig_chatter(
+                          traces, i, name, o / f"observers_chatter_{name}.png")))
+    second = Drawing([fn for _, fn in later], jobs)  # on its own workers, beside the first
+    later_done = list(zip([t for t, _ in later], second.get(), strict=True))
     drawn = list(zip([t for t, _ in from_bag], drawing.get(), strict=True))
-    figs = drawn[:-1] + later + drawn[-1:]  # the paper's order, the animation last
+    figs = drawn[:-1] + later_done + drawn[-1:]  # the paper's order, the animation last
     md = report_markdown(view, numbers, figs, out_dir, source)
     js = out_dir / "report.json"
     js.write_text(json.dumps(numbers.to_json(), indent=2) + "\n")

@@ -6,7 +6,7 @@ fixed-time claim cannot be seen. Here each observer is run *open loop* on the ba
 pose ``x_k`` and applied input ``u_eq,k`` (exactly what it saw in the run), started with
 ``x_hat(0) = x(0) + s`` for a few sizes ``s`` (m for x, y, z; rad for theta, psi), and its
 errors against the recorded truth give measured settling times to compare with T1.
-All sizes and followers are stacked as rows of one vectorised observer state.
+All sizes and followers are rows of one compiled run of the observer's kernel.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 
 from auv_formation.config import with_changes
 from auv_formation.metrics import settling_time
+from auv_formation.observers.dispatch import run_open_loop
 from auv_formation.report.data import OBSERVERS, RunView
 from auv_formation.scenario import build_observer
 
@@ -63,16 +64,14 @@ def replay_observers(view: RunView, sizes: tuple[float, ...] = DEFAULT_SIZES,
     for kind in OBSERVERS:
         cfg = with_changes(view.config, observer=replace(view.config.observer, kind=kind))
         obs = build_observer(cfg)
-        st = obs.initial_state(xs[0])
-        st = replace(st, x_hat=st.x_hat + offset)
-        xe = np.full(xs.shape, np.nan)
-        ve = np.full(xs.shape, np.nan)
+        xh = np.empty(xs.shape)
+        vh = np.empty(xs.shape)
         with np.errstate(all="ignore"):
-            for k in range(K):
-                o = obs.output(st, xs[k])
-                xe[k] = xs[k] - st.x_hat
-                ve[k] = vs[k] - st.v_hat
-                st = obs.advance(o, us[k], view.dt)
+            run_open_loop(obs.kind, obs.vector, np.ascontiguousarray(xs),
+                          np.ascontiguousarray(us), np.ascontiguousarray(xs[0] + offset),
+                          np.zeros(xs.shape[1:]), view.dt, xh, vh)
+        xe = xs - xh
+        ve = vs - vh
         for s_i, size in enumerate(sizes):
             rows = slice(s_i * N, (s_i + 1) * N)
             xe_s, ve_s = xe[:, rows], ve[:, rows]
