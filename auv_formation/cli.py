@@ -118,10 +118,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     check_output_file("--summary-json", args.summary_json)
     cfg = load_from_args(args)
+    from auv_formation.montecarlo.cli import seeded_row, seeded_run, seeded_text
+
+    seeded = seeded_run(cfg, args)  # --seed S: run S of a montecarlo study, alone
     check_memory(cfg, engine_bytes(cfg), "the in-process run's per-step record",
                  key=_memory_key(args))
     with np.errstate(all="ignore"):  # a diverging run stops with its reason, not warnings
-        result = simulate(cfg, progress=None if not args.no_progress else False)
+        result = simulate(cfg if seeded is None else seeded[0],
+                          progress=None if not args.no_progress else False)
     header = (f"{cfg.name}: {result.steps_done} of {result.steps} steps, dt {result.dt:g} s, "
               f"trigger {result.trigger}, observer {result.observer}, transport "
               f"{result.transport}; wall {result.wall_s:.2f} s")
@@ -136,8 +140,13 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     with np.errstate(all="ignore"):
         metrics = run_metrics(result, m.observer_band_x, m.observer_band_v, m.tail_fraction)
     print(metrics_table(metrics, header))
+    summary = summary_dict(result, metrics)
+    if seeded is not None:
+        row = seeded_row(seeded)
+        print(seeded_text(seeded, row))
+        summary["montecarlo"] = {"draws": seeded[2].to_dict(), "row": row}
     if args.summary_json:
-        _write_json(args.summary_json, summary_dict(result, metrics))
+        _write_json(args.summary_json, summary)
     if result.stop_reason:
         print(f"run stopped: {result.stop_reason}", file=sys.stderr)
         return EXIT_FAILED
@@ -409,6 +418,10 @@ def build_parser() -> argparse.ArgumentParser:
     _config_args(p)
     p.add_argument("--summary-json", metavar="PATH", help="write the run summary as JSON")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from auv_formation.montecarlo.cli import add_draw_args
+    from auv_formation.montecarlo.cli import add_parser as add_montecarlo
+
+    add_draw_args(p, for_simulate=True)
     p.set_defaults(func=cmd_simulate)
 
     p = sub.add_parser("launch", help="run a scenario as ROS 2 nodes, record a bag, count")
@@ -485,6 +498,7 @@ def build_parser() -> argparse.ArgumentParser:
                    default=2, help="worker processes (default 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
+    add_montecarlo(sub, _config_args)
     return parser
 
 

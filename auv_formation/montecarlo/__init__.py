@@ -1,0 +1,123 @@
+"""Monte Carlo robustness study over initial states, disturbances, model error, sensor noise
+and the link (README "Robustness").
+
+``auv-formation montecarlo CONFIG --runs N --seed S --out DIR`` draws N runs with seeds
+S .. S+N-1 (:mod:`~auv_formation.montecarlo.draws`), runs them as the rows of batch-engine calls
+(:mod:`~auv_formation.montecarlo.study`, in-process or on a Dask cluster) and writes
+``montecarlo.csv`` (:mod:`~auv_formation.montecarlo.rows`), the figures
+(:mod:`~auv_formation.montecarlo.figures`), ``montecarlo.json`` and ``montecarlo.md``
+(:mod:`~auv_formation.montecarlo.summary`). Run ``S + i`` alone:
+``auv-formation simulate CONFIG --seed S+i`` with the same ``--set`` and draw flags.
+"""
+
+from __future__ import annotations
+
+import json
+import shlex
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from auv_formation.montecarlo.spec import DrawSpec
+
+if TYPE_CHECKING:
+    from auv_formation.montecarlo.study import StudyResult
+
+__all__ = ["DrawSpec", "MonteCarloOutput", "draw_flags", "montecarlo", "reproduce_command"]
+
+#: Runs per chunk and how long a cluster may finish no chunk (s): as in ``study``, here so
+#: that importing this package stays light (the command line imports it).
+DEFAULT_CHUNK = 50
+DEFAULT_STALL_S = 1800.0
+
+
+def draw_flags(spec: DrawSpec) -> list[str]:
+    """The command-line flags that give ``spec`` (``repr`` floats: exact)."""
+    flags = ["--model-error", repr(spec.model_error)]
+    if spec.model_draw != "uniform":
+        flags += ["--model-draw", spec.model_draw]
+    flags += ["--disturbance-scale", f"{spec.scale_low!r},{spec.scale_high!r}",
+              "--velocity", f"{spec.velocity_linear!r},{spec.velocity_angular!r}"]
+    if not spec.phases:
+        flags.append("--no-phases")
+    if spec.pose_noise is not None:
+        flags += ["--noise", f"{spec.pose_noise[0]!r},{spec.pose_noise[1]!r}"]
+    return flags
+
+
+def reproduce_command(config: str | Path, overrides: Sequence[str], spec: DrawSpec,
+                      seed: str | int = "S") -> str:
+    """``auv-formation simulate ...`` that runs one run of the study alone."""
+    parts = ["auv-formation", "simulate", str(config)]
+    for o in overrides:
+        parts += ["--set", o]
+    parts += ["--seed", str(seed), *draw_flags(spec)]
+    return " ".join(shlex.quote(p) if p != "S" else p for p in parts)
+
+
+@dataclass(frozen=True)
+class MonteCarloOutput:
+    """What :func:`montecarlo` wrote, and its rows and costs."""
+
+    study: StudyResult
+    summary: dict
+    csv: Path
+    figures: list[Path]
+    json: Path
+    markdown: Path
+    wall_s: float
+
+
+def montecarlo(config: str | Path, out: str | Path, runs: int, seed: int = 0,
+               spec: DrawSpec | None = None, overrides: Sequence[str] = (),
+               chunk: int = DEFAULT_CHUNK, jobs: int = 2, scheduler: str | None = None,
+               progress: bool | None = None, log: Callable[[str], None] | None = None,
+               stall_s: float = DEFAULT_STALL_S) -> MonteCarloOutput:
+    """Run the study and write ``montecarlo.csv``, ``settling.png``, ``histograms.png``,
+    ``constraints.png``, ``montecarlo.json`` and ``montecarlo.md`` into ``out``."""
+    from auv_formation.config import load_config
+    from auv_formation.montecarlo.figures import plot_constraints, plot_histograms, plot_settling
+    from auv_formation.montecarlo.rows import write_csv
+    from auv_formation.montecarlo.study import run_study
+    from auv_formation.montecarlo.summary import aggregate, write_markdown
+    from auv_formation.theory import theorem1_bound
+
+    t0 = time.perf_counter()
+    spec = (spec or DrawSpec()).check()
+    cfg = load_config(config, list(overrides))
+    seeds = list(range(seed, seed + runs))
+    res = run_study(cfg, spec, seeds, chunk=chunk, jobs=jobs, scheduler=scheduler,
+                    progress=progress, log=log, stall_s=stall_s)
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    names = [f.name for f in cfg.followers]
+    steps = cfg.simulation.steps
+    csv_path = write_csv(res.rows, names, out_dir / "montecarlo.csv")
+    o = cfg.observer
+    t1 = theorem1_bound(o.mu, o.eps, o.a_bar, o.b_bar)
+    summary = aggregate(res.rows, names, steps, t1)
+    title = (f"{cfg.name}: {runs} runs, trigger {cfg.trigger.mode}, pose "
+             f"{cfg.controller.pose}, noise {spec.noise_std(cfg)}, model error "
+             f"±{spec.model_error:g} ({spec.model_draw})")
+    figures = [
+        plot_settling(res.rows, names, t1, cfg.simulation.duration, out_dir / "settling.png",
+                      title),
+        plot_histograms(res.rows, names, steps, out_dir / "histograms.png", title),
+        plot_constraints(res.rows, names, out_dir / "constraints.png", title),
+    ]
+    doc = {
+        "config": str(config), "config_name": cfg.name, "overrides": list(overrides),
+        "seeds": [seed, seed + runs - 1], "runs": runs, "steps": steps,
+        "dt": cfg.simulation.dt, "trigger": cfg.trigger.mode, "pose": cfg.controller.pose,
+        "draws": spec.to_dict(), "reproduce": reproduce_command(config, overrides, spec),
+        "wall_s": res.wall_s, "engine_s": res.engine_s, "draw_s": res.draw_s,
+        "cpu_s": res.cpu_s, "chunks": res.chunks, "chunk": chunk, "jobs": jobs,
+        "scheduler": scheduler, "hosts": res.hosts, "summary": summary,
+    }
+    json_path = out_dir / "montecarlo.json"
+    json_path.write_text(json.dumps(doc, indent=2) + "\n")
+    md = write_markdown(doc, out_dir / "montecarlo.md")
+    return MonteCarloOutput(study=res, summary=summary, csv=csv_path, figures=figures,
+                            json=json_path, markdown=md, wall_s=time.perf_counter() - t0)

@@ -1,0 +1,149 @@
+"""One CSV row per Monte Carlo run: its seed, what it drew, and its figures of merit.
+
+Columns (``<f>`` is a follower's name; per-follower figures are maxima over the five
+channels unless said otherwise)::
+
+    run, seed                 run index in the study, the run's seed
+    completed, steps_done     1 if the run reached the horizon; steps run
+    stop_reason               why it stopped early (a barrier crossing names it), else empty
+    dist_scale                drawn disturbance scale (-)
+    e1_0_<f>                  max_j |e1_j(0)| / kappa1_j, the initial error's size (-)
+    e1_0_<f>_<c>              drawn e1_c(0) (m, rad), c = x, y, z, theta, psi
+    e2_0_<f>                  max_j |e2_j(0)| / kappa2_j it gives (v_hat(0) = 0, law (19))
+    sigma_0_<f>_<c>           drawn body velocity (m/s, rad/s), c = u, v, w, q, r
+    model_dev_<f>             largest |factor - 1| of the plant's coefficients (-)
+    violations                (step, channel, error) triples with |e| >= kappa, all followers
+    violations_<f>
+    max_e1_over_kappa_<f>     max over time and channels of |e1| / kappa1 (-)
+    max_e2_over_kappa_<f>     the same for e2 (-)
+    tail_rms_e1_<f>           RMS of e1 over the metrics' tail (m or rad)
+    tail_rms_e1_max           the largest over followers
+    e1_settling_s_<f>         time after which |e1| stays inside 1 % of kappa1 in every
+                              channel (s); empty: not settled by the end
+    obs_settling_x_s_<f>      the same for |x - x_hat| < metrics.observer_band_x
+    obs_settling_v_s_<f>      the same for |v - v_hat| < metrics.observer_band_v
+    wrench_<f>                wrench messages sent (count)
+    wrench_total
+    updates_<f>               channel updates, summed over the five channels
+    min_inter_event_s_<f>     smallest interval between two events of one channel (s)
+
+Floats are written with ``repr`` (every digit): the row of a run made alone is compared with
+the study's row exactly.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from auv_formation.metrics import FollowerMetrics
+from auv_formation.montecarlo.draws import RunDraw
+
+__all__ = ["csv_columns", "make_row", "read_csv", "write_csv"]
+
+POSE = ("x", "y", "z", "theta", "psi")
+VEL = ("u", "v", "w", "q", "r")
+
+
+def _worst(values: Sequence[float | None]) -> float | None:
+    """Max over channels; None if any channel never settled."""
+    if any(v is None for v in values):
+        return None
+    return float(max(values))  # type: ignore[type-var]
+
+
+def _min(values: Sequence[float | None]) -> float | None:
+    vals = [v for v in values if v is not None]
+    return float(min(vals)) if vals else None
+
+
+def csv_columns(names: Sequence[str]) -> list[str]:
+    """Column names, in order, for followers ``names``."""
+    cols = ["run", "seed", "completed", "steps_done", "stop_reason", "dist_scale"]
+    for f in names:
+        cols += [f"e1_0_{f}", *(f"e1_0_{f}_{c}" for c in POSE), f"e2_0_{f}",
+                 *(f"sigma_0_{f}_{c}" for c in VEL), f"model_dev_{f}"]
+    cols.append("violations")
+    cols += [f"violations_{f}" for f in names]
+    for f in names:
+        cols += [f"max_e1_over_kappa_{f}", f"max_e2_over_kappa_{f}", f"tail_rms_e1_{f}"]
+    cols.append("tail_rms_e1_max")
+    for f in names:
+        cols += [f"e1_settling_s_{f}", f"obs_settling_x_s_{f}", f"obs_settling_v_s_{f}"]
+    cols += [f"wrench_{f}" for f in names]
+    cols.append("wrench_total")
+    for f in names:
+        cols += [f"updates_{f}", f"min_inter_event_s_{f}"]
+    return cols
+
+
+def make_row(run: int, draw: RunDraw, names: Sequence[str], kappa1: np.ndarray,
+             kappa2: np.ndarray, followers: Sequence[FollowerMetrics],
+             e1_settling: Sequence[Sequence[float | None]], steps: int, steps_done: int,
+             stop_reason: str | None) -> dict[str, object]:
+    """The row of one run. ``kappa1`` and ``kappa2`` are (N, 5); ``followers`` and
+    ``e1_settling`` come from the accumulated metrics (a study) or from the per-step arrays
+    (a run made alone)."""
+    row: dict[str, object] = {
+        "run": run, "seed": draw.seed,
+        "completed": int(steps_done == steps and not stop_reason),
+        "steps_done": steps_done, "stop_reason": stop_reason or "",
+        "dist_scale": draw.dist_scale}
+    size = draw.e1_0_over_kappa(kappa1)
+    size2 = draw.e2_0_over_kappa(kappa2)
+    dev = draw.model_deviation
+    for i, f in enumerate(names):
+        row[f"e1_0_{f}"] = float(size[i])
+        for j, c in enumerate(POSE):
+            row[f"e1_0_{f}_{c}"] = float(draw.e1_0[i, j])
+        row[f"e2_0_{f}"] = float(size2[i])
+        for j, c in enumerate(VEL):
+            row[f"sigma_0_{f}_{c}"] = float(draw.sigma_0[i, j])
+        row[f"model_dev_{f}"] = float(dev[i])
+    row["violations"] = int(sum(m.constraint_violations for m in followers))
+    for f, m in zip(names, followers, strict=True):
+        row[f"violations_{f}"] = int(m.constraint_violations)
+    for f, m in zip(names, followers, strict=True):
+        row[f"max_e1_over_kappa_{f}"] = float(max(m.max_abs_e1_over_kappa))
+        row[f"max_e2_over_kappa_{f}"] = float(max(m.max_abs_e2_over_kappa))
+        row[f"tail_rms_e1_{f}"] = float(max(m.tail_rms_e1))
+    row["tail_rms_e1_max"] = float(max(max(m.tail_rms_e1) for m in followers))
+    for f, m, s in zip(names, followers, e1_settling, strict=True):
+        row[f"e1_settling_s_{f}"] = _worst(s)
+        row[f"obs_settling_x_s_{f}"] = _worst(m.observer_settling_x_s)
+        row[f"obs_settling_v_s_{f}"] = _worst(m.observer_settling_v_s)
+    for f, m in zip(names, followers, strict=True):
+        row[f"wrench_{f}"] = int(m.wrench_messages)
+    row["wrench_total"] = int(sum(m.wrench_messages for m in followers))
+    for f, m in zip(names, followers, strict=True):
+        row[f"updates_{f}"] = int(sum(m.channel_updates))
+        row[f"min_inter_event_s_{f}"] = _min(m.min_inter_event_s)
+    return row
+
+
+def _text(v: object) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def write_csv(rows: Sequence[dict[str, object]], names: Sequence[str], path: Path) -> Path:
+    """One line per run, columns :func:`csv_columns`."""
+    cols = csv_columns(names)
+    with path.open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([_text(r[c]) for c in cols])
+    return path
+
+
+def read_csv(path: Path) -> list[dict[str, str]]:
+    """The rows of a study's CSV as strings (empty = None)."""
+    with path.open(newline="") as fh:
+        return list(csv.DictReader(fh))

@@ -1,0 +1,231 @@
+"""The study runner: runs in chunks, each chunk one call of the compiled batch engine.
+
+A chunk is a list of run seeds. :func:`run_chunk` draws every run of it
+(:func:`~auv_formation.montecarlo.draws.drawn_scenario`), stacks them as the rows of one batch
+(:func:`~auv_formation.scenario.stack_scenarios`: each run a group that stops alone) and runs
+it with :func:`~auv_formation.engine.simulate_metrics`, parallel over runs on numba's threads,
+keeping only the accumulated figures of merit (memory O(runs)). :func:`run_study` runs the
+chunks in this process, or, given a scheduler address, sends each chunk to a Dask distributed
+cluster as one task (``pip install .[cluster]``); both give the same rows, in run order.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from auv_formation.config import ScenarioConfig
+from auv_formation.montecarlo import DEFAULT_CHUNK, DEFAULT_STALL_S
+from auv_formation.montecarlo.draws import drawn_scenario
+from auv_formation.montecarlo.rows import make_row
+from auv_formation.montecarlo.spec import DrawSpec
+
+__all__ = ["ChunkResult", "SchedulerError", "StudyResult", "chunks_of", "code_digest",
+           "run_chunk", "run_study"]
+
+#: How long connecting to a Dask scheduler may take (s).
+CONNECT_TIMEOUT_S = 20.0
+#: How long a scheduler may have no worker before the study gives up (s).
+WORKER_TIMEOUT_S = 60.0
+
+_ROOT = Path(__file__).resolve().parents[2]
+_LOCK = threading.Lock()
+
+
+def code_digest() -> str:
+    """A digest of this installation's Python sources (auv_formation, plant_sim): a Dask
+    worker must run the same code as the client, or its rows would not be this study's."""
+    h = hashlib.sha256()
+    for pkg in ("auv_formation", "plant_sim"):
+        for p in sorted((_ROOT / pkg).rglob("*.py")):
+            h.update(str(p.relative_to(_ROOT)).encode())
+            h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@dataclass
+class ChunkResult:
+    """The rows of one chunk and what it cost."""
+
+    rows: list[dict[str, object]]
+    wall_s: float  # the batch engine's wall time (s)
+    draw_s: float  # drawing and stacking the scenarios (s)
+    cpu_s: float  # process CPU time of the chunk (s)
+    digest: str
+    host: str
+
+
+def chunks_of(seeds: Sequence[int], size: int) -> list[tuple[int, list[int]]]:
+    """(index of the first run, seeds) of every chunk."""
+    return [(a, list(seeds[a:a + size])) for a in range(0, len(seeds), size)]
+
+
+def run_chunk(cfg: ScenarioConfig, spec: DrawSpec, seeds: Sequence[int], first_run: int,
+              threads: int | None = None) -> ChunkResult:
+    """Draw, stack and run the runs ``seeds`` (run indices from ``first_run``); their rows."""
+    import socket
+
+    import numba
+
+    from auv_formation.engine import simulate_metrics
+    from auv_formation.scenario import stack_scenarios
+
+    if threads is not None:
+        numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
+    c0, t0 = time.process_time(), time.perf_counter()
+    drawn = [drawn_scenario(cfg, spec, s) for s in seeds]
+    stacked, _ = stack_scenarios([sc for sc, _ in drawn])
+    draw_s = time.perf_counter() - t0
+    with np.errstate(all="ignore"):  # a diverging run stops with its reason, not warnings
+        bm = simulate_metrics(stacked, progress=False)
+    rows = []
+    steps = cfg.simulation.steps
+    for g, (sc, draw) in enumerate(drawn):
+        rows.append(make_row(first_run + g, draw, sc.names, sc.gains.kappa1, sc.gains.kappa2,
+                             bm.followers[g],
+                             bm.e1_settling_s[g], steps, bm.steps_done[g],
+                             bm.stop_reasons[g]))
+    return ChunkResult(rows=rows, wall_s=bm.wall_s, draw_s=draw_s,
+                       cpu_s=time.process_time() - c0, digest=code_digest(),
+                       host=socket.gethostname())
+
+
+def _dask_chunk(cfg: ScenarioConfig, spec: DrawSpec, seeds: list[int],
+                first_run: int) -> ChunkResult:
+    """One chunk on a Dask worker: one chunk at a time per worker process (numba's parallel
+    loop then uses the worker's threads), so tasks never oversubscribe its cores."""
+    try:
+        from distributed import get_worker
+
+        threads = int(get_worker().state.nthreads)
+    except (ImportError, ValueError, AttributeError):
+        threads = 1
+    with _LOCK:
+        return run_chunk(cfg, spec, seeds, first_run, threads)
+
+
+@dataclass
+class StudyResult:
+    """Every row (run order) and the study's costs."""
+
+    rows: list[dict[str, object]]
+    wall_s: float  # the whole study, drawing and engine (s)
+    engine_s: float  # sum of the chunks' engine wall times (s)
+    draw_s: float  # sum of the chunks' draw times (s)
+    cpu_s: float  # sum of the chunks' CPU times (s)
+    chunks: int
+    hosts: list[str]
+    scheduler: str | None
+
+
+def _bar(total: int, enabled: bool | None, desc: str):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="run", leave=False, mininterval=0.5)
+
+
+def run_study(cfg: ScenarioConfig, spec: DrawSpec, seeds: Sequence[int],
+              chunk: int = DEFAULT_CHUNK, jobs: int = 2, scheduler: str | None = None,
+              progress: bool | None = None,
+              log: Callable[[str], None] | None = None,
+              stall_s: float = DEFAULT_STALL_S) -> StudyResult:
+    """Run every seed (run i has seed ``seeds[i]``) in chunks of ``chunk`` runs: here, on
+    ``jobs`` numba threads, or on the Dask cluster at ``scheduler`` (giving up, with
+    :class:`SchedulerError`, when no chunk finishes for ``stall_s`` seconds). Progress bar over
+    runs, moved once per finished chunk."""
+    plan = chunks_of(seeds, chunk)
+    bar = _bar(len(seeds), progress, f"{cfg.name} monte carlo")
+    t0 = time.perf_counter()
+    results: dict[int, ChunkResult] = {}
+    try:
+        if scheduler is None:
+            for a, s in plan:
+                results[a] = run_chunk(cfg, spec, s, a, jobs)
+                if bar is not None:
+                    bar.update(len(s))
+        else:
+            _run_dask(cfg, spec, plan, scheduler, results, bar, log, stall_s)
+    finally:
+        if bar is not None:
+            bar.close()
+    ordered = [results[a] for a, _ in plan]
+    return StudyResult(
+        rows=[r for c in ordered for r in c.rows], wall_s=time.perf_counter() - t0,
+        engine_s=float(sum(c.wall_s for c in ordered)),
+        draw_s=float(sum(c.draw_s for c in ordered)),
+        cpu_s=float(sum(c.cpu_s for c in ordered)), chunks=len(plan),
+        hosts=sorted({c.host for c in ordered}), scheduler=scheduler)
+
+
+class SchedulerError(RuntimeError):
+    """The Dask cluster could not be reached or used (one line for the user)."""
+
+
+def _run_dask(cfg: ScenarioConfig, spec: DrawSpec, plan: list[tuple[int, list[int]]],
+              address: str, results: dict[int, ChunkResult], bar,
+              log: Callable[[str], None] | None, stall_s: float) -> None:
+    try:
+        from distributed import Client, wait
+    except ImportError:
+        raise SchedulerError("--scheduler needs Dask distributed: pip install '.[cluster]'"
+                             ) from None
+    try:
+        client = Client(address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise SchedulerError(f"no Dask scheduler answered at {address} within "
+                             f"{CONNECT_TIMEOUT_S:g} s ({exc})") from None
+    try:
+        try:
+            client.wait_for_workers(1, timeout=WORKER_TIMEOUT_S)
+        except TimeoutError:
+            raise SchedulerError(f"the Dask scheduler at {address} has no worker (waited "
+                                 f"{WORKER_TIMEOUT_S:g} s): start one with 'dask worker "
+                                 f"{address} --nthreads 1'") from None
+        workers = client.scheduler_info().get("workers", {})
+        if log is not None:
+            log(f"montecarlo: {len(plan)} chunks to the Dask scheduler at {address} "
+                f"({len(workers)} workers now)")
+        digest = code_digest()
+        futures = {client.submit(_dask_chunk, cfg, spec, s, a, pure=False): a for a, s in plan}
+        pending = set(futures)
+        while pending:
+            done, pending = _wait_some(wait, pending, stall_s)
+            if not done:
+                client.cancel(list(pending))
+                raise SchedulerError(
+                    f"no chunk finished on the cluster at {address} for {stall_s:g} s "
+                    f"({len(pending)} of {len(plan)} chunks outstanding; raise --chunk-timeout "
+                    "or check the workers)")
+            for fut in done:
+                res: ChunkResult = fut.result()
+                if res.digest != digest:
+                    client.cancel(list(pending))
+                    raise SchedulerError(
+                        f"a worker on {res.host} runs different code (source digest "
+                        f"{res.digest}, here {digest}): install this same checkout on every "
+                        "worker")
+                results[futures[fut]] = res
+                if bar is not None:
+                    bar.update(len(res.rows))
+    finally:
+        client.close()
+
+
+def _wait_some(wait, pending: set, timeout_s: float) -> tuple[set, set]:
+    """(done, pending) after the first future finishes or ``timeout_s`` passes."""
+    try:
+        done, rest = wait(pending, timeout=timeout_s, return_when="FIRST_COMPLETED")
+    except TimeoutError:
+        return set(), pending
+    return set(done), set(rest)
