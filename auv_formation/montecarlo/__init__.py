@@ -114,7 +114,7 @@ def montecarlo(config: str | Path, out: str | Path, runs: int, seed: int = 0,
         "draws": spec.to_dict(), "reproduce": reproduce_command(config, overrides, spec),
         "wall_s": res.wall_s, "engine_s": res.engine_s, "draw_s": res.draw_s,
         "cpu_s": res.cpu_s, "chunks": res.chunks, "chunk": chunk, "jobs": jobs,
-        "scheduler": scheduler, "hosts": res.hosts, "summary": summary,
+        "scheduler": scheduler, "hosts": res.hosts, "workers": res.workers, "summary": summary,
     }
     json_path = out_dir / "montecarlo.json"
     json_path.write_text(json.dumps(doc, indent=2) + "\n")

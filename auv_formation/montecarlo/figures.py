@@ -39,7 +39,7 @@ def plot_settling(rows: Sequence[dict[str, object]], names: Sequence[str], t1: T
     """Settling times against the initial error's size, Theorem 1's T1 drawn."""
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(13, 5.5), layout="constrained")
+    fig = Figure(figsize=(13, 6.5), layout="constrained")
     axes = fig.subplots(1, 2)
     top, bottom = 0.0, np.inf
     for panel, (ax, key, xkey) in enumerate(zip(
@@ -62,7 +62,7 @@ def plot_settling(rows: Sequence[dict[str, object]], names: Sequence[str], t1: T
         ax.axhline(t1.derivation_s, color="k", ls="--", lw=1.2,
                    label=f"Theorem 1 T1, λmax reading: {t1.derivation_s:.3g} s")
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="center")
+        ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
         if panel == 0:
             ax.set_xlabel("initial pose error max_j |e1_j(0)| / κ1_j (-)")
             ax.set_ylabel("e1 settling time, 1 % of κ1, slowest channel (s, log)")

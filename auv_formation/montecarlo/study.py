@@ -60,6 +60,7 @@ class ChunkResult:
     cpu_s: float  # process CPU time of the chunk (s)
     digest: str
     host: str
+    worker: str = ""  # the Dask worker's address ("" in-process)
 
 
 def chunks_of(seeds: Sequence[int], size: int) -> list[tuple[int, list[int]]]:
@@ -101,14 +102,13 @@ def _dask_chunk(cfg: ScenarioConfig, spec: DrawSpec, seeds: list[int],
                 first_run: int) -> ChunkResult:
     """One chunk on a Dask worker: one chunk at a time per worker process (numba's parallel
     loop then uses the worker's threads), so tasks never oversubscribe its cores."""
-    try:
-        from distributed import get_worker
+    from distributed import get_worker
 
-        threads = int(get_worker().state.nthreads)
-    except (ImportError, ValueError, AttributeError):
-        threads = 1
+    worker = get_worker()
     with _LOCK:
-        return run_chunk(cfg, spec, seeds, first_run, threads)
+        res = run_chunk(cfg, spec, seeds, first_run, int(worker.state.nthreads))
+    res.worker = str(worker.address)
+    return res
 
 
 @dataclass
@@ -122,6 +122,7 @@ class StudyResult:
     cpu_s: float  # sum of the chunks' CPU times (s)
     chunks: int
     hosts: list[str]
+    workers: list[str]  # Dask workers that ran chunks
     scheduler: str | None
 
 
@@ -165,7 +166,8 @@ def run_study(cfg: ScenarioConfig, spec: DrawSpec, seeds: Sequence[int],
         engine_s=float(sum(c.wall_s for c in ordered)),
         draw_s=float(sum(c.draw_s for c in ordered)),
         cpu_s=float(sum(c.cpu_s for c in ordered)), chunks=len(plan),
-        hosts=sorted({c.host for c in ordered}), scheduler=scheduler)
+        hosts=sorted({c.host for c in ordered}),
+        workers=sorted({c.worker for c in ordered if c.worker}), scheduler=scheduler)
 
 
 class SchedulerError(RuntimeError):
@@ -200,7 +202,8 @@ def _run_dask(cfg: ScenarioConfig, spec: DrawSpec, plan: list[tuple[int, list[in
         futures = {client.submit(_dask_chunk, cfg, spec, s, a, pure=False): a for a, s in plan}
         pending = set(futures)
         while pending:
-            done, pending = _wait_some(wait, pending, stall_s)
+            with client.as_current():
+                done, pending = _wait_some(wait, pending, stall_s)
             if not done:
                 client.cancel(list(pending))
                 raise SchedulerError(

@@ -59,7 +59,9 @@ def aggregate(rows: Sequence[dict[str, object]], names: Sequence[str], steps: in
             "e1_settling_s": _dist(e1s),
             "obs_settling_x_s": _dist(_floats(rows, f"obs_settling_x_s_{f}")),
             "obs_settling_v_s": _dist(obs),
+            "obs_settling_v_over_T1_printed": int(np.sum(obs > t1.printed_s)),
             "obs_settling_v_over_T1_derivation": int(np.sum(obs > t1.derivation_s)),
+            "obs_not_settled": int(np.sum(~np.isfinite(obs))),
             "min_inter_event_s": _dist(_floats(rows, f"min_inter_event_s_{f}")),
         }
     return out
@@ -101,9 +103,13 @@ def write_markdown(doc: dict, path: Path) -> Path:
             f"| {f} | {_g(w['median'], '.1f')} ({_g(w['p5'], '.1f')}-{_g(w['p95'], '.1f')}) | "
             f"{_g(e['median'])} / {_g(e['p95'])} | {_g(st['median'])} / {_g(st['max'])}{ns} | "
             f"{_g(ob['median'])} / {_g(ob['max'])}{no} | "
-            f"{_g(d['max_e2_over_kappa']['max'])} |")
+            f"{_g(d['max_e2_over_kappa']['max'], '.4f')} |")
     lines += ["", f"Theorem 1: T1 <= {t1['printed']:.3g} s as printed, <= "
-              f"{t1['derivation']:.3g} s with lambda_max (`auv_formation/theory.py`).", "",
+              f"{t1['derivation']:.3g} s with lambda_max (`auv_formation/theory.py`). Observer "
+              "velocity settling later than T1 (printed / lambda_max reading), per follower: "
+              + ", ".join(f"{f} {d['obs_settling_v_over_T1_printed']} / "
+                          f"{d['obs_settling_v_over_T1_derivation']} of {s['runs']}"
+                          for f, d in s["followers"].items()) + ".", "",
               "Files: `montecarlo.csv` (one row per run; columns in "
               "`auv_formation/montecarlo/rows.py`), `settling.png`, `histograms.png`, "
               "`constraints.png`, `montecarlo.json`.", ""]
