@@ -155,6 +155,8 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
         raise ConfigError("--seed", args.seed, f"+ --runs - 1 must be <= {SEED_LIMIT}")
     spec = spec_from_args(args)
     over = config_overrides(args)
+    if args.noise_aware is not None:
+        over += _noise_aware(args, spec, over)
     if args.scheduler is not None:
         _check_address(args.scheduler)
     try:
@@ -170,6 +172,24 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     print(f"montecarlo: wrote {out.csv}, {', '.join(str(p) for p in out.figures)}, "
           f"{out.json} in {out.wall_s:.1f} s")
     return 0
+
+
+def _noise_aware(args: argparse.Namespace, spec: DrawSpec, over: list[str]) -> list[str]:
+    """The overrides of the noise-aware switching threshold for the study's noise."""
+    from dataclasses import replace
+
+    from auv_formation.config import load_config, validate
+    from auv_formation.montecarlo.remedy import noise_aware_thresholds
+
+    if not (math.isfinite(args.noise_aware) and 0 < args.noise_aware <= 100):
+        raise ConfigError("--noise-aware", args.noise_aware, "must be in (0, 100]")
+    cfg = load_config(args.config, over)
+    cfg = validate(replace(cfg, sensors=replace(cfg.sensors,
+                                                pose_noise_std=spec.noise_std(cfg))))
+    t = noise_aware_thresholds(cfg, k=args.noise_aware)
+    print(f"montecarlo: noise-aware switching threshold (k = {args.noise_aware:g}): "
+          + " ".join(t.overrides), file=sys.stderr)
+    return t.overrides
 
 
 def _check_address(address: str) -> None:
@@ -202,6 +222,11 @@ def add_parser(sub, config_args: Callable[[argparse.ArgumentParser], None]) -> N
     p.add_argument("--chunk-timeout", type=_number("--chunk-timeout"), default=1800.0,
                    metavar="S", help="give up when the cluster finishes no chunk for S "
                                      "seconds (default 1800)")
+    p.add_argument("--noise-aware", type=_number("--noise-aware"), default=None, metavar="K",
+                   help="raise trigger.chi and trigger.s1 to K times the noise the pose noise "
+                        "puts on the trigger's candidate (a calibration run; see "
+                        "auv_formation/montecarlo/remedy.py); the reproduce command includes "
+                        "the values")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_draw_args(p)
     p.set_defaults(func=cmd_montecarlo)
