@@ -129,10 +129,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     header = (f"{cfg.name}: {result.steps_done} of {result.steps} steps, dt {result.dt:g} s, "
               f"trigger {result.trigger}, observer {result.observer}, transport "
               f"{result.transport}; wall {result.wall_s:.2f} s")
+    mc = None
+    if seeded is not None:  # the run's row of the montecarlo study, and its draws
+        row = seeded_row(seeded)
+        mc = {"draws": seeded[2].to_dict(), "row": row}
     if result.steps_done == 0:  # nothing ran: there is nothing to take metrics of
         print(header)
+        if mc is not None:
+            print(seeded_text(seeded, mc["row"]))
         if args.summary_json:
-            _write_json(args.summary_json, summary_dict(result, []))
+            _write_json(args.summary_json, {**summary_dict(result, []),
+                                            **({"montecarlo": mc} if mc else {})})
         print(f"run stopped at step 0: {result.stop_reason or 'no step completed'}",
               file=sys.stderr)
         return EXIT_FAILED
@@ -141,10 +148,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         metrics = run_metrics(result, m.observer_band_x, m.observer_band_v, m.tail_fraction)
     print(metrics_table(metrics, header))
     summary = summary_dict(result, metrics)
-    if seeded is not None:
-        row = seeded_row(seeded)
-        print(seeded_text(seeded, row))
-        summary["montecarlo"] = {"draws": seeded[2].to_dict(), "row": row}
+    if mc is not None:
+        print(seeded_text(seeded, mc["row"]))
+        summary["montecarlo"] = mc
     if args.summary_json:
         _write_json(args.summary_json, summary)
     if result.stop_reason:

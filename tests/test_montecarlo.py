@@ -94,6 +94,20 @@ def test_draws_are_admissible_and_uniform_on_the_admissible_set() -> None:
     assert hi - lo < 1.5 * cfg.followers[0].kappa1
 
 
+def test_a_margin_keeps_the_draws_that_far_inside_both_barriers() -> None:
+    cfg = paper_config()
+    spec = DrawSpec(margin=0.1)
+    e2max = 0.0
+    for s in range(100):
+        d = draw_run(cfg, spec, s)
+        for i, f in enumerate(cfg.followers):
+            assert np.all(np.abs(d.e1_0[i]) < 0.9 * f.kappa1)
+            e2 = np.abs(_e2_0(cfg, i, d.e1_0[i])[0]) / f.kappa2
+            assert np.all(e2 < 0.9)
+            e2max = max(e2max, float(e2.max()))
+    assert e2max > 0.88  # the shrunk set is still sampled up to its edge
+
+
 def test_velocity_disturbance_and_model_draws_stay_in_their_ranges() -> None:
     cfg = paper_config()
     spec = DrawSpec(model_error=0.3, scale_low=0.5, scale_high=1.5, velocity_linear=0.2,
@@ -272,6 +286,26 @@ def test_a_drawn_run_through_the_per_step_engine_equals_its_row() -> None:
                 assert alone[k] == pytest.approx(v, rel=1e-9, abs=1e-15), k
             else:
                 assert alone[k] == v, k
+
+
+def test_a_run_crossing_a_barrier_is_reported_with_its_seed_and_reproduced_alone(
+        tmp_path: Path) -> None:
+    """Seed 62 with 1 cm / 0.5 deg noise: its e2(0) is within 0.3 % of kappa2 and the noisy
+    first measurement puts it across (found by the 200-run grid)."""
+    cfg = paper_config(SHORT)
+    spec = DrawSpec(pose_noise=(0.01, 0.5))
+    res = run_study(cfg, spec, [61, 62, 63], chunk=3, progress=False)
+    row = res.rows[1]
+    assert row["seed"] == 62 and row["violations"] >= 1 and row["completed"] == 0
+    assert str(row["stop_reason"]).startswith("barrier crossed: follower auv1 channel")
+    assert res.rows[0]["completed"] == res.rows[2]["completed"] == 1  # the others go on
+    summary = tmp_path / "s.json"
+    code = main(["simulate", str(PAPER), "--steps", str(STEPS), "--seed", "62", "--noise",
+                 "0.01,0.5", "--summary-json", str(summary), "--no-progress"])
+    assert code == 1  # the run stopped at the crossing
+    alone = json.loads(summary.read_text())["montecarlo"]["row"]
+    assert {k: v for k, v in alone.items() if k != "run"} == \
+        {k: v for k, v in row.items() if k != "run"}
 
 
 def test_draw_flags_without_seed_and_bad_values_are_one_line_errors(

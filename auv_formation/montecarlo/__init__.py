@@ -42,6 +42,8 @@ def draw_flags(spec: DrawSpec) -> list[str]:
               "--velocity", f"{spec.velocity_linear!r},{spec.velocity_angular!r}"]
     if not spec.phases:
         flags.append("--no-phases")
+    if spec.margin:
+        flags += ["--margin", repr(spec.margin)]
     if spec.pose_noise is not None:
         flags += ["--noise", f"{spec.pose_noise[0]!r},{spec.pose_noise[1]!r}"]
     return flags

@@ -78,6 +78,9 @@ def add_draw_args(p: argparse.ArgumentParser, for_simulate: bool = False) -> Non
                    default=(d.velocity_linear, d.velocity_angular), metavar="LIN,ANG",
                    help="largest initial body velocity, m/s for u, v, w and rad/s for q, r "
                         f"(default {d.velocity_linear:g},{d.velocity_angular:g})")
+    g.add_argument("--margin", type=_number("--margin"), default=d.margin, metavar="M",
+                   help="draw e1(0) inside (1 - M) kappa1 and with |e2(0)| < (1 - M) kappa2 "
+                        "(default 0: the whole admissible set)")
     g.add_argument("--noise", type=_pair("--noise", "POSITION_M,ATTITUDE_DEG"), default=None,
                    metavar="POS_M,ATT_DEG",
                    help="pose noise sigma: position in m, attitude in degrees, e.g. 0.01,0.5 "
@@ -89,7 +92,7 @@ def spec_from_args(args: argparse.Namespace) -> DrawSpec:
     return DrawSpec(model_error=args.model_error, model_draw=args.model_draw,
                     scale_low=args.disturbance_scale[0], scale_high=args.disturbance_scale[1],
                     phases=not args.no_phases, velocity_linear=args.velocity[0],
-                    velocity_angular=args.velocity[1],
+                    velocity_angular=args.velocity[1], margin=args.margin,
                     pose_noise=None if args.noise is None else tuple(args.noise)).check()
 
 
@@ -107,6 +110,8 @@ def draw_flags_given(args: argparse.Namespace) -> list[str]:
         given.append("--no-phases")
     if tuple(args.velocity) != (d.velocity_linear, d.velocity_angular):
         given.append("--velocity")
+    if args.margin != d.margin:
+        given.append("--margin")
     if args.noise is not None:
         given.append("--noise")
     return given
@@ -211,7 +216,8 @@ def add_parser(sub, config_args: Callable[[argparse.ArgumentParser], None]) -> N
                    help="number of runs (default 1000)")
     p.add_argument("--seed", type=_bounded_int("--seed", 0, SEED_LIMIT), default=0,
                    help="seed of the first run; run i has seed SEED + i (default 0)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--out", default="runs/montecarlo", metavar="DIR",
+                   help="output directory (default runs/montecarlo)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="send the chunks to the Dask distributed scheduler at ADDRESS, e.g. "
                         "tcp://10.0.0.5:8786 (pip install '.[cluster]'); default: in-process")
@@ -237,6 +243,7 @@ def seeded_row(seeded) -> dict[str, object]:
     batch-engine path with accumulated metrics as the study (``run`` left empty)."""
     from auv_formation.engine import simulate_metrics
     from auv_formation.montecarlo.rows import make_row
+    from auv_formation.montecarlo.study import unstacked_reason
     from auv_formation.scenario import stack_scenarios
 
     sc, draw, _ = seeded
@@ -245,7 +252,7 @@ def seeded_row(seeded) -> dict[str, object]:
         bm = simulate_metrics(stacked, progress=False)
     row = make_row(0, draw, sc.names, sc.gains.kappa1, sc.gains.kappa2, bm.followers[0],
                    bm.e1_settling_s[0],
-                   sc.steps, bm.steps_done[0], bm.stop_reasons[0])
+                   sc.steps, bm.steps_done[0], unstacked_reason(bm.stop_reasons[0], 0))
     row["run"] = None
     return row
 

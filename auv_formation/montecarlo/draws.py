@@ -11,9 +11,11 @@ one range never changes the other draws of the same seed):
 - **initial pose error** e1(0) of every follower, uniform inside the admissible set that the
   configuration check defines (``auv_formation.config``, Eq. (24)): ``|e1_j(0)| < kappa1_j``,
   ``|e2_j(0)| < kappa2_j`` with ``v_hat(0) = 0`` (``e2(0) = -v_d(0)`` from the virtual law (19))
-  and the pitch away from +-pi/2. The rule is per channel (law (19) is diagonal), so the set
-  is a product of intervals and rejection sampling channel by channel is uniform on it; the
-  whole configuration is then validated by the same check as a configuration file;
+  and the pitch away from +-pi/2 (``margin`` > 0: both bounds shrunk to ``(1 - margin)
+  kappa``, a set with room for measurement noise). The rule is per channel (law (19) is
+  diagonal), so the set is a product of intervals and rejection sampling channel by channel
+  is uniform on it; the whole configuration is then validated by the same check as a
+  configuration file;
 - **initial body velocity** sigma(0), uniform in ``+-velocity_linear`` (m/s) for u, v, w and
   ``+-velocity_angular`` (rad/s) for q, r;
 - **disturbance**: one scale in ``[scale_low, scale_high]`` (-) for the run, multiplying every
@@ -27,8 +29,8 @@ one range never changes the other draws of the same seed):
   terms follow it: the kernel builds C(sigma) from the plant's m11, m22, m33 (Eq. (10)). The
   weight W = m g moves with m; the buoyancy ratio (neutral) and BG are kept. The controller
   and the observer keep the nominal model (the observer must absorb the difference);
-- the **seeds** of the run's pose noise (``sensors.pose_noise_std`` of the configuration) and
-  of its lossy link (``transport.*``) are the run's seed.
+- the **seeds** of the run's pose noise (sigma ``--noise``, else ``sensors.pose_noise_std`` of
+  the configuration) and of its lossy link (``transport.*``) are the run's seed.
 """
 
 from __future__ import annotations
@@ -96,8 +98,9 @@ class _Admissible:
     """The configuration check's initial-state rule for follower ``i``, channel by channel
     (the leader's reference at t = 0 and the bounds evaluated once)."""
 
-    def __init__(self, cfg: ScenarioConfig, i: int) -> None:
+    def __init__(self, cfg: ScenarioConfig, i: int, margin: float = 0.0) -> None:
         f = cfg.followers[i]
+        self.shrink = 1.0 - margin
         with np.errstate(all="ignore"):
             self.ref = leader_from_config(cfg.leader)(0.0)
         self.k1 = np.broadcast_to(np.asarray(f.kappa1, dtype=float), (5,))
@@ -116,8 +119,8 @@ class _Admissible:
             return -virtual_control(safe[None, :], self.ref.x0_dot, self.gains)[0]
 
     def __call__(self, e1: np.ndarray) -> np.ndarray:
-        ok = np.abs(e1) < self.k1
-        ok &= np.abs(self.e2_0(e1)) < self.k2
+        ok = np.abs(e1) < self.shrink * self.k1
+        ok &= np.abs(self.e2_0(e1)) < self.shrink * self.k2
         ok[3] &= bool(abs(self.theta_offset + e1[3]) < THETA_LIMIT)
         return ok
 
@@ -130,14 +133,16 @@ def admissible_channels(cfg: ScenarioConfig, i: int, e1: np.ndarray) -> np.ndarr
 
 
 @lru_cache(maxsize=32)
-def _rule(cfg: ScenarioConfig, i: int) -> _Admissible:
-    return _Admissible(cfg, i)
+def _rule(cfg: ScenarioConfig, i: int, margin: float = 0.0) -> _Admissible:
+    return _Admissible(cfg, i, margin)
 
 
-def _draw_e1(cfg: ScenarioConfig, i: int, rng: np.random.Generator) -> np.ndarray:
-    """Follower i's e1(0), uniform on the admissible set (channel by channel rejection)."""
-    rule = _rule(cfg, i)
-    k1 = rule.k1
+def _draw_e1(cfg: ScenarioConfig, i: int, rng: np.random.Generator,
+             margin: float = 0.0) -> np.ndarray:
+    """Follower i's e1(0), uniform on the admissible set shrunk by ``margin`` (channel by
+    channel rejection)."""
+    rule = _rule(cfg, i, margin)
+    k1 = rule.shrink * rule.k1
     e1 = np.zeros(5)
     todo = np.ones(5, dtype=bool)
     for _ in range(MAX_TRIES):
@@ -158,7 +163,7 @@ def draw_run(cfg: ScenarioConfig, spec: DrawSpec, seed: int) -> RunDraw:
     n = len(cfg.followers)
     n_freq = (Disturbance.paper() if cfg.disturbance.kind == "paper"
               else Disturbance()).freqs.shape[0]
-    e1 = np.stack([_draw_e1(cfg, i, _rng(seed, i, _E1)) for i in range(n)])
+    e1 = np.stack([_draw_e1(cfg, i, _rng(seed, i, _E1), spec.margin) for i in range(n)])
     e2 = np.stack([_rule(cfg, i).e2_0(e1[i]) for i in range(n)])
     lim = np.array([spec.velocity_linear] * 3 + [spec.velocity_angular] * 2)
     sigma = np.stack([_rng(seed, i, _SIGMA).uniform(-lim, lim) for i in range(n)])

@@ -28,6 +28,9 @@ class DrawSpec:
     phases: bool = True  # random phases of the disturbance's sinusoids
     velocity_linear: float = 0.1  # m/s, |u|, |v|, |w| at t = 0
     velocity_angular: float = 0.02  # rad/s, |q|, |r| at t = 0
+    #: draw e1(0) with |e1| < (1 - margin) kappa1 and |e2(0)| < (1 - margin) kappa2 (-);
+    #: 0 = the whole admissible set of the configuration check
+    margin: float = 0.0
     #: pose noise sigma (position in m, attitude in degrees) replacing
     #: ``sensors.pose_noise_std``; None keeps the configuration's
     pose_noise: tuple[float, float] | None = None
@@ -47,6 +50,8 @@ class DrawSpec:
                             ("--velocity", self.velocity_angular, 1.0)):
             if not (np.isfinite(v) and 0.0 <= v <= hi):
                 raise ConfigError(flag, v, f"must be in [0, {hi:g}] (m/s, rad/s)")
+        if not (np.isfinite(self.margin) and 0.0 <= self.margin < 1.0):
+            raise ConfigError("--margin", self.margin, "must be in [0, 1): a fraction of kappa")
         if self.pose_noise is not None:
             for v, hi, unit in zip(self.pose_noise, (10.0, 90.0), ("m", "deg"), strict=True):
                 if not (np.isfinite(v) and 0.0 <= v <= hi):

@@ -90,12 +90,17 @@ def run_chunk(cfg: ScenarioConfig, spec: DrawSpec, seeds: Sequence[int], first_r
     steps = cfg.simulation.steps
     for g, (sc, draw) in enumerate(drawn):
         rows.append(make_row(first_run + g, draw, sc.names, sc.gains.kappa1, sc.gains.kappa2,
-                             bm.followers[g],
-                             bm.e1_settling_s[g], steps, bm.steps_done[g],
-                             bm.stop_reasons[g]))
+                             bm.followers[g], bm.e1_settling_s[g], steps, bm.steps_done[g],
+                             unstacked_reason(bm.stop_reasons[g], g)))
     return ChunkResult(rows=rows, wall_s=bm.wall_s, draw_s=draw_s,
                        cpu_s=time.process_time() - c0, digest=code_digest(),
                        host=socket.gethostname())
+
+
+def unstacked_reason(reason: str | None, g: int) -> str | None:
+    """A batch's stop reason names follower ``g/name`` (its place in the batch); a run's row
+    names the follower as the run knows it."""
+    return None if reason is None else reason.replace(f"follower {g}/", "follower ")
 
 
 def _dask_chunk(cfg: ScenarioConfig, spec: DrawSpec, seeds: list[int],
