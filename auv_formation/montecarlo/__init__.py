@@ -79,6 +79,8 @@ def montecarlo(config: str | Path, out: str | Path, runs: int, seed: int = 0,
                stall_s: float = DEFAULT_STALL_S) -> MonteCarloOutput:
     """Run the study and write ``montecarlo.csv``, ``settling.png``, ``histograms.png``,
     ``constraints.png``, ``montecarlo.json`` and ``montecarlo.md`` into ``out``."""
+    import numpy as np
+
     from auv_formation.config import load_config
     from auv_formation.montecarlo.figures import plot_constraints, plot_histograms, plot_settling
     from auv_formation.montecarlo.rows import write_csv
@@ -100,9 +102,11 @@ def montecarlo(config: str | Path, out: str | Path, runs: int, seed: int = 0,
     o = cfg.observer
     t1 = theorem1_bound(o.mu, o.eps, o.a_bar, o.b_bar)
     summary = aggregate(res.rows, names, steps, t1)
+    noise = np.broadcast_to(np.asarray(spec.noise_std(cfg), dtype=float), (5,))
     title = (f"{cfg.name}: {runs} runs, trigger {cfg.trigger.mode}, pose "
-             f"{cfg.controller.pose}, noise {spec.noise_std(cfg)}, model error "
-             f"±{spec.model_error:g} ({spec.model_draw})")
+             f"{cfg.controller.pose}, pose noise {noise[:3].max():.3g} m / "
+             f"{np.degrees(noise[3:].max()):.3g}°, model error ±{spec.model_error:g} "
+             f"({spec.model_draw})")
     figures = [
         plot_settling(res.rows, names, t1, cfg.simulation.duration, out_dir / "settling.png",
                       title),

@@ -132,15 +132,23 @@ def plot_constraints(rows: Sequence[dict[str, object]], names: Sequence[str], pa
     n_viol = int(sum(int(r["violations"]) > 0 for r in rows))  # type: ignore[call-overload]
     for ax, err in zip(axes, ("e1", "e2"), strict=True):
         top = 1.1
+        crossed: list[int] = []
         for f in names:
             x = _col(rows, f"{err}_0_{f}")
             y = _col(rows, f"max_{err}_over_kappa_{f}")
             top = max(top, float(np.nanmax(y)) * 1.05 if np.isfinite(y).any() else top)
             ax.scatter(x, y, s=8, alpha=0.6, label=f)
             bad = y >= 1.0
-            for s, xv, v in zip(seeds[bad], x[bad], y[bad], strict=True):
-                ax.annotate(f"seed {int(s)}", (xv, v), fontsize=7, xytext=(3, 3),
-                            textcoords="offset points", color="red")
+            if bad.any():
+                ax.scatter(x[bad], y[bad], s=40, marker="x", color="red", zorder=5)
+                crossed += [int(v) for v in seeds[bad]]
+        if crossed:
+            shown = sorted(set(crossed))
+            text = ", ".join(str(v) for v in shown[:24]) + (
+                f", +{len(shown) - 24} more" if len(shown) > 24 else "")
+            ax.text(0.98, 0.03, f"crossed (×), seeds:\n{text}", transform=ax.transAxes,
+                    ha="right", va="bottom", fontsize=8, color="red", wrap=True,
+                    bbox={"facecolor": "white", "edgecolor": "red", "alpha": 0.9})
         ax.plot([0, 1], [0, 1], color="0.5", lw=0.8, ls="--",
                 label="max = initial value (never grew)")
         ax.axhline(1.0, color="red", lw=1.0, label="barrier (|e| = κ)")

@@ -137,11 +137,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--aware-k", type=float, default=3.0,
                    help="k of the noise-aware switching threshold (default 3)")
     p.add_argument("--settings", help="comma-separated settings (default: all)")
+    p.add_argument("--margin", type=float, default=0.0,
+                   help="draw e1(0) inside (1 - M) kappa (default 0)")
     a = p.parse_args(argv)
     pos, att = (float(x) for x in a.noise.split(","))
     grid(a.config, a.out, a.runs, a.seed, a.modes.split(",") if a.modes else None,
-         (pos, att), overrides=a.overrides, jobs=a.jobs, progress=False, aware_k=a.aware_k,
-         settings=a.settings.split(",") if a.settings else None)
+         (pos, att), spec=DrawSpec(margin=a.margin), overrides=a.overrides, jobs=a.jobs,
+         progress=False, aware_k=a.aware_k, settings=a.settings.split(",") if a.settings else None)
     print((Path(a.out) / "grid.md").read_text())
     return 0
 
