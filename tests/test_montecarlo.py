@@ -360,3 +360,33 @@ def test_dask_cluster_of_two_workers_writes_the_in_process_csv(study: Path,
     doc = json.loads((tmp_path / "montecarlo.json").read_text())
     assert doc["scheduler"] is not None and doc["chunks"] == 4
     assert len(doc["workers"]) == 2  # both workers ran chunks
+
+
+# ----------------------------------------------------------------------------- the remedy
+
+
+def test_noise_aware_threshold_scales_with_k_and_saves_messages_under_noise() -> None:
+    import math
+
+    from auv_formation.config import load_config
+    from auv_formation.montecarlo.remedy import noise_aware_thresholds
+
+    a = math.radians(0.5)
+    over = [f"sensors.pose_noise_std=[0.01, 0.01, 0.01, {a!r}, {a!r}]",
+            "controller.pose=estimate", "simulation.duration=10.0"]
+    cfg = load_config(PAPER, over)
+    t3, t6 = noise_aware_thresholds(cfg, k=3.0), noise_aware_thresholds(cfg, k=6.0)
+    base = cfg.trigger
+    assert all(c > base.chi for c in t3.chi) and all(s > base.s1 for s in t3.s1)
+    np.testing.assert_allclose(np.array(t6.chi), 2 * np.array(t3.chi), rtol=1e-12)
+    np.testing.assert_allclose(np.array(t3.chi), 3 * np.sqrt(2) * np.array(t3.sigma_fixed))
+    spec = DrawSpec(pose_noise=(0.01, 0.5))
+    plain = run_study(cfg, spec, [0, 1, 2], progress=False).rows
+    aware = run_study(load_config(PAPER, [*over, *t3.overrides]), spec, [0, 1, 2],
+                      progress=False).rows
+    steps = cfg.simulation.steps
+    for p, w in zip(plain, aware, strict=True):
+        assert p["completed"] == w["completed"] == 1
+        assert p["wrench_total"] >= 0.99 * 2 * steps  # noise: (almost) every step
+        assert w["wrench_total"] < 0.8 * p["wrench_total"]
+        assert w["tail_rms_e1_max"] < 1.5 * p["tail_rms_e1_max"]
