@@ -321,6 +321,10 @@ def test_draw_flags_without_seed_and_bad_values_are_one_line_errors(
           "2,1"], "--disturbance-scale"),
         (["montecarlo", str(PAPER), "--out", str(tmp_path / "e"), "--scheduler", "a b"],
          "--scheduler"),
+        (["montecarlo", str(PAPER), "--out", str(tmp_path / "f"), "--chunk-timeout", "0"],
+         "--chunk-timeout"),
+        (["montecarlo", str(PAPER), "--out", str(tmp_path / "g"), "--margin", "1"],
+         "--margin"),
     ]
     for argv, key in cases:
         assert main(argv) == 2, argv

@@ -158,6 +158,8 @@ def cmd_montecarlo(args: argparse.Namespace) -> int:
     check_output_dir("--out", args.out)
     if args.seed + args.runs - 1 > SEED_LIMIT:
         raise ConfigError("--seed", args.seed, f"+ --runs - 1 must be <= {SEED_LIMIT}")
+    if not args.chunk_timeout > 0:
+        raise ConfigError("--chunk-timeout", args.chunk_timeout, "must be > 0 (s)")
     spec = spec_from_args(args)
     over = config_overrides(args)
     if args.noise_aware is not None:
