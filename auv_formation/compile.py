@@ -101,12 +101,18 @@ def compile_kernels(progress: bool = False) -> float:
 
 
 def cache_is_warm() -> bool:
-    """Whether compiled kernels for these sources are already in the cache (judged by the
-    engine's loop, the last and largest one to compile)."""
-    from plant_sim.jit import cache_dir
+    """Whether compiled kernels for these sources, at this checkout's path, are already in the
+    cache (judged by the engine's loop, the last and largest one to compile; numba keys its
+    cache on the source file's path as well as its contents)."""
+    from pathlib import Path
 
-    d = cache_dir()
-    return d.is_dir() and any(d.rglob("lockstep.run_steps-*.nbi"))
+    from auv_formation.lockstep import run_steps
+
+    cache = getattr(run_steps, "_cache", None)
+    path = getattr(cache, "_cache_path", None)
+    if path is None:  # the JIT is off: nothing to compile
+        return True
+    return any(Path(path).glob("lockstep.run_steps-*.nbi"))
 
 
 _state = {"warm": False, "busy": False}
