@@ -78,15 +78,19 @@ class DisturbanceConfig:
 @dataclass(frozen=True)
 class LeaderConfig:
     """Virtual leader path. helix/circle: radius (m), omega (rad/s), climb_rate (m/s);
-    line: speed (m/s), heading (rad), climb_rate (m/s), start (m)."""
+    line: speed (m/s), heading (rad), climb_rate (m/s), start (m); serpentine: speed (m/s),
+    amplitude (m), omega (rad/s), depth_amplitude (m), depth_omega (rad/s)."""
 
-    kind: Literal["helix", "circle", "line"] = "helix"
+    kind: Literal["helix", "circle", "line", "serpentine"] = "helix"
     radius: float = 20.0  # m
     omega: float = 0.02  # rad/s
     climb_rate: float = 0.05  # m/s
     speed: float = 0.4  # m/s
     heading: float = 0.0  # rad
     start: Vec3 = (0.0, 0.0, 0.0)  # m
+    amplitude: float = 10.0  # m
+    depth_amplitude: float = 2.0  # m
+    depth_omega: float = 0.01  # rad/s
 
 
 @dataclass(frozen=True)
@@ -101,7 +105,9 @@ class ObserverConfig:
     mu: Vec3 = (11.0, 26.0, 16.0)
     eps: Vec3 = (11.0, 26.0, 16.0)
     gamma: float = 5.0
-    switch: Literal["sgn", "tanh"] = "sgn"
+    #: discretisation of gamma sgn(x~): the paper's explicit ``sgn``, ``tanh`` (boundary layer
+    #: of width switch_width), or ``implicit`` (backward Euler, set-valued sgn; docs/choices.md)
+    switch: Literal["sgn", "tanh", "implicit"] = "sgn"
     switch_width: float = 1e-3  # m
     L: float = 5.0
     fdo_lambda: Vec3 = (1.1, 1.5, 2.0)
@@ -127,19 +133,38 @@ class ControllerConfig:
     pose: Literal["measured", "estimate"] = "measured"
     on_violation: Literal["stop", "saturate"] = "stop"
     saturation_margin: float = 1e-3
+    #: hold T (s) for the implicit evaluation of the barrier terms of (19), (23) (an input
+    #: that will be held T; docs/choices.md); 0 = the paper's explicit law
+    hold: float = 0.0
+    #: delay (steps) the controller assumes on its wrench link: the observer integrates the
+    #: wrench the plant holds after that delay, the trigger compares with the one last sent
+    link_delay_steps: int = 0
 
 
 @dataclass(frozen=True)
 class TriggerConfig:
     """Trigger mode and constants of (20)-(22); per-channel values may be a number or a list
-    of five. delta (-), ell in (0, 1), s1, s2, chi (m/s^2, rad/s^2)."""
+    of five. delta (-), ell in (0, 1), s1, s2, chi (m/s^2, rad/s^2).
 
-    mode: Literal["switching", "relative", "fixed", "synchronous", "time"] = "switching"
+    The whole-message modes (``vector``, ``integral``, ``dynamic``, ``lyapunov``;
+    docs/choices.md) use ``tolerance`` (m, rad), the tracking error the trigger may cost,
+    turned into the thresholds by the laws; ``dwell_steps``: no event within that many steps
+    of the last (-); ``sigma`` in [0, 1): the Lyapunov rule's share (-); ``lam`` (1/s),
+    ``theta`` (s), ``eta0`` (-): Girard's dynamic rule."""
+
+    mode: Literal["switching", "relative", "fixed", "synchronous", "time", "vector",
+                  "integral", "dynamic", "lyapunov"] = "switching"
     delta: PerChannel = 0.1
     ell: PerChannel = (0.01, 0.02, 0.05, 0.03, 0.10)
     chi: PerChannel = 0.1
     s1: PerChannel = 0.01
     s2: PerChannel = 0.01
+    tolerance: PerChannel = 1e-4  # m, rad
+    dwell_steps: int = 0
+    sigma: float = 0.5
+    lam: float = 1.0  # 1/s
+    theta: float = 1.0  # s
+    eta0: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -295,6 +320,11 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
     _require(bool(np.all(cfg.model.mass_diag > 0)), "model", "mass matrix",
              "M = diag(m - X_udot, ...) must be positive definite")
 
+    ld = cfg.leader
+    if ld.kind == "serpentine":
+        _require(math.isfinite(ld.speed) and ld.speed > 0, "leader.speed", ld.speed,
+                 "must be > 0 (m/s) for a serpentine: its yaw follows the horizontal tangent")
+
     o = cfg.observer
     from auv_formation.observers.rsdaso import exponents
 
@@ -323,11 +353,28 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
         _require(getattr(c, k) > 0, f"controller.{k}", getattr(c, k), "must be > 0")
     _require(0 < c.saturation_margin < 1, "controller.saturation_margin", c.saturation_margin,
              "must be in (0, 1)")
+    _require(math.isfinite(c.hold) and c.hold >= 0, "controller.hold", c.hold,
+             "must be >= 0 (s)")
+    _require(c.link_delay_steps >= 0, "controller.link_delay_steps", c.link_delay_steps,
+             "must be >= 0 (steps)")
+    _require(c.link_delay_steps < K, "controller.link_delay_steps", c.link_delay_steps,
+             f"must be < the run's {K} steps")
+    _require(c.link_delay_steps == 0 or cfg.transport.mode == "wrench",
+             "controller.link_delay_steps", c.link_delay_steps,
+             "a delay model needs transport.mode: wrench")
 
     t = cfg.trigger
     _check_each("trigger.ell", t.ell, lambda v: 0 < v < 1, "must be in (0, 1)")
-    for k in ("delta", "chi", "s1", "s2"):
+    for k in ("delta", "chi", "s1", "s2", "tolerance"):
         _check_each(f"trigger.{k}", getattr(t, k), lambda v: v > 0, "must be > 0")
+    _require(0 <= t.sigma < 1, "trigger.sigma", t.sigma, "must be in [0, 1)")
+    _require(0 <= t.dwell_steps < K, "trigger.dwell_steps", t.dwell_steps,
+             f"must be >= 0 and < the run's {K} steps")
+    _require(math.isfinite(t.lam) and t.lam > 0, "trigger.lam", t.lam, "must be > 0 (1/s)")
+    _require(math.isfinite(t.eta0) and t.eta0 >= 0, "trigger.eta0", t.eta0, "must be >= 0")
+    theta_min = math.expm1(t.lam * s.dt) / t.lam
+    _require(math.isfinite(t.theta) and t.theta >= theta_min, "trigger.theta", t.theta,
+             f"must be >= (exp(lam dt) - 1)/lam = {theta_min:.4g} s (keeps the budget >= 0)")
 
     tr = cfg.transport
     _require(0 <= tr.drop_probability < 1, "transport.drop_probability", tr.drop_probability,
@@ -416,6 +463,17 @@ def _check_initial_state(cfg: ScenarioConfig) -> None:
             _require(abs(e20[j]) < k2[j], f"{key}.initial_error[{j}]", float(e1[j]),
                      f"gives |e2(0)| = {abs(e20[j]):.4g} >= kappa2 = {k2[j]:g} "
                      "(with v_hat(0) = 0; barrier, Eq. (24))")
+        if cfg.trigger.mode in ("vector", "integral", "dynamic", "lyapunov"):
+            tol = _per_channel(cfg.trigger.tolerance)
+            for j in range(5):
+                _require(tol[j] < k1[j], "trigger.tolerance", float(tol[j]),
+                         f"must be < kappa1 = {k1[j]:g} of {key} channel {j}")
+            with np.errstate(all="ignore"):
+                tol_v = -virtual_control(tol[None, :], np.zeros(5), gains)[0]
+            for j in range(5):
+                _require(tol_v[j] < k2[j], "trigger.tolerance", float(tol[j]),
+                         f"gives a velocity tolerance (law (19) at e1 = tolerance) "
+                         f"{tol_v[j]:.4g} >= kappa2 = {k2[j]:g} of {key} channel {j}")
 
 
 # ----------------------------------------------------------------------------- loading

@@ -33,6 +33,7 @@ __all__ = [
     "barrier_sum",
     "barrier_term",
     "barrier_term_derivative",
+    "implicit_points",
     "law_row",
     "nominal_control",
     "virtual_control",
@@ -43,9 +44,13 @@ E_FLOOR = 1e-6
 
 #: Rows of the per-follower gain array.
 G_KAPPA1, G_KAPPA2, G_B1, G_C1, G_B2, G_C2 = range(6)
-#: Entries of the option vector: exponents, saturation margin, v_d_dot by backward difference.
-O_ALPHA, O_BETA, O_MARGIN, O_BACKWARD = range(4)
-LAW_SIZE = 4
+#: Entries of the option vector: exponents, saturation margin, v_d_dot by backward difference,
+#: the hold T (s) of the implicit evaluation (0: the paper's explicit law).
+O_ALPHA, O_BETA, O_MARGIN, O_BACKWARD, O_HOLD = range(5)
+LAW_SIZE = 5
+#: Newton iterations of :func:`implicit_point` and its stopping tolerance on log|y| (-).
+POINT_MAX_ITER = 60
+POINT_TOL = 1e-13
 #: Rows of the law's output array.
 L_E1, L_E2, L_VD, L_VDD, L_EBAR, L_UBAR = range(6)
 
@@ -106,6 +111,47 @@ def _pair_slope(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: 
 
 
 @inline_kernel
+def implicit_point(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float,
+                   hold: float) -> float:
+    """Backward-Euler point of a barrier feedback over a hold ``T = hold`` (s)::
+
+        y + T phi(y) = e,    phi(y) = g0 sig^p0(y)/(k^2-y^2)^((p0-1)/2) + g1 sig^p1(y)/(...)
+
+    (``phi`` odd and increasing on (-kappa, kappa): a unique y with the sign of e and
+    ``|y| <= |e|``), so the feedback ``phi(y)`` held for T moves the error from e to y instead
+    of past zero. Safeguarded Newton in ``z = log|y|`` on the bracket
+    ``[min(log|e|, log|e| / p_min) - 60, log|e|]`` (below it the power term alone exceeds
+    ``|e|``); each evaluation stops on its own convergence (``|z_n+1 - z_n| < POINT_TOL``)."""
+    a = np.abs(e)
+    if not a > 0.0:
+        return 0.0 * e
+    hi = np.log(a)
+    lo = min(hi, hi / min(p0, p1)) - 60.0
+    z = hi
+    for _ in range(POINT_MAX_ITER):
+        y = np.exp(z)
+        d = kappa_sq - y * y
+        ld = np.log(d)
+        t0 = g0 * np.exp(p0 * z + 0.5 * (1.0 - p0) * ld)
+        t1 = g1 * np.exp(p1 * z + 0.5 * (1.0 - p1) * ld)
+        f = y + hold * (t0 + t1) - a
+        df = y + hold * (t0 * (p0 * d + (p0 - 1.0) * y * y) / d
+                         + t1 * (p1 * d + (p1 - 1.0) * y * y) / d)
+        if f > 0.0:
+            hi = z
+        else:
+            lo = z
+        zn = z - f / df
+        if not (zn >= lo and zn <= hi):
+            zn = 0.5 * (lo + hi)
+        converged = np.abs(zn - z) < POINT_TOL
+        z = zn
+        if converged:
+            break
+    return sgn(e) * np.exp(z)
+
+
+@inline_kernel
 def _inside(e: float, kappa: float, margin: float) -> tuple[float, bool]:
     """(e used in the laws, violated): inside the barrier e is unchanged; outside it is
     ``sgn(e) (1 - margin) kappa``."""
@@ -133,18 +179,35 @@ def law_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
     ``(v_d - v_d_prev) / dt`` (``x0_ddot`` at the first step, ``has_prev`` False).
     ``out`` rows: raw e1, raw e2, v_d, v_d_dot, e_bar, u_bar; ``bad`` rows: |e1| >= kappa1,
     |e2| >= kappa2.
+
+    With a hold ``T = opts[O_HOLD] > 0`` (``controller.hold``, docs/choices.md) the barrier
+    terms are evaluated implicitly for an input held T: ``phi1(y1)``, ``phi2(y2)`` with
+    ``y + T phi(y) = e`` (:func:`implicit_point`) in place of ``phi1(e1)``, ``phi2(e2)``, and
+    the slope in ``v_d_dot`` is ``phi1'(y1) / (1 + T phi1'(y1))`` (= d phi1(y1(e1)) / d e1).
     """
     alpha, beta, margin = opts[O_ALPHA], opts[O_BETA], opts[O_MARGIN]
     backward = opts[O_BACKWARD] != 0.0
+    hold = opts[O_HOLD]
     for j in range(5):
         k1, k2 = gains[G_KAPPA1, j], gains[G_KAPPA2, j]
         k1sq, k2sq = k1 * k1, k2 * k2
         e1_raw = x[j] - x0[j] + offset[j]
         e1, bad1 = _inside(e1_raw, k1, margin)
-        bs1, slope = _pair_sum_and_slope(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j], alpha)
+        if hold > 0.0:
+            y1 = implicit_point(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j], alpha, hold)
+            bs1, slope = _pair_sum_and_slope(y1, k1sq, gains[G_B1, j], beta, gains[G_C1, j],
+                                             alpha)
+            slope = slope / (1.0 + hold * slope)
+        else:
+            bs1, slope = _pair_sum_and_slope(e1, k1sq, gains[G_B1, j], beta, gains[G_C1, j],
+                                             alpha)
         v_d = x0d[j] - bs1
         e2_raw = vh[j] - v_d
         e2, bad2 = _inside(e2_raw, k2, margin)
+        if hold > 0.0:
+            y2 = implicit_point(e2, k2sq, gains[G_B2, j], beta, gains[G_C2, j], alpha, hold)
+        else:
+            y2 = e2
         if not backward:
             vdd = x0dd[j] - slope * (vh[j] - x0d[j])
         elif has_prev:
@@ -152,7 +215,7 @@ def law_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
         else:
             vdd = x0dd[j]
         e_bar = e1 * (k2sq - e2 * e2) / (k1sq - e1 * e1)
-        u_bar = vdd - drift[j] - e_bar - _pair_sum(e2, k2sq, gains[G_B2, j], beta,
+        u_bar = vdd - drift[j] - e_bar - _pair_sum(y2, k2sq, gains[G_B2, j], beta,
                                                    gains[G_C2, j], alpha)
         out[L_E1, j] = e1_raw
         out[L_E2, j] = e2_raw
@@ -182,6 +245,7 @@ class BarrierGains:
     alpha: float = 0.8
     beta: float = 1.2
     margin: float = 1e-3
+    hold: float = 0.0  # s: implicit evaluation of the barrier terms (0 = the paper's law)
 
     @cached_property
     def kappa1_sq(self) -> np.ndarray:
@@ -201,7 +265,8 @@ class BarrierGains:
 
     def options(self, backward: bool = False) -> np.ndarray:
         """The kernel's option vector."""
-        return np.array([self.alpha, self.beta, self.margin, 1.0 if backward else 0.0])
+        return np.array([self.alpha, self.beta, self.margin, 1.0 if backward else 0.0,
+                         self.hold])
 
 
 @dataclass(frozen=True)
@@ -253,6 +318,25 @@ def barrier_slope(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, 
                   ps: tuple[float, ...]) -> np.ndarray:
     """d/de of :func:`barrier_sum`, with ``|e| >= E_FLOOR`` inside ``|e|^(p_i-1)``."""
     return _pair(e, kappa_sq, gains, ps, slope=True)
+
+
+@kernel
+def _point_rows(e: np.ndarray, kappa_sq: np.ndarray, g0: np.ndarray, p0: float,
+                g1: np.ndarray, p1: float, hold: float, out: np.ndarray) -> None:
+    for i in range(e.shape[0]):
+        out[i] = implicit_point(e[i], kappa_sq[i], g0[i], p0, g1[i], p1, hold)
+
+
+def implicit_points(e: np.ndarray, kappa_sq: np.ndarray, gains: tuple[np.ndarray, np.ndarray],
+                    ps: tuple[float, float], hold: float) -> np.ndarray:
+    """:func:`implicit_point` element-wise: ``y + hold phi(y) = e`` with ``phi`` the two-term
+    :func:`barrier_sum` of ``gains``, ``ps`` (``hold`` in s)."""
+    b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in (e, kappa_sq, *gains)))
+    flat = [np.array(a, order="C").ravel() for a in b]
+    out = np.empty(flat[0].shape)
+    _point_rows(flat[0], flat[1], flat[2], float(ps[0]), flat[3], float(ps[1]), float(hold),
+                out)
+    return out.reshape(b[0].shape)
 
 
 def barrier_term(e: np.ndarray, kappa: np.ndarray, gain: np.ndarray, p: float) -> np.ndarray:

@@ -23,6 +23,7 @@ import numpy as np
 
 from auv_formation.accumulators import Accumulators, metrics_from_accumulators, settling_e1
 from auv_formation.config import ScenarioConfig
+from auv_formation.event_controller import HOLD_ROWS
 from auv_formation.lockstep import (
     SIG_INDEX,
     STATUS_SINGULAR,
@@ -101,7 +102,8 @@ def _inputs(sc: Scenario, row_ids: np.ndarray | None = None,
         ring_mask=np.zeros((n, tr.delay_steps + 1, 5), dtype=np.bool_),
         link_counts=np.zeros((n, 2), dtype=np.int64), delivered=np.zeros(n, dtype=np.int64),
         xh=np.zeros((n, 5)), vh=np.zeros((n, 5)), dh=np.zeros((n, 5)),
-        hold=np.zeros((n, 3, 5)), tstate=np.zeros((n, TRIGGER_STATE)),
+        hold=np.zeros((n, HOLD_ROWS + cfg.controller.link_delay_steps, 5)),
+        tstate=np.zeros((n, TRIGGER_STATE)),
         fa=acc.fa, ia=acc.ia, counts=acc.counts,
         status=np.zeros(len(sizes), dtype=np.int64),
         stop_step=np.full(len(sizes), K, dtype=np.int64),

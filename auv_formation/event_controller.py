@@ -6,8 +6,16 @@ receives between events, ``R(eta) M^-1 tau_k``, drifts with attitude, and the tr
 observer use that *applied* value. In ``channels`` transport each fired channel sends its
 ``u_eq,j`` and the plant holds ``u_eq`` itself.
 
-The kernel :func:`control_row` is one follower's step; its memory between steps is the (3, 5)
-``hold`` array (rows :data:`H_TAU`, :data:`H_UEQ`, :data:`H_VDPREV`) and the trigger's state.
+The kernel :func:`control_row` is one follower's step; its memory between steps is the
+(3 + d, 5) ``hold`` array (rows :data:`H_TAU`, :data:`H_UEQ`, :data:`H_VDPREV`, then the last d
+wrenches sent when ``controller.link_delay_steps = d``) and the trigger's state.
+
+Delay model (``controller.link_delay_steps = d``, wrench transport; docs/choices.md): over a
+link that delays every wrench by d steps the plant holds, over [t_k, t_k+1), the wrench last
+sent at or before step k - d (zero before the first). The controller keeps
+``tau_k-d .. tau_k-1`` and gives the observer ``R(eta_k) M^-1 tau_k-d`` as the applied input
+(row :data:`W_OBS` of the work array); the trigger still compares with the wrench last sent.
+With d = 0 the observer gets the input after the decision (:data:`W_OBS` = :data:`W_NEW`).
 """
 
 from __future__ import annotations
@@ -17,19 +25,24 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from auv_formation.controller import L_E2, L_UBAR, L_VD, ControlOutput, law_row
+from auv_formation.message_triggers import message_row
 from auv_formation.scenario import Scenario
-from auv_formation.triggers import TRIGGER_STATE, TriggerDecision, decide_row
+from auv_formation.triggers import M_VECTOR, TRIGGER_STATE, TriggerDecision, decide_row
 from plant_sim.jit import kernel
 from plant_sim.model import attitude, rotate, rotate_inverse
 
-__all__ = ["ControlStep", "HoldState", "applied_input", "control_row", "control_step",
-           "initial_hold", "wrench_from_input"]
+__all__ = ["HOLD_ROWS", "WORK_ROWS", "ControlStep", "HoldState", "applied_input",
+           "control_row", "control_step", "initial_hold", "wrench_from_input"]
 
 #: Rows of the hold array: body wrench last sent (N, N m), earth-frame input last sent
-#: (m/s^2, rad/s^2), previous virtual velocity (m/s, rad/s).
-H_TAU, H_UEQ, H_VDPREV = range(3)
-#: Rows of the work array: applied input before the decision, after it, varpi.
-W_HELD, W_NEW, W_VARPI = range(3)
+#: (m/s^2, rad/s^2), previous virtual velocity (m/s, rad/s); from H_HIST on, the wrenches
+#: last sent as of steps k-d .. k-1 (N, N m; delay model).
+H_TAU, H_UEQ, H_VDPREV, H_HIST = range(4)
+HOLD_ROWS = 3
+#: Rows of the work array: applied input before the decision, after it, varpi, the input the
+#: observer integrates (all m/s^2, rad/s^2).
+W_HELD, W_NEW, W_VARPI, W_OBS = range(4)
+WORK_ROWS = 4
 
 
 @kernel
@@ -43,8 +56,10 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
 
     ``x`` is the measured pose; ``vh`` and ``drift`` the observer's estimate; ``lout``/``bad``
     receive :func:`~auv_formation.controller.law_row`'s outputs; ``work`` rows: the applied
-    input before the decision, the input after it (what the observer integrates), varpi;
-    ``flags`` rows: fired, relative branch.
+    input before the decision, the input after it, varpi, the input the observer integrates
+    (the one after the decision, or with the delay model the wrench sent d steps ago);
+    ``flags`` rows: fired, relative branch. Modes from ``M_VECTOR`` on are the whole-message
+    rules (:func:`~auv_formation.message_triggers.message_row`).
     """
     law_row(x, x0, x0d, x0dd, offset, vh, drift, gains, lopts, hold[H_VDPREV], step > 0, dt,
             lout, bad)
@@ -57,8 +72,12 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     else:
         for j in range(5):
             held[j] = hold[H_UEQ, j]
-    decide_row(mode, tc, tstate, step == 0, held, lout[L_UBAR], lout[L_E2], work[W_NEW],
-               flags[0], work[W_VARPI], flags[1])
+    if mode >= M_VECTOR:
+        message_row(mode, tc, tstate, step == 0, held, lout, gains, lopts, dt, work[W_NEW],
+                    flags[0], work[W_VARPI], flags[1])
+    else:
+        decide_row(mode, tc, tstate, step == 0, held, lout[L_UBAR], lout[L_E2], work[W_NEW],
+                   flags[0], work[W_VARPI], flags[1])
     send = False
     for j in range(5):
         send = send or flags[0, j]
@@ -69,6 +88,19 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     for j in range(5):
         hold[H_UEQ, j] = work[W_NEW, j]
         hold[H_VDPREV, j] = lout[L_VD, j]
+    d = hold.shape[0] - HOLD_ROWS
+    if d > 0:  # the plant holds tau_k-d: the observer integrates that, at this attitude
+        for j in range(5):
+            hold[H_HIST, j] = hold[H_HIST, j] / mass[j]
+        rotate(ct, st, cp, sp, hold[H_HIST], work[W_OBS])
+        for r in range(H_HIST, H_HIST + d - 1):
+            for j in range(5):
+                hold[r, j] = hold[r + 1, j]
+        for j in range(5):
+            hold[H_HIST + d - 1, j] = hold[H_TAU, j]
+    else:
+        for j in range(5):
+            work[W_OBS, j] = work[W_NEW, j]
     return send
 
 
@@ -78,7 +110,8 @@ class HoldState:
 
     tau: body wrench last sent (N, N m); u_eq: earth-frame input last sent (m/s^2, rad/s^2);
     v_d_prev: previous virtual velocity (for the backward-difference option); step: next k;
-    trigger: the trigger rules' internal state (N, TRIGGER_STATE).
+    trigger: the trigger rules' internal state (N, TRIGGER_STATE); history: the wrenches last
+    sent as of steps k-d .. k-1 (N, d, 5) (N, N m; delay model, d = 0 without).
     """
 
     tau: np.ndarray
@@ -86,6 +119,7 @@ class HoldState:
     v_d_prev: np.ndarray | None
     step: int
     trigger: np.ndarray = field(default_factory=lambda: np.zeros((0, TRIGGER_STATE)))
+    history: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -94,7 +128,9 @@ class ControlStep:
 
     control: ControlOutput
     decision: TriggerDecision
-    applied: np.ndarray  # (N, 5) input applied from t_k on (what the observer integrates)
+    #: (N, 5) input applied from t_k on (what the observer integrates; with
+    #: ``controller.link_delay_steps = d`` the wrench sent d steps earlier, rotated to eta_k)
+    applied: np.ndarray
     tau: np.ndarray  # (N, 5) body wrench held from t_k on
     send: np.ndarray  # (N,) bool: a wrench message at this step (any channel fired)
     state: HoldState
@@ -163,13 +199,16 @@ def control_step(
     def rows(a: np.ndarray) -> np.ndarray:
         return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (n, 5)))
 
-    h = np.empty((n, 3, 5))
+    d = sc.config.controller.link_delay_steps
+    h = np.zeros((n, HOLD_ROWS + d, 5))
     h[:, H_TAU], h[:, H_UEQ] = hold.tau, hold.u_eq
     h[:, H_VDPREV] = 0.0 if hold.v_d_prev is None else hold.v_d_prev
+    if d > 0 and hold.history is not None:
+        h[:, H_HIST:] = hold.history
     tstate = (np.array(hold.trigger, dtype=float) if hold.trigger.shape[0] == n
               else np.zeros((n, TRIGGER_STATE)))
     lout, bad = np.empty((n, 6, 5)), np.zeros((n, 2, 5), np.bool_)
-    work, flags = np.empty((n, 3, 5)), np.zeros((n, 2, 5), np.bool_)
+    work, flags = np.empty((n, WORK_ROWS, 5)), np.zeros((n, 2, 5), np.bool_)
     send = np.zeros(n, np.bool_)
     _control_rows(rows(x), rows(x0), rows(x0_dot), rows(x0_ddot), rows(sc.offsets),
                   rows(v_hat), rows(drift), sc.gains.stacked, sc.law_options,
@@ -183,6 +222,6 @@ def control_step(
     dec = TriggerDecision(held=work[:, W_NEW], fired=flags[:, 0], varpi=work[:, W_VARPI],
                           relative=flags[:, 1])
     state = HoldState(tau=h[:, H_TAU], u_eq=h[:, H_UEQ], v_d_prev=h[:, H_VDPREV],
-                      step=hold.step + 1, trigger=tstate)
-    return ControlStep(control=ctl, decision=dec, applied=work[:, W_NEW], tau=h[:, H_TAU],
+                      step=hold.step + 1, trigger=tstate, history=h[:, H_HIST:].copy())
+    return ControlStep(control=ctl, decision=dec, applied=work[:, W_OBS], tau=h[:, H_TAU],
                        send=send, state=state)

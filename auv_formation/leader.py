@@ -12,8 +12,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-__all__ = ["Circle", "Helix", "LeaderReference", "Reference", "StraightLine", "leader_from_config",
-           "make_leader"]
+__all__ = ["Circle", "Helix", "LeaderReference", "Reference", "Serpentine", "StraightLine",
+           "leader_from_config", "make_leader"]
 
 
 @dataclass(frozen=True)
@@ -91,9 +91,47 @@ class StraightLine:
         )
 
 
+@dataclass(frozen=True)
+class Serpentine:
+    """A survey leg: constant forward speed, a sinusoidal sway and depth, yaw along the
+    horizontal tangent::
+
+        x0 = [v t, A sin(w t), zc sin(wz t), 0, atan(A w cos(w t) / v)]
+
+    speed v: m/s; amplitude A: m; omega w: rad/s; depth_amplitude zc: m; depth_omega wz: rad/s.
+    With ``y1 = A w cos(w t)``, ``y2 = -A w^2 sin(w t)``, ``y3 = -A w^3 cos(w t)`` (the first
+    three derivatives of the sway) and ``q = v^2 + y1^2``::
+
+        psi_dot  = v y2 / q
+        psi_ddot = v (y3 q - 2 y1 y2^2) / q^2
+    """
+
+    speed: float = 0.5  # m/s
+    amplitude: float = 10.0  # m
+    omega: float = 0.03  # rad/s
+    depth_amplitude: float = 2.0  # m
+    depth_omega: float = 0.01  # rad/s
+
+    def __call__(self, t: float | np.ndarray) -> Reference:
+        t = np.asarray(t, dtype=float)
+        v, A, w = self.speed, self.amplitude, self.omega
+        zc, wz = self.depth_amplitude, self.depth_omega
+        s, c = np.sin(w * t), np.cos(w * t)
+        y1, y2, y3 = A * w * c, -A * w * w * s, -A * w**3 * c
+        q = v * v + y1 * y1
+        z = np.zeros_like(t)
+        return Reference(
+            x0=_stack(v * t, A * s, zc * np.sin(wz * t), z, np.arctan2(y1, v), like=t),
+            x0_dot=_stack(v + z, y1, zc * wz * np.cos(wz * t), z, v * y2 / q, like=t),
+            x0_ddot=_stack(z, y2, -zc * wz * wz * np.sin(wz * t), z,
+                           v * (y3 * q - 2.0 * y1 * y2 * y2) / (q * q), like=t),
+        )
+
+
 def make_leader(kind: str, **params: float | tuple[float, ...]) -> LeaderReference:
-    """Build a leader path by name: ``helix``, ``circle`` or ``line``."""
-    table: dict[str, type] = {"helix": Helix, "circle": Circle, "line": StraightLine}
+    """Build a leader path by name: ``helix``, ``circle``, ``line`` or ``serpentine``."""
+    table: dict[str, type] = {"helix": Helix, "circle": Circle, "line": StraightLine,
+                              "serpentine": Serpentine}
     return table[kind](**params)
 
 
@@ -102,6 +140,9 @@ def leader_from_config(L: Any) -> LeaderReference:
     if L.kind == "line":
         return make_leader("line", speed=L.speed, heading=L.heading, climb_rate=L.climb_rate,
                            start=L.start)
+    if L.kind == "serpentine":
+        return make_leader("serpentine", speed=L.speed, amplitude=L.amplitude, omega=L.omega,
+                           depth_amplitude=L.depth_amplitude, depth_omega=L.depth_omega)
     if L.kind == "circle":
         return make_leader("circle", radius=L.radius, omega=L.omega)
     return make_leader("helix", radius=L.radius, omega=L.omega, climb_rate=L.climb_rate)

@@ -24,7 +24,7 @@ import numpy as np
 
 from auv_formation.accumulators import accumulate_row
 from auv_formation.controller import L_E1, L_E2, L_UBAR, L_VD
-from auv_formation.event_controller import H_TAU, W_NEW, W_VARPI, control_row
+from auv_formation.event_controller import H_TAU, W_NEW, W_OBS, W_VARPI, WORK_ROWS, control_row
 from auv_formation.observers.dispatch import observer_advance, observer_output
 from plant_sim.integrate import RK4_WORK, stage_trig
 from plant_sim.jit import parallel_kernel, prange
@@ -96,7 +96,7 @@ class Rows(NamedTuple):
     xh: np.ndarray  # (N, 5) observer state
     vh: np.ndarray  # (N, 5)
     dh: np.ndarray  # (N, 5)
-    hold: np.ndarray  # (N, 3, 5) controller memory
+    hold: np.ndarray  # (N, 3 + d, 5) controller memory (d: controller.link_delay_steps)
     tstate: np.ndarray  # (N, TRIGGER_STATE) trigger memory
     fa: np.ndarray  # accumulators
     ia: np.ndarray
@@ -157,7 +157,7 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
         dhd = np.empty((m, 5))
         lout = np.empty((m, 6, 5))
         bad = np.zeros((m, 2, 5), dtype=np.bool_)
-        work = np.empty((m, 3, 5))
+        work = np.empty((m, WORK_ROWS, 5))
         flags = np.zeros((m, 2, 5), dtype=np.bool_)
         send = np.zeros(m, dtype=np.bool_)
         vtrue = np.empty(5)
@@ -219,7 +219,7 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                         if lg.slot[_VP] >= 0:
                             log_sig[lg.slot[_VP], k, i, j] = work[q, W_VARPI, j]
                         if lg.slot[_UQ] >= 0:
-                            log_sig[lg.slot[_UQ], k, i, j] = work[q, W_NEW, j]
+                            log_sig[lg.slot[_UQ], k, i, j] = work[q, W_OBS, j]
                         if lg.slot[_TAU] >= 0:
                             log_sig[lg.slot[_TAU], k, i, j] = r.hold[i, H_TAU, j]
                 for j in range(5):
@@ -239,7 +239,7 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
             for q in range(m):
                 i = a + q
                 observer_advance(sh.obs_kind, sh.obs_params, r.xh[i], r.vh[i], r.dh[i], x[q],
-                                 xt[q], xhd[q], drift[q], dhd[q], work[q, W_NEW], sh.dt)
+                                 xt[q], xhd[q], drift[q], dhd[q], work[q, W_OBS], sh.dt)
                 if sh.wrench:
                     if send[q]:
                         delivered[i] += offer_row(

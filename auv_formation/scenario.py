@@ -14,8 +14,9 @@ import numpy as np
 from auv_formation.config import ScenarioConfig, validate
 from auv_formation.controller import BarrierGains
 from auv_formation.leader import LeaderReference, Reference, leader_from_config
+from auv_formation.message_triggers import message_constants
 from auv_formation.observers import FDO, FTDO, RSDASO, Observer
-from auv_formation.triggers import TriggerParams
+from auv_formation.triggers import MESSAGE_MODES, TriggerParams
 from plant_sim.disturbance import Disturbance
 from plant_sim.model import AUVParams
 
@@ -28,7 +29,7 @@ def build_observer(cfg: ScenarioConfig) -> Observer:
     o = cfg.observer
     if o.kind == "rsdaso":
         return RSDASO(a_bar=o.a_bar, b_bar=o.b_bar, mu=o.mu, eps=o.eps, gamma=o.gamma,
-                      switch=o.switch, switch_width=o.switch_width)
+                      switch=o.switch, switch_width=o.switch_width, dt=cfg.simulation.dt)
     if o.kind == "fdo":
         return FDO(L=o.L, lam=o.fdo_lambda)
     return FTDO(L=o.L, k=o.ftdo_k, h=o.ftdo_h)
@@ -128,8 +129,8 @@ class Scenario:
             names=tuple(self.names[i] for i in idx),
             gains=replace(g, kappa1=g.kappa1[idx], kappa2=g.kappa2[idx], b1=g.b1[idx],
                           c1=g.c1[idx], b2=g.b2[idx], c2=g.c2[idx]),
-            trigger=replace(tp, delta=tp.delta[idx], ell=tp.ell[idx], s1=tp.s1[idx],
-                            s2=tp.s2[idx], chi=tp.chi[idx],
+            trigger=replace(tp, **{k: getattr(tp, k)[idx] for k in TriggerParams.ROW_FIELDS
+                                   if getattr(tp, k) is not None},
                             row_modes=None if tp.row_modes is None
                             else tuple(tp.row_modes[i] for i in idx)),
             offsets=self.offsets[idx],
@@ -158,11 +159,18 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
         kappa1=_rows([f.kappa1 for f in fs]),
         kappa2=_rows([f.kappa2 for f in fs]),
         b1=c.b1 * ones, c1=c.c1 * ones, b2=c.b2 * ones, c2=c.c2 * ones,
-        alpha=c.alpha, beta=c.beta, margin=c.saturation_margin,
+        alpha=c.alpha, beta=c.beta, margin=c.saturation_margin, hold=c.hold,
     )
+    extra = {}
+    if t.mode in MESSAGE_MODES:  # the thresholds the laws give, once per scenario
+        tol_u, tol_v, rule, gate = message_constants(
+            _channels(t.tolerance, n), gains.kappa1, gains.kappa2, gains.b1, gains.c1,
+            gains.b2, gains.c2, c.alpha, c.beta, t.sigma, t.lam, t.theta, t.eta0,
+            t.dwell_steps, cfg.simulation.dt)
+        extra = {"tol_u": tol_u, "tol_v": tol_v, "rule": rule, "gate": gate}
     trig = TriggerParams(
         mode=t.mode, delta=_channels(t.delta, n), ell=_channels(t.ell, n),
-        s1=_channels(t.s1, n), s2=_channels(t.s2, n), chi=_channels(t.chi, n),
+        s1=_channels(t.s1, n), s2=_channels(t.s2, n), chi=_channels(t.chi, n), **extra,
     )
     offsets = _rows([f.offset for f in fs])
     x00 = leader(0.0).x0
@@ -211,8 +219,10 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
             if getattr(getattr(sc.config, sec), key) != getattr(getattr(c0, sec), key):
                 raise ValueError(f"scenario {i} differs from scenario 0 in '{sec}.{key}'")
         a, b = sc.config.controller, c0.controller
-        if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin, a.pose) != (
-                b.alpha, b.beta, b.vd_dot, b.on_violation, b.saturation_margin, b.pose):
+        if (a.alpha, a.beta, a.vd_dot, a.on_violation, a.saturation_margin, a.pose, a.hold,
+                a.link_delay_steps) != (b.alpha, b.beta, b.vd_dot, b.on_violation,
+                                        b.saturation_margin, b.pose, b.hold,
+                                        b.link_delay_steps):
             raise ValueError(f"scenario {i} differs from scenario 0 in the controller options")
     slices, start = [], 0
     for sc in scenarios:
@@ -226,8 +236,13 @@ def stack_scenarios(scenarios: Sequence[Scenario]) -> tuple[Scenario, list[slice
     modes = tuple(m for sc in scenarios for m in [sc.trigger.mode] * sc.n)
     gains = replace(g0, **{k: cat(lambda sc, k=k: getattr(sc.gains, k))
                            for k in ("kappa1", "kappa2", "b1", "c1", "b2", "c2")})
-    trig = replace(t0, **{k: cat(lambda sc, k=k: getattr(sc.trigger, k))
-                          for k in ("delta", "ell", "s1", "s2", "chi")},
+    def trigger_rows(k: str) -> np.ndarray | None:
+        if all(getattr(sc.trigger, k) is None for sc in scenarios):
+            return None
+        return np.concatenate([np.zeros((sc.n, 5)) if getattr(sc.trigger, k) is None
+                               else getattr(sc.trigger, k) for sc in scenarios])
+
+    trig = replace(t0, **{k: trigger_rows(k) for k in TriggerParams.ROW_FIELDS},
                    mode=modes[0] if len(set(modes)) == 1 else "mixed",
                    row_modes=None if len(set(modes)) == 1 else modes)
     names = tuple(f"{i}/{n}" for i, sc in enumerate(scenarios) for n in sc.names)

@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from auv_formation.controller import L_E1, L_E2, L_UBAR, L_VD
-from auv_formation.event_controller import H_TAU, W_NEW, W_VARPI, control_row
+from auv_formation.event_controller import H_TAU, HOLD_ROWS, W_OBS, W_VARPI, WORK_ROWS, control_row
+from auv_formation.observers.base import OBS_RSDASO_IMPLICIT, P_STEP
 from auv_formation.observers.dispatch import observer_advance, observer_output
 from auv_formation.scenario import Scenario
 from auv_formation.triggers import TRIGGER_STATE
@@ -27,7 +28,9 @@ class ObserverStepper:
 
     def __init__(self, sc: Scenario) -> None:
         obs = sc.observer
-        self.kind, self.params, self.dt = int(obs.kind), obs.vector, float(sc.dt)
+        # a copy: an implicit observer's step h is the length of its last advance (free-running
+        # nodes advance over a gap of several steps)
+        self.kind, self.params, self.dt = int(obs.kind), obs.vector.copy(), float(sc.dt)
         self.x_hat, self.v_hat, self.d_hat = np.zeros(5), np.zeros(5), np.zeros(5)
         self.x = np.zeros(5)
         self.x_tilde, self.x_hat_dot = np.zeros(5), np.zeros(5)
@@ -46,6 +49,8 @@ class ObserverStepper:
 
     def advance(self, u_eq: np.ndarray) -> None:
         """Step to k+1 with the applied input ``u_eq`` (m/s^2, rad/s^2)."""
+        if self.kind == OBS_RSDASO_IMPLICIT:
+            self.params[P_STEP] = self.dt
         observer_advance(self.kind, self.params, self.x_hat, self.v_hat, self.d_hat, self.x,
                          self.x_tilde, self.x_hat_dot, self.drift, self.d_hat_dot,
                          np.ascontiguousarray(u_eq, dtype=float), self.dt)
@@ -67,11 +72,11 @@ class ControllerStepper:
         self.mass = sc.params.mass_diag
         self.wrench = sc.transport == "wrench"
         self.dt = float(sc.dt)
-        self.hold = np.zeros((3, 5))
+        self.hold = np.zeros((HOLD_ROWS + sc.config.controller.link_delay_steps, 5))
         self.tstate = np.zeros(TRIGGER_STATE)
         self.lout = np.zeros((6, 5))
         self.bad = np.zeros((2, 5), dtype=np.bool_)
-        self.work = np.zeros((3, 5))
+        self.work = np.zeros((WORK_ROWS, 5))
         self.flags = np.zeros((2, 5), dtype=np.bool_)
         self._x = np.zeros(5)
         self._in = np.zeros((5, 5))  # x0, x0_dot, x0_ddot, v_hat, drift
@@ -89,7 +94,9 @@ class ControllerStepper:
 
     @property
     def applied(self) -> np.ndarray:
-        return self.work[W_NEW]
+        """The input the observer integrates from t_k (the one after the decision, or with
+        the delay model the wrench sent d steps ago at this attitude)."""
+        return self.work[W_OBS]
 
     @property
     def varpi(self) -> np.ndarray:

@@ -14,10 +14,14 @@ The paper's switching-threshold mechanism, Eqs. (20)-(22), per channel j, with
 Other modes, for comparison (docs/equations.md): ``relative`` (first branch always), ``fixed``
 (second branch always), ``synchronous`` (the switching rule, but any channel firing sends all
 five) and ``time`` (time-triggered: every channel every step, with the nominal law ``u_bar``).
+The whole-message modes beyond the paper (``vector``, ``integral``, ``dynamic``,
+``lyapunov``: :data:`MESSAGE_MODES`) are decided by
+:func:`auv_formation.message_triggers.message_row`.
 
 The kernel :func:`decide_row` decides for one follower; the mode is an integer
-(:data:`MODE_CODES`) chosen once per row, the constants a (5, 5) array (rows :data:`T_DELTA`
-... :data:`T_CHI`, one column per channel).
+(:data:`MODE_CODES`) chosen once per row, the constants a (TRIGGER_CONSTANTS, 5) array (rows
+:data:`T_DELTA` ... :data:`T_CHI` for (20)-(22), :data:`T_TOL_U` ... :data:`T_GATE` for the
+whole-message rules; one column per channel).
 """
 
 from __future__ import annotations
@@ -30,18 +34,29 @@ import numpy as np
 
 from plant_sim.jit import inline_kernel, kernel
 
-__all__ = ["MODE_CODES", "TRIGGER_MODES", "TriggerDecision", "TriggerParams", "decide",
-           "decide_row", "varpi_fixed", "varpi_relative"]
+__all__ = ["ALL_MODES", "MESSAGE_MODES", "MODE_CODES", "TRIGGER_MODES", "TriggerDecision",
+           "TriggerParams", "decide", "decide_row", "varpi_fixed", "varpi_relative"]
 
-TriggerMode = Literal["switching", "relative", "fixed", "synchronous", "time"]
+TriggerMode = Literal["switching", "relative", "fixed", "synchronous", "time", "vector",
+                      "integral", "dynamic", "lyapunov"]
+#: The per-channel modes of (20)-(22) and its comparison modes (:func:`decide_row`).
 TRIGGER_MODES: tuple[str, ...] = ("switching", "relative", "fixed", "synchronous", "time")
+#: The whole-message modes (auv_formation/message_triggers.py; docs/choices.md).
+MESSAGE_MODES: tuple[str, ...] = ("vector", "integral", "dynamic", "lyapunov")
+ALL_MODES: tuple[str, ...] = TRIGGER_MODES + MESSAGE_MODES
 #: Integer code of each mode, as the kernels see it.
-MODE_CODES: dict[str, int] = {m: i for i, m in enumerate(TRIGGER_MODES)}
+MODE_CODES: dict[str, int] = {m: i for i, m in enumerate(ALL_MODES)}
 M_SWITCHING, M_RELATIVE, M_FIXED, M_SYNCHRONOUS, M_TIME = range(5)
+M_VECTOR, M_INTEGRAL, M_DYNAMIC, M_LYAPUNOV = range(5, 9)
 
-#: Rows of the per-follower constant array.
-T_DELTA, T_ELL, T_S1, T_S2, T_CHI = range(5)
-TRIGGER_CONSTANTS = 5
+#: Rows of the per-follower constant array: (20)-(22), then the whole-message rules'
+#: acceleration and velocity tolerances (m/s^2, m/s per channel), their scalars (row T_RULE:
+#: R_SIGMA, R_LAM, R_THETA, R_ETA0, R_EPS_V) and the dwell gate and the budget's exact step
+#: (row T_GATE: G_DWELL, G_A, G_B).
+T_DELTA, T_ELL, T_S1, T_S2, T_CHI, T_TOL_U, T_TOL_V, T_RULE, T_GATE = range(9)
+TRIGGER_CONSTANTS = 9
+R_SIGMA, R_LAM, R_THETA, R_ETA0, R_EPS_V = range(5)
+G_DWELL, G_A, G_B = range(3)
 #: Length of a follower's trigger state (for rules with internal variables).
 TRIGGER_STATE = 8
 
@@ -119,13 +134,27 @@ class TriggerParams:
     chi: np.ndarray
     #: per-row modes (batch runs mixing modes); ``mode`` is then ``"mixed"``
     row_modes: tuple[str, ...] | None = None
+    #: whole-message rules (auv_formation/message_triggers.py), each (N, 5): acceleration
+    #: tolerance (m/s^2, rad/s^2), velocity tolerance (m/s, rad/s), the rules' scalars (row
+    #: T_RULE) and the gate's (row T_GATE); None = unused (zeros)
+    tol_u: np.ndarray | None = None
+    tol_v: np.ndarray | None = None
+    rule: np.ndarray | None = None
+    gate: np.ndarray | None = None
+
+    #: fields with one row per follower (sliced and concatenated with the rows)
+    ROW_FIELDS = ("delta", "ell", "s1", "s2", "chi", "tol_u", "tol_v", "rule", "gate")
 
     @cached_property
     def stacked(self) -> np.ndarray:
-        """(N, 5, 5): the kernel's constant array of every follower."""
+        """(N, TRIGGER_CONSTANTS, 5): the kernel's constant array of every follower."""
         parts = np.broadcast_arrays(self.delta, self.ell, self.s1, self.s2, self.chi)
-        return np.ascontiguousarray(np.stack([np.asarray(p, float).reshape(-1, 5)
-                                              for p in parts], axis=1))
+        rows = [np.asarray(p, float).reshape(-1, 5) for p in parts]
+        n = rows[0].shape[0]
+        for extra in (self.tol_u, self.tol_v, self.rule, self.gate):
+            rows.append(np.zeros((n, 5)) if extra is None else
+                        np.broadcast_to(np.asarray(extra, float), (n, 5)))
+        return np.ascontiguousarray(np.stack(rows, axis=1))
 
     def codes(self, n: int) -> np.ndarray:
         """(n,) integer mode of every row."""
@@ -182,7 +211,11 @@ def decide(
             flat[:size] = np.ravel(a)
             rows.append(flat.reshape(n, 5))
         modes = np.full(n, MODE_CODES[p.mode])
+    if any(m in MESSAGE_MODES for m in (p.row_modes or (p.mode,))):
+        raise ValueError("whole-message modes decide on the whole wrench: use "
+                         "auv_formation.message_triggers.message_decide")
     h, ub, e, *consts = rows
+    consts += [np.zeros((n, 5))] * (TRIGGER_CONSTANTS - len(consts))
     tc = np.ascontiguousarray(np.stack(consts, axis=1))
     out = [np.empty((n, 5)), np.zeros((n, 5), np.bool_), np.empty((n, 5)),
            np.zeros((n, 5), np.bool_)]

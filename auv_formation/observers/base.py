@@ -11,6 +11,11 @@ input for that step is known:
 * :meth:`Observer.output` at step k: estimate and the rates at (state_k, x_k);
 * :meth:`Observer.advance` once ``u_eq_k`` is known: explicit Euler to step k+1.
 
+An implicit observer (``RSDASO(switch="implicit")``) splits its backward-Euler step the same
+way: :meth:`Observer.advance` makes the prediction, :meth:`Observer.output` corrects it with the
+new pose, so the state handed between them is the prediction and ``output`` returns the
+corrected state (``ObserverOutput.state``).
+
 Each observer is a kernel selected by an integer kind (:data:`OBS_RSDASO_SGN`, ...) with a
 packed parameter vector of :data:`OBS_SIZE` entries (:mod:`auv_formation.observers.dispatch`);
 the classes here hold the gains and run the same kernels on arrays of rows.
@@ -23,12 +28,16 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["OBS_FDO", "OBS_FTDO", "OBS_RSDASO_SGN", "OBS_RSDASO_TANH", "OBS_SIZE",
+__all__ = ["OBS_FDO", "OBS_FTDO", "OBS_RSDASO_IMPLICIT", "OBS_RSDASO_SGN", "OBS_RSDASO_TANH",
+           "OBS_SIZE",
            "KernelObserver", "Observer", "ObserverOutput", "ObserverState"]
 
 #: Observer kinds (the kernels' switch) and the length of every parameter vector.
-OBS_RSDASO_SGN, OBS_RSDASO_TANH, OBS_FDO, OBS_FTDO = 0, 1, 2, 3
+OBS_RSDASO_SGN, OBS_RSDASO_TANH, OBS_FDO, OBS_FTDO, OBS_RSDASO_IMPLICIT = 0, 1, 2, 3, 4
 OBS_SIZE = 16
+#: Entry of the parameter vector holding the step h (s) of an implicit observer: the length of
+#: the :meth:`Observer.advance` that made the prediction :meth:`Observer.output` corrects.
+P_STEP = 14
 
 
 @dataclass(frozen=True)
@@ -97,18 +106,25 @@ class KernelObserver:
 
         x = np.ascontiguousarray(np.broadcast_to(np.asarray(x, dtype=float),
                                                  np.shape(state.x_hat)))
-        xh, vh, dh = (np.ascontiguousarray(a, dtype=float).reshape(-1, 5)
+        # copies: an implicit observer corrects its state in place
+        xh, vh, dh = (np.array(a, dtype=float).reshape(-1, 5)
                       for a in (state.x_hat, state.v_hat, state.d_hat))
         outs = [np.empty(xh.shape) for _ in range(4)]
         output_rows(self.kind, self.vector, xh, vh, dh, x.reshape(-1, 5), *outs)
         shape = np.shape(state.x_hat)
         xt, xhd, drift, dhd = (o.reshape(shape) for o in outs)
-        return ObserverOutput(state=state, x_tilde=xt, x_hat_dot=xhd, drift=drift,
+        new = ObserverState(x_hat=xh.reshape(shape), v_hat=vh.reshape(shape),
+                            d_hat=dh.reshape(shape))
+        return ObserverOutput(state=new, x_tilde=xt, x_hat_dot=xhd, drift=drift,
                               d_hat_dot=dhd, x=x)
 
     def advance(self, out: ObserverOutput, u_eq: np.ndarray, dt: float) -> ObserverState:
         from auv_formation.observers.dispatch import advance_rows
 
+        if self.kind == OBS_RSDASO_IMPLICIT and abs(dt - self.vector[P_STEP]) > \
+                1e-12 * self.vector[P_STEP]:
+            raise ValueError(f"an implicit observer built for dt = {self.vector[P_STEP]} s "
+                             f"was advanced with dt = {dt} s")
         s = out.state
         shape = np.shape(s.x_hat)
         xh, vh, dh = (np.array(a, dtype=float).reshape(-1, 5)
