@@ -98,6 +98,19 @@ CASES = [
     ("simulation.duration=2.0", "sensors.pose_noise_std=[0.01, 0.01, 0.01, 0.0087, 0.0087]",
      "sensors.seed=5"),
     ("simulation.duration=2.0", "sensors.pose_noise_std=0.01", "controller.pose=estimate"),
+    # the designs beyond the paper (docs/choices.md)
+    ("simulation.duration=2.0", "observer.switch=implicit", "trigger.mode=integral",
+     "controller.hold=0.1", "trigger.tolerance=0.0005"),
+    ("simulation.duration=2.0", "observer.switch=implicit", "trigger.mode=vector",
+     "trigger.dwell_steps=3", "trigger.tolerance=0.0005"),
+    ("simulation.duration=2.0", "observer.switch=implicit", "trigger.mode=dynamic",
+     "controller.hold=0.1", "trigger.tolerance=0.0005", "trigger.lam=2.0", "trigger.theta=0.5",
+     "trigger.eta0=0.1"),
+    ("simulation.duration=2.0", "observer.switch=implicit", "trigger.mode=lyapunov",
+     "controller.hold=0.1", "trigger.tolerance=0.0005", "transport.delay_steps=5",
+     "controller.link_delay_steps=5", "transport.drop_probability=0.2", "transport.seed=3"),
+    ("simulation.duration=2.0", "observer.switch=implicit", "trigger.mode=time",
+     "controller.pose=estimate", "sensors.pose_noise_std=0.01"),
     ("simulation.duration=2.0", "followers[1].initial_velocity=[6, 0, 0, 0, 0]"),  # stops
 ]
 
@@ -161,6 +174,22 @@ def test_batch_groups_equal_single_runs_and_stop_alone() -> None:
             assert a.tail_rms_e1 == b.tail_rms_e1
 
 
+def test_a_batch_mixing_trigger_families_equals_single_runs() -> None:
+    """Rows of one batch may use any trigger mode: whole-message rules beside the paper's
+    per-channel rule and time-triggered control (the observer and the law options shared)."""
+    common = ("simulation.duration=3.0", "observer.switch=implicit", "controller.hold=0.1",
+              "trigger.tolerance=0.0005")
+    cfgs = [paper_config(*common, f"trigger.mode={m}")
+            for m in ("integral", "switching", "lyapunov", "time", "dynamic", "vector")]
+    bm = simulate_metrics(cfgs)
+    for g, cfg in enumerate(cfgs):
+        single = simulate_metrics([cfg])
+        for a, b in zip(bm.followers[g], single.followers[0], strict=True):
+            assert a.channel_updates == b.channel_updates
+            assert a.wrench_messages == b.wrench_messages
+            assert a.tail_rms_e1 == b.tail_rms_e1
+
+
 def test_accumulators_start_empty() -> None:
     a = Accumulators(3)
     assert a.fa.shape == (3, 6, 5) and a.ia.shape == (3, 7, 5) and a.counts.sum() == 0
@@ -179,7 +208,13 @@ print(json.dumps({"fired": r.fired.astype(int).tolist(), "eta": r.eta.tolist()})
 
 @pytest.mark.parametrize("overrides", [(), ("transport.mode=channels",
                                             "transport.drop_probability=0.3",
-                                            "transport.delay_steps=2")])
+                                            "transport.delay_steps=2"),
+                                       ("observer.switch=implicit", "trigger.mode=integral",
+                                        "controller.hold=0.1", "trigger.tolerance=0.0005",
+                                        "transport.delay_steps=2",
+                                        "controller.link_delay_steps=2"),
+                                       ("observer.switch=implicit", "trigger.mode=lyapunov",
+                                        "controller.hold=0.1", "trigger.tolerance=0.0005")])
 def test_the_same_source_runs_without_the_jit(overrides: tuple[str, ...]) -> None:
     """NUMBA_DISABLE_JIT=1 runs every kernel as plain Python: same decisions, same states to
     rounding (numpy's scalar functions may differ from libm's in the last bit)."""
