@@ -1,0 +1,72 @@
+"""The designs beyond the paper over ROS 2 (config/efficient.yaml: implicit observer switch,
+controller.hold, the integral whole-message trigger), lockstep, against the engine: real rclpy
+nodes in separate processes and composed in one process, real DDS, bags read back.
+
+A lockstep run must send a wrench on exactly the engine's steps, with the same states,
+estimates and inputs; the controller's, the plant's and the bag's counts must agree; and the
+delay model (``controller.link_delay_steps``) over a lossy, delayed link must give the
+observer node the same input as the engine's loop (it travels in the controller's ack).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from auv_formation.config import load_config
+from auv_formation.counting import count_bag
+from auv_formation.engine import simulate
+from auv_formation.recording import read_run
+from auv_formation.ros.launch import launch
+from tests.conftest import ROOT
+from tests.ros_helpers import isolated_ros_env
+
+pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
+
+STEPS = 1000
+SHORT = [f"simulation.duration={STEPS * 0.01}", "ros.step_timeout=10",
+         "ros.discovery_timeout=30"]
+
+
+def _run(tmp: Path, composed: bool, *overrides: str):
+    cfg = load_config(ROOT / "config" / "efficient.yaml", [*SHORT, *overrides])
+    bag = tmp / ("composed" if composed else "processes")
+    with isolated_ros_env():
+        res = launch(cfg, str(bag), composed=composed, quiet=True)
+    assert res.code == 0, res
+    return bag, cfg
+
+
+def _assert_same_as_engine(bag: Path, cfg) -> None:
+    rr = read_run(bag)
+    eng = simulate(cfg, progress=False)
+    assert rr.steps == eng.steps_done == STEPS
+    for i, f in enumerate(rr.followers):
+        np.testing.assert_array_equal(f.fired, eng.fired[:, i])
+        assert f.acked.all()
+        np.testing.assert_array_equal(f.wrench_steps, np.flatnonzero(eng.sent[:, i]))
+        np.testing.assert_allclose(f.eta, eng.eta[:STEPS, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(f.x_hat, eng.signals["x_hat"][:, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(f.v_hat, eng.signals["v_hat"][:, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(f.u_eq, eng.signals["u_eq"][:, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(f.e1, eng.signals["e1"][:, i], rtol=0, atol=1e-9)
+    rep = count_bag(bag)
+    assert rep.problems == []
+    for i, f in enumerate(rep.followers):
+        assert f.counts_agree
+        assert f.controller_count == f.bag_count == f.wrench_messages == int(eng.sent[:, i].sum())
+        assert 0 < f.wrench_messages < 0.2 * STEPS  # the saving is real
+
+
+@pytest.mark.parametrize("composed", [False, True], ids=["processes", "composed"])
+def test_efficient_preset_over_ros_equals_the_engine(tmp_path: Path, composed: bool) -> None:
+    _assert_same_as_engine(*_run(tmp_path, composed))
+
+
+def test_delay_model_over_a_lossy_delayed_link_equals_the_engine(tmp_path: Path) -> None:
+    bag, cfg = _run(tmp_path, True, "transport.delay_steps=5", "controller.link_delay_steps=5",
+                    "transport.drop_probability=0.2", "transport.seed=4",
+                    "trigger.mode=lyapunov")
+    _assert_same_as_engine(bag, cfg)
