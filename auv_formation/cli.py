@@ -229,17 +229,17 @@ def cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def _floats(text: str) -> list[float]:
+def _floats(text: str, flag: str = "--grid") -> list[float]:
     import math
 
-    items = _items("--grid", text) or []
+    items = _items(flag, text) or []
     try:
         values = [float(x) for x in items]
     except ValueError:
-        raise ConfigError("--grid", text, "must be comma-separated numbers") from None
+        raise ConfigError(flag, text, "must be comma-separated numbers") from None
     for v in values:
         if not (math.isfinite(v) and v > 0):
-            raise ConfigError("--grid", text, f"factors must be finite and > 0 (got {v!r})")
+            raise ConfigError(flag, text, f"factors must be finite and > 0 (got {v!r})")
     return values
 
 
@@ -264,12 +264,23 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Trigger modes x threshold factors: CSV and Pareto chart of messages against error."""
     from auv_formation.budget import check_memory, engine_bytes
     from auv_formation.config import load_config
-    from auv_formation.sweep import DEFAULT_FACTORS, DEFAULT_MODES, summary_text, sweep
+    from auv_formation.sweep import (
+        DEFAULT_FACTORS,
+        DEFAULT_MESSAGE_DESIGN,
+        DEFAULT_MODES,
+        DEFAULT_TOLERANCE_FACTORS,
+        summary_text,
+        sweep,
+    )
 
     check_output_dir("--out", args.out)
     modes = _items("--modes", args.modes)
     scale = _items("--scale", args.scale) or []
     factors = _floats(args.grid) if args.grid is not None else DEFAULT_FACTORS
+    tol_factors = (_floats(args.tolerance_grid, "--tolerance-grid")
+                   if args.tolerance_grid is not None else DEFAULT_TOLERANCE_FACTORS)
+    design = DEFAULT_MESSAGE_DESIGN if args.message_design is None else tuple(
+        d for d in (_items("--message-design", [args.message_design]) or []) if d != "none")
     base = load_config(args.config, list(args.overrides))
     cfg = load_config(args.config, [*args.overrides,
                                     f"simulation.duration={args.steps * base.simulation.dt!r}"])
@@ -283,7 +294,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_FAILED
     res = sweep(args.config, args.out, args.overrides, modes=modes or DEFAULT_MODES,
                 factors=factors, scale=scale, steps=args.steps,
-                jobs=args.jobs, progress=False if args.no_progress else None)
+                jobs=args.jobs, progress=False if args.no_progress else None,
+                tolerance_factors=tol_factors, message_design=design)
     print(summary_text(res.rows, res.steps, res.dt))
     print(f"sweep: wrote {res.csv}, {res.png}, {res.markdown} in {res.wall_s:.1f} s")
     return 0
@@ -486,7 +498,15 @@ def build_parser() -> argparse.ArgumentParser:
                         "(default s1,s2)")
     p.add_argument("--modes", action="append", metavar="MODES",
                    help="trigger modes to sweep (default: switching, relative, fixed, "
-                        "synchronous and one time-triggered run)")
+                        "synchronous, one time-triggered run, and the whole-message modes "
+                        "vector, integral, dynamic, lyapunov)")
+    p.add_argument("--tolerance-grid", metavar="FACTORS",
+                   help="comma-separated factors on trigger.tolerance for the whole-message "
+                        "modes (default 0.25,0.5,1,2,4)")
+    p.add_argument("--message-design", metavar="KEY=VALUE,...",
+                   help="overrides the whole-message modes (and one more time-triggered run) "
+                        "are swept with (default observer.switch=implicit,controller.hold=0.1;"
+                        " 'none': the config's own)")
     p.add_argument("--jobs", type=_bounded_int("--jobs", 1, 256, why=" (worker processes)"),
                    default=2, help="worker processes (default 2)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

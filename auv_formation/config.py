@@ -159,7 +159,7 @@ class TriggerConfig:
     chi: PerChannel = 0.1
     s1: PerChannel = 0.01
     s2: PerChannel = 0.01
-    tolerance: PerChannel = 1e-4  # m, rad
+    tolerance: PerChannel = 5e-4  # m, rad (config/efficient.yaml's)
     dwell_steps: int = 0
     sigma: float = 0.5
     lam: float = 1.0  # 1/s

@@ -4,8 +4,14 @@ In-process engine runs of one scenario over the trigger modes ``switching``, ``r
 ``fixed`` and ``synchronous`` times a grid of threshold scale factors (the thresholds named by
 ``scale``, by default ``s1`` and ``s2``, multiplied by each factor; factor 1 is the config's
 own operating point, for ``config/paper.yaml`` the paper's s1 = s2 = 0.01, chi = 0.1), plus
-one time-triggered run. Each run is scored by its wrench-topic messages (x) and its tail RMS
-of e1 (y); the Pareto chart and a CSV are written to the output directory.
+one time-triggered run; then every design beyond the paper (docs/choices.md): the
+whole-message modes ``vector``, ``integral``, ``dynamic`` and ``lyapunov`` with the
+``message_design`` settings (by default the implicit observer switch and ``controller.hold:
+0.1``, those of ``config/efficient.yaml``) times a grid of factors on ``trigger.tolerance``,
+and one time-triggered run with the same observer and law. Each run is scored by its
+wrench-topic messages (x) and its tail RMS of e1 (y); the Pareto chart and a CSV are written to
+the output directory. Runs that share the observer and the law's options run as one batch of
+the compiled engine.
 
 The default horizon is 10,000 steps (100 s at dt = 0.01 s), not the paper's 30,000, so the
 default sweep is quick; ``--steps 30000`` gives the full run (every run is a row of one batch
@@ -17,9 +23,12 @@ CSV columns (one row per run; ``sweep.md`` repeats them):
 run                     index of the run
 mode                    trigger mode
 factor                  threshold scale factor (empty for ``time``)
-scaled                  which thresholds were scaled (``s1+s2``, ...)
+scaled                  which thresholds were scaled (``s1+s2``, ``tolerance``, ...)
 s1, s2, chi, ell        threshold values used (m/s^2, rad/s^2; ell -); five values joined by
                         ``;`` when per-channel
+design                  the overrides of a design beyond the paper (``;``-joined; empty: the
+                        config's own observer and law)
+tolerance               trigger.tolerance of the whole-message modes (m, rad)
 steps, steps_done       steps asked for and run (fewer if a barrier was crossed)
 completed               1 if the run ended normally
 wrench_<follower>       messages on ``/<follower>/wrench`` (steps at which any channel fired)
@@ -55,8 +64,10 @@ from plant_sim.model import DOF_NAMES
 
 __all__ = [
     "DEFAULT_FACTORS",
+    "DEFAULT_MESSAGE_DESIGN",
     "DEFAULT_MODES",
     "DEFAULT_STEPS",
+    "DEFAULT_TOLERANCE_FACTORS",
     "SweepOutput",
     "SweepPoint",
     "SweepRow",
@@ -70,8 +81,13 @@ __all__ = [
     "write_csv",
 ]
 
-DEFAULT_MODES: tuple[str, ...] = ("switching", "relative", "fixed", "synchronous", "time")
+DEFAULT_MODES: tuple[str, ...] = ("switching", "relative", "fixed", "synchronous", "time",
+                                   "vector", "integral", "dynamic", "lyapunov")
 DEFAULT_FACTORS: tuple[float, ...] = (0.25, 1.0, 4.0, 16.0, 64.0)
+#: factors on trigger.tolerance for the whole-message modes
+DEFAULT_TOLERANCE_FACTORS: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
+#: the observer and law the whole-message modes are swept with (config/efficient.yaml's)
+DEFAULT_MESSAGE_DESIGN: tuple[str, ...] = ("observer.switch=implicit", "controller.hold=0.1")
 DEFAULT_STEPS = 10_000
 SCALABLE: tuple[str, ...] = ("s1", "s2", "chi", "ell")
 
@@ -84,6 +100,7 @@ class SweepPoint:
     factor: float | None
     scaled: tuple[str, ...]
     config: ScenarioConfig
+    design: tuple[str, ...] = ()
 
 
 @dataclass
@@ -98,6 +115,8 @@ class SweepRow:
     s2: str
     chi: str
     ell: str
+    design: str
+    tolerance: str
     steps: int
     steps_done: int
     completed: int
@@ -134,9 +153,15 @@ def build_points(config: str | Path, overrides: Sequence[str] = (),
                  modes: Sequence[str] = DEFAULT_MODES,
                  factors: Sequence[float] = DEFAULT_FACTORS,
                  scale: Sequence[str] = ("s1", "s2"),
-                 steps: int | None = DEFAULT_STEPS) -> list[SweepPoint]:
+                 steps: int | None = DEFAULT_STEPS,
+                 tolerance_factors: Sequence[float] = DEFAULT_TOLERANCE_FACTORS,
+                 message_design: Sequence[str] = DEFAULT_MESSAGE_DESIGN) -> list[SweepPoint]:
     """Every run of the grid, each config loaded and validated up front (a bad value fails
-    here, before any run, with :class:`ConfigError`)."""
+    here, before any run, with :class:`ConfigError`). The whole-message modes get
+    ``message_design`` and ``tolerance_factors`` times the config's ``trigger.tolerance``;
+    with any of them, one more time-triggered run with ``message_design``."""
+    from auv_formation.triggers import MESSAGE_MODES
+
     for key in scale:
         if key not in SCALABLE:
             raise ConfigError("--scale", key, f"must be one of {', '.join(SCALABLE)}")
@@ -145,6 +170,9 @@ def build_points(config: str | Path, overrides: Sequence[str] = (),
     for f in factors:
         if not f > 0:
             raise ConfigError("--grid", f, "factors must be > 0")
+    for f in tolerance_factors:
+        if not f > 0:
+            raise ConfigError("--tolerance-grid", f, "factors must be > 0")
     base_over = list(overrides)
     base = load_config(config, base_over)
     if steps is not None:
@@ -152,16 +180,29 @@ def build_points(config: str | Path, overrides: Sequence[str] = (),
             raise ConfigError("--steps", steps, "must be >= 1")
         base_over.append(f"simulation.duration={steps * base.simulation.dt!r}")
         base = load_config(config, base_over)
+    design = tuple(message_design)
     points = []
     for mode in modes:
         if mode == "time":
             cfg = load_config(config, [*base_over, "trigger.mode=time"])
             points.append(SweepPoint("time", None, (), cfg))
             continue
+        if mode in MESSAGE_MODES:
+            continue
         for f in factors:
             over = [*base_over, f"trigger.mode={mode}"]
             over += [f"trigger.{k}={_scaled_value(getattr(base.trigger, k), f)}" for k in scale]
             points.append(SweepPoint(mode, float(f), tuple(scale), load_config(config, over)))
+    message = [m for m in modes if m in MESSAGE_MODES]
+    if message and design:
+        cfg = load_config(config, [*base_over, *design, "trigger.mode=time"])
+        points.append(SweepPoint("time", None, (), cfg, design))
+    for mode in message:
+        for f in tolerance_factors:
+            over = [*base_over, *design, f"trigger.mode={mode}",
+                    f"trigger.tolerance={_scaled_value(base.trigger.tolerance, f)}"]
+            points.append(SweepPoint(mode, float(f), ("tolerance",), load_config(config, over),
+                                     design))
     return points
 
 
@@ -175,7 +216,9 @@ def _row(idx: int, p: SweepPoint, followers: list, steps_done: int, stop_reason:
     tr = cfg.trigger
     return SweepRow(
         run=idx, mode=p.mode, factor=p.factor, scaled="+".join(p.scaled), s1=_fmt(tr.s1),
-        s2=_fmt(tr.s2), chi=_fmt(tr.chi), ell=_fmt(tr.ell), steps=steps, steps_done=steps_done,
+        s2=_fmt(tr.s2), chi=_fmt(tr.chi), ell=_fmt(tr.ell), design=";".join(p.design),
+        tolerance=_fmt(tr.tolerance) if tr.mode in _message_modes() else "",
+        steps=steps, steps_done=steps_done,
         completed=int(steps_done == steps and stop_reason is None),
         wrench={f.name: int(fm.wrench_messages)
                 for f, fm in zip(cfg.followers, followers, strict=True)},
@@ -189,11 +232,26 @@ def _row(idx: int, p: SweepPoint, followers: list, steps_done: int, stop_reason:
         stop_reason=stop_reason or "")
 
 
+def _message_modes() -> tuple[str, ...]:
+    from auv_formation.triggers import MESSAGE_MODES
+
+    return MESSAGE_MODES
+
+
+def _batch_key(cfg: ScenarioConfig) -> tuple:
+    """What the rows of one batch must share beyond the scenario: the observer and the law's
+    options (auv_formation.scenario.stack_scenarios)."""
+    c = cfg.controller
+    return (cfg.observer, c.alpha, c.beta, c.vd_dot, c.on_violation, c.saturation_margin,
+            c.pose, c.hold, c.link_delay_steps)
+
+
 def run_sweep(points: Sequence[SweepPoint], jobs: int = 2,
               progress: bool | None = None) -> list[SweepRow]:
-    """Run every point as one batch of the compiled engine (scenarios as rows, parallel over
-    ``jobs`` threads), keeping only the accumulated figures of merit; rows in grid order with
-    the Pareto flag set. ``wall_s`` of a row is the batch's wall time shared equally."""
+    """Run the points as batches of the compiled engine (scenarios as rows, parallel over
+    ``jobs`` threads; one batch per observer and law design), keeping only the accumulated
+    figures of merit; rows in grid order with the Pareto flag set. ``wall_s`` of a row is its
+    batch's wall time shared equally."""
     import numba
 
     from auv_formation.engine import simulate_metrics
@@ -203,10 +261,17 @@ def run_sweep(points: Sequence[SweepPoint], jobs: int = 2,
     numba.set_num_threads(max(1, min(jobs, numba.config.NUMBA_NUM_THREADS)))
     if progress is None:
         progress = sys.stderr.isatty()
-    bm = simulate_metrics([p.config for p in points], progress=progress)
-    share = bm.wall_s / len(points)
-    rows = [_row(i, p, bm.followers[i], bm.steps_done[i], bm.stop_reasons[i], share)
-            for i, p in enumerate(points)]
+    groups: dict[tuple, list[int]] = {}
+    for i, p in enumerate(points):
+        groups.setdefault(_batch_key(p.config), []).append(i)
+    slots: list[SweepRow | None] = [None] * len(points)
+    for idx in groups.values():
+        bm = simulate_metrics([points[i].config for i in idx], progress=progress)
+        share = bm.wall_s / len(idx)
+        for g, i in enumerate(idx):
+            slots[i] = _row(i, points[i], bm.followers[g], bm.steps_done[g],
+                            bm.stop_reasons[g], share)
+    rows = [r for r in slots if r is not None]
     for i in pareto_front(rows):
         rows[i].pareto = 1
     return rows
@@ -233,7 +298,8 @@ def pareto_front(rows: Sequence[SweepRow]) -> list[int]:
 def csv_columns(rows: Sequence[SweepRow]) -> list[str]:
     """Column names, in order (the follower names come from the runs)."""
     names = list(rows[0].wrench) if rows else []
-    return ["run", "mode", "factor", "scaled", "s1", "s2", "chi", "ell", "steps", "steps_done",
+    return ["run", "mode", "factor", "scaled", "s1", "s2", "chi", "ell", "design", "tolerance",
+            "steps", "steps_done",
             "completed", *(f"wrench_{n}" for n in names), "wrench_total",
             *(f"updates_{c}" for c in DOF_NAMES), "updates_total", "tail_rms_e1_max",
             "tail_rms_e1_mean", "max_abs_e_over_kappa", "violations", "min_inter_event_s",
@@ -280,7 +346,18 @@ def _label_groups(rows: Sequence[SweepRow], n_steps: int) -> dict[tuple[float, f
     return groups
 
 
-_MARKERS = {"switching": "o", "relative": "^", "fixed": "s", "synchronous": "D", "time": "X"}
+_MARKERS = {"switching": "o", "relative": "^", "fixed": "s", "synchronous": "D", "time": "X",
+            "vector": ">", "integral": "h", "dynamic": "v", "lyapunov": "p"}
+
+
+def _label(mode: str, design: str) -> str:
+    """Legend entry of a mode and design: the paper's family with the config's observer and
+    law, the whole-message rules (and their time-triggered run) with theirs."""
+    if not design:
+        return mode if mode != "time" else "time-triggered"
+    short = design.replace("observer.switch=", "").replace("controller.hold=", "hold ")
+    return f"{mode} ({short.replace(';', ', ')})" if mode != "time" else \
+        f"time-triggered ({short.replace(';', ', ')})"
 
 
 def plot_sweep(rows: Sequence[SweepRow], path: Path, steps: int, dt: float) -> Path:
@@ -292,19 +369,22 @@ def plot_sweep(rows: Sequence[SweepRow], path: Path, steps: int, dt: float) -> P
     fig = Figure(figsize=(13, 7), layout="constrained")
     ax = fig.add_subplot()
     n_f = len(rows[0].wrench) if rows else 1
-    for mode, marker in _MARKERS.items():
-        rs = [r for r in rows if r.mode == mode]
-        if not rs:
-            continue
-        good = [r for r in rs if r.completed]
-        bad = [r for r in rs if not r.completed]
-        sc = ax.scatter([r.wrench_total for r in good], [r.tail_rms_e1_max for r in good],
-                        marker=marker, s=110 if mode == "time" else 55, label=mode,
-                        zorder=5 if mode == "time" else 3)
-        if bad:
-            ax.scatter([r.wrench_total for r in bad], [r.tail_rms_e1_max for r in bad],
-                       marker=marker, s=55, facecolors="none",
-                       edgecolors=sc.get_facecolor()[0], label=f"{mode}: stopped early")
+    designs = sorted({r.design for r in rows})
+    for design in designs:
+        for mode, marker in _MARKERS.items():
+            rs = [r for r in rows if r.mode == mode and r.design == design]
+            if not rs:
+                continue
+            good = [r for r in rs if r.completed]
+            bad = [r for r in rs if not r.completed]
+            name = _label(mode, design)
+            sc = ax.scatter([r.wrench_total for r in good], [r.tail_rms_e1_max for r in good],
+                            marker=marker, s=110 if mode == "time" else 55, label=name,
+                            zorder=5 if mode == "time" else 3)
+            if bad:
+                ax.scatter([r.wrench_total for r in bad], [r.tail_rms_e1_max for r in bad],
+                           marker=marker, s=55, facecolors="none",
+                           edgecolors=sc.get_facecolor()[0], label=f"{name}: stopped early")
     done = [r for r in rows if r.completed]
     for (x, y), fs in _label_groups(done, n_steps=steps * n_f).items():
         ax.annotate("×" + ",".join(f"{f:g}" for f in sorted(set(fs))), (x, y), fontsize=7,
@@ -314,21 +394,29 @@ def plot_sweep(rows: Sequence[SweepRow], path: Path, steps: int, dt: float) -> P
         ax.plot([r.wrench_total for r in front], [r.tail_rms_e1_max for r in front],
                 color="k", lw=1.0, ls="--", drawstyle="steps-post", label="Pareto front",
                 zorder=2)
-    op = [r for r in rows if r.mode == "switching" and r.factor == 1.0]
+    op = [r for r in rows if r.mode == "switching" and r.factor == 1.0 and not r.design]
     for r in op:
         ax.scatter([r.wrench_total], [r.tail_rms_e1_max], marker="*", s=320,
                    facecolors="none", edgecolors="red", lw=1.5, zorder=4,
                    label="paper's operating point (switching, config thresholds)")
+    best = [r for r in rows if r.mode == "integral" and r.factor == 1.0 and r.design]
+    for r in best:
+        ax.scatter([r.wrench_total], [r.tail_rms_e1_max], marker="o", s=380,
+                   facecolors="none", edgecolors="green", lw=1.8, zorder=4,
+                   label="config/efficient.yaml's design (integral, tolerance x1)")
     for r in (r for r in rows if r.mode == "time"):
-        ax.annotate("time-triggered baseline", (r.wrench_total, r.tail_rms_e1_max),
-                    xytext=(-40, 45), textcoords="offset points", ha="right", fontsize=8,
-                    arrowprops={"arrowstyle": "->", "lw": 0.8})
+        text = "time-triggered baseline" if not r.design else \
+            "time-triggered, " + _label("time", r.design).split("(", 1)[1].rstrip(")")
+        ax.annotate(text, (r.wrench_total, r.tail_rms_e1_max),
+                    xytext=(-40, 45 if not r.design else -45), textcoords="offset points",
+                    ha="right", fontsize=8, arrowprops={"arrowstyle": "->", "lw": 0.8})
     ax.set_yscale("log")
     ax.set_xlabel(f"wrench-topic messages, all {n_f} followers (count; time-triggered = "
                   f"{n_f * steps})")
     ax.set_ylabel("tail RMS of e1, worst follower and channel (m or rad)")
     fig.suptitle(f"Communication against accuracy over trigger modes and thresholds "
-                 f"({steps} steps of {dt:g} s; labels: threshold scale factor)")
+                 f"({steps} steps of {dt:g} s; labels: scale factor of the thresholds, of "
+                 "the tolerance for the whole-message modes)")
     ax.grid(alpha=0.3, which="both")
     tt = max(n_f * steps, 1)
     top = ax.secondary_xaxis("top", functions=(lambda x: 100.0 * x / tt,
@@ -344,11 +432,12 @@ def _markdown(rows: Sequence[SweepRow], steps: int, dt: float, path: Path) -> Pa
     lines = [f"# Sweep: {len(rows)} runs of {steps} steps (dt = {dt:g} s)", "",
              "Files: `sweep.csv` (one row per run), `sweep.png` (Pareto chart).", "",
              "## Pareto front", "",
-             "| mode | factor | wrench messages | tail RMS e1 max | tail RMS e1 mean |",
-             "| --- | --- | --- | --- | --- |"]
+             "| mode | design | factor | wrench messages | tail RMS e1 max | tail RMS e1 mean |",
+             "| --- | --- | --- | --- | --- | --- |"]
     for i in pareto_front(rows):
         r = rows[i]
-        lines.append(f"| {r.mode} | {'' if r.factor is None else f'{r.factor:g}'} | "
+        lines.append(f"| {r.mode} | {r.design.replace(';', ', ')} | "
+                     f"{'' if r.factor is None else f'{r.factor:g}'} | "
                      f"{r.wrench_total} | {r.tail_rms_e1_max:.3g} | {r.tail_rms_e1_mean:.3g} |")
     lines += ["", "## CSV columns", "", "```text", doc.strip("\n :"), "```", ""]
     path.write_text("\n".join(lines))
@@ -363,10 +452,13 @@ def summary_text(rows: Sequence[SweepRow], steps: int, dt: float) -> str:
              "is 30000 steps, use --steps 30000 for it)", head, "-" * len(head)]
     for r in rows:
         f = "" if r.factor is None else f"{r.factor:g}"
-        lines.append(f"{r.run:>4} {r.mode:<12}{f:>7}{r.wrench_total:>13}"
+        mode = r.mode + ("*" if r.design else "")
+        lines.append(f"{r.run:>4} {mode:<12}{f:>7}{r.wrench_total:>13}"
                      f"{r.tail_rms_e1_max:>17.3e}{r.tail_rms_e1_mean:>11.2e}"
                      f"{r.max_abs_e_over_kappa:>10.3f}{'yes' if r.completed else 'no':>6}"
                      f"{r.wall_s:>8.4f}  {'*' if r.pareto else ''}")
+    if any(r.design for r in rows):
+        lines.append("* with " + next(r.design for r in rows if r.design).replace(";", ", "))
     return "\n".join(lines)
 
 
@@ -386,11 +478,14 @@ class SweepOutput:
 def sweep(config: str | Path, out: str | Path, overrides: Sequence[str] = (),
           modes: Sequence[str] = DEFAULT_MODES, factors: Sequence[float] = DEFAULT_FACTORS,
           scale: Sequence[str] = ("s1", "s2"), steps: int | None = DEFAULT_STEPS,
-          jobs: int = 2, progress: bool | None = None) -> SweepOutput:
+          jobs: int = 2, progress: bool | None = None,
+          tolerance_factors: Sequence[float] = DEFAULT_TOLERANCE_FACTORS,
+          message_design: Sequence[str] = DEFAULT_MESSAGE_DESIGN) -> SweepOutput:
     """Build the grid, run it, write ``sweep.csv``, ``sweep.png`` and ``sweep.md`` into
     ``out``."""
     t0 = time.perf_counter()
-    points = build_points(config, overrides, modes, factors, scale, steps)
+    points = build_points(config, overrides, modes, factors, scale, steps, tolerance_factors,
+                          message_design)
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     rows = run_sweep(points, jobs, progress)

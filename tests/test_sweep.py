@@ -14,7 +14,8 @@ from auv_formation.cli import main
 from auv_formation.sweep import SweepRow, build_points, csv_columns, pareto_front
 
 STEPS = 150
-COLUMNS = ["run", "mode", "factor", "scaled", "s1", "s2", "chi", "ell", "steps", "steps_done",
+COLUMNS = ["run", "mode", "factor", "scaled", "s1", "s2", "chi", "ell", "design", "tolerance",
+           "steps", "steps_done",
            "completed", "wrench_auv1", "wrench_auv2", "wrench_total", "updates_x",
            "updates_y", "updates_z", "updates_theta", "updates_psi", "updates_total",
            "tail_rms_e1_max", "tail_rms_e1_mean", "max_abs_e_over_kappa", "violations",
@@ -25,7 +26,8 @@ COLUMNS = ["run", "mode", "factor", "scaled", "s1", "s2", "chi", "ell", "steps",
 def sweep_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("sweep")
     code = main(["sweep", "config/paper.yaml", "--out", str(out), "--steps", str(STEPS),
-                 "--grid", "0.5,1,4", "--jobs", "1", "--no-progress"])
+                 "--grid", "0.5,1,4", "--tolerance-grid", "1,4", "--jobs", "1",
+                 "--no-progress"])
     assert code == 0
     return out
 
@@ -35,10 +37,22 @@ def test_csv_has_one_row_per_run_and_the_promised_columns(sweep_dir: Path) -> No
         reader = csv.DictReader(fh)
         rows = list(reader)
         assert reader.fieldnames == COLUMNS
-    assert len(rows) == 4 * 3 + 1  # four modes x three factors + one time-triggered
+    # four modes x three factors + one time-triggered, then the whole-message modes x two
+    # tolerance factors + one time-triggered run with their observer and law
+    assert len(rows) == 4 * 3 + 1 + 4 * 2 + 1
     assert [r["run"] for r in rows] == [str(i) for i in range(len(rows))]
     modes = [r["mode"] for r in rows]
-    assert modes.count("time") == 1 and modes.count("switching") == 3
+    assert modes.count("time") == 2 and modes.count("switching") == 3
+    paper, beyond = rows[:13], rows[13:]
+    assert all(r["design"] == "" and r["tolerance"] == "" for r in paper)
+    assert all(r["design"] == "observer.switch=implicit;controller.hold=0.1" for r in beyond)
+    assert [r["mode"] for r in beyond] == ["time"] + [m for m in ("vector", "integral",
+                                                                  "dynamic", "lyapunov")
+                                                      for _ in range(2)]
+    assert [r["tolerance"] for r in beyond[1:3]] == ["0.0005", "0.002"]
+    for r in beyond[1:]:  # one decision per message: every channel counts every message
+        ups = [int(r[f"updates_{c}"]) for c in ("x", "y", "z", "theta", "psi")]
+        assert ups == [int(r["wrench_total"])] * 5
     for r in rows:
         assert int(r["steps"]) == STEPS
         assert int(r["wrench_total"]) == int(r["wrench_auv1"]) + int(r["wrench_auv2"])
@@ -48,6 +62,7 @@ def test_csv_has_one_row_per_run_and_the_promised_columns(sweep_dir: Path) -> No
         assert float(r["wall_s"]) > 0
     tt = next(r for r in rows if r["mode"] == "time")
     assert int(tt["wrench_total"]) == 2 * STEPS and tt["factor"] == ""
+    assert int(beyond[0]["wrench_total"]) == 2 * STEPS
     op = next(r for r in rows if r["mode"] == "switching" and r["factor"] == "1")
     assert op["s1"] == op["s2"] == "0.01" and op["chi"] == "0.1"
     scaled = next(r for r in rows if r["mode"] == "switching" and r["factor"] == "4")
@@ -66,7 +81,7 @@ def test_chart_and_notes_are_written(sweep_dir: Path) -> None:
 
 def _row(i: int, msgs: int, err: float, completed: int = 1) -> SweepRow:
     return SweepRow(run=i, mode="switching", factor=1.0, scaled="s1+s2", s1="", s2="", chi="",
-                    ell="", steps=10, steps_done=10, completed=completed,
+                    ell="", design="", tolerance="", steps=10, steps_done=10, completed=completed,
                     wrench={"a": msgs}, updates=[0] * 5, tail_rms_e1_max=err,
                     tail_rms_e1_mean=err, max_abs_e_over_kappa=0.1, violations=0,
                     min_inter_event_s=0.01, wall_s=0.1)
@@ -84,12 +99,14 @@ def test_grid_and_columns_without_running(tmp_path: Path) -> None:
     assert [p.mode for p in pts] == ["relative", "time"]
     assert pts[0].config.trigger.ell == pytest.approx((0.02, 0.04, 0.1, 0.06, 0.2))
     assert pts[0].config.simulation.steps == 100
-    assert csv_columns([_row(0, 1, 1.0)])[11] == "wrench_a"
+    assert csv_columns([_row(0, 1, 1.0)])[13] == "wrench_a"
 
 
 @pytest.mark.parametrize("args", [["--grid", "1,abc"], ["--grid", "-1"], ["--scale", "bogus"],
                                   ["--set", "trigger.s1=-1"], ["--modes", "nope"],
-                                  ["--scale", "ell", "--grid", "20"]])
+                                  ["--scale", "ell", "--grid", "20"],
+                                  ["--tolerance-grid", "0"], ["--tolerance-grid", "1,,2"],
+                                  ["--message-design", "controller.hold=-1"]])
 def test_configuration_problems_exit_2(tmp_path: Path, args: list[str], capsys) -> None:
     code = main(["sweep", "config/paper.yaml", "--out", str(tmp_path / "o"), "--steps", "10",
                  *args])
