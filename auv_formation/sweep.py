@@ -408,15 +408,16 @@ def plot_sweep(rows: Sequence[SweepRow], path: Path, steps: int, dt: float) -> P
         text = "time-triggered baseline" if not r.design else \
             "time-triggered, " + _label("time", r.design).split("(", 1)[1].rstrip(")")
         ax.annotate(text, (r.wrench_total, r.tail_rms_e1_max),
-                    xytext=(-40, 45 if not r.design else -45), textcoords="offset points",
+                    xytext=(-40, 45 if not r.design else 30), textcoords="offset points",
                     ha="right", fontsize=8, arrowprops={"arrowstyle": "->", "lw": 0.8})
     ax.set_yscale("log")
+    ax.set_xscale("log")  # the designs beyond the paper sit at a few % of time-triggered
     ax.set_xlabel(f"wrench-topic messages, all {n_f} followers (count; time-triggered = "
                   f"{n_f * steps})")
     ax.set_ylabel("tail RMS of e1, worst follower and channel (m or rad)")
     fig.suptitle(f"Communication against accuracy over trigger modes and thresholds "
-                 f"({steps} steps of {dt:g} s; labels: scale factor of the thresholds, of "
-                 "the tolerance for the whole-message modes)")
+                 f"({steps} steps of {dt:g} s)\nlabels: scale factor of the thresholds (of "
+                 "trigger.tolerance for the whole-message modes)")
     ax.grid(alpha=0.3, which="both")
     tt = max(n_f * steps, 1)
     top = ax.secondary_xaxis("top", functions=(lambda x: 100.0 * x / tt,
