@@ -70,7 +70,8 @@ def _config_args(p: argparse.ArgumentParser) -> None:
                    help="override a config value, e.g. --set trigger.mode=time "
                         "--set followers[0].kappa1=1.5 (repeatable)")
     p.add_argument("--trigger", choices=("switching", "relative", "fixed", "synchronous",
-                                         "time"), help="shortcut for --set trigger.mode=...")
+                                         "time", "vector", "integral", "dynamic", "lyapunov"),
+                   help="shortcut for --set trigger.mode=...")
     p.add_argument("--observer", choices=("rsdaso", "fdo", "ftdo"),
                    help="shortcut for --set observer.kind=...")
     p.add_argument("--steps", type=_bounded_int("--steps", 1),

@@ -371,6 +371,8 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
     _require(0 <= t.dwell_steps < K, "trigger.dwell_steps", t.dwell_steps,
              f"must be >= 0 and < the run's {K} steps")
     _require(math.isfinite(t.lam) and t.lam > 0, "trigger.lam", t.lam, "must be > 0 (1/s)")
+    _require(t.lam * s.dt <= 700.0, "trigger.lam", t.lam,
+             f"must be <= 700/dt = {700.0 / s.dt:.4g} 1/s (exp(lam dt) must be representable)")
     _require(math.isfinite(t.eta0) and t.eta0 >= 0, "trigger.eta0", t.eta0, "must be >= 0")
     theta_min = math.expm1(t.lam * s.dt) / t.lam
     _require(math.isfinite(t.theta) and t.theta >= theta_min, "trigger.theta", t.theta,
