@@ -54,7 +54,7 @@ def test_no_import_cycles() -> None:
         stack.append(m)
         for d in graph[m]:
             if state.get(d) == 1:
-                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(d):] + [d]))
+                raise AssertionError("import cycle: " + " -> ".join([*stack[stack.index(d):], d]))
             if d not in state:
                 visit(d)
         stack.pop()
