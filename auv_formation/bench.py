@@ -193,7 +193,8 @@ def bench_ros(repeats: int, quick: bool, log: Callable[[str], None]) -> dict[str
                 "steps": steps, "latency_us": best["latency_us"],
                 "floor_latency_us": floor[int(np.argmax(f))]["latency_us"],
                 "peak_rss_kb": best["peak_rss_kb"], "messages": best["messages"],
-                "startup_s": best["startup_s"],
+                # process start -> all topics matched; composed nodes share the launcher's process
+                "startup_s": best["startup_s"] if mode == "processes" else None,
             }
             r = out[mode][str(n)]
             log(f"ros {mode:9s} N = {n}: {r['steps_per_s']:6.0f} steps/s, floor "
