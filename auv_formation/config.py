@@ -222,13 +222,17 @@ class RosConfig:
     (lockstep on simulated time) or ``wall`` (free-running: the plant on a wall-clock timer
     at 1/dt, observer and controller on message arrival, nothing waits); on_intruder: what
     the plant does when a node that is not in the graph publishes on a topic it obeys
-    (``stop`` the run, or ``report`` and keep going)."""
+    (``stop`` the run, or ``report`` and keep going); input_watchdog (s, free-running
+    only): a follower whose controller has sent neither an acknowledgement nor an input for
+    this long has its held input zeroed (thrusters off) until its next input, as a vehicle's
+    command watchdog does; 0 turns it off (the last input is held for ever)."""
 
     step_timeout: float = 10.0  # s
     discovery_timeout: float = 30.0  # s
     publish_truth: bool = True
     clock: Literal["sim", "wall"] = "sim"
     on_intruder: Literal["stop", "report"] = "stop"
+    input_watchdog: float = 2.0  # s
 
 
 @dataclass(frozen=True)
@@ -413,7 +417,10 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
     _require(r.discovery_timeout >= MIN_DISCOVERY_S, "ros.discovery_timeout",
              r.discovery_timeout, f"must be >= {MIN_DISCOVERY_S:g} s: starting the node "
              "processes and DDS discovery of the graph take seconds")
-    for k in ("step_timeout", "discovery_timeout"):
+    _require(r.input_watchdog == 0 or r.input_watchdog >= MIN_STEP_TIMEOUT_S,
+             "ros.input_watchdog", r.input_watchdog,
+             f"must be 0 (off) or >= {MIN_STEP_TIMEOUT_S:g} s (s)")
+    for k in ("step_timeout", "discovery_timeout", "input_watchdog"):
         _require(getattr(r, k) <= MAX_WAIT_S, f"ros.{k}", getattr(r, k),
                  f"must be <= {MAX_WAIT_S:g} s: a longer wait is a hang, not a timeout")
 

@@ -185,6 +185,14 @@ class Plant:
         mask[channel] = True
         self._offer(row, values, mask)
 
+    def cut_input(self, row: int) -> None:
+        """Zero vehicle ``row``'s held input and forget what the link still carries for it
+        (a command watchdog's thrusters-off): zero ``tau``, or zero ``u_eq``, which the plant
+        turns into a zero wrench."""
+        self.held[row] = 0.0
+        self.ring_val[row] = 0.0
+        self.ring_mask[row] = False
+
     def step(self) -> None:
         """Integrate from t_k to t_{k+1} with the held inputs (RK4, zero-order hold)."""
         L = self.link

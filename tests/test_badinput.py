@@ -113,6 +113,8 @@ def test_any_number_in_any_key_is_accepted_or_one_config_error(key: str, value: 
     ("ros.discovery_timeout=1e308", "ros.discovery_timeout", "<= 3600"),
     ("ros.discovery_timeout=1e-3", "ros.discovery_timeout", ">= 1"),
     ("ros.step_timeout=1e-300", "ros.step_timeout", ">= 0.1"),
+    ("ros.input_watchdog=-1", "ros.input_watchdog", "0 (off) or >= 0.1"),
+    ("ros.input_watchdog=0.01", "ros.input_watchdog", "0 (off) or >= 0.1"),
     ("simulation.plant_substeps=1000000000000", "simulation.plant_substeps", "<= 1000"),
     ("metrics.tail_fraction=1e-300", "metrics.tail_fraction", "at least one step"),
     ("transport.seed=-1", "transport.seed", "non-negative integer"),

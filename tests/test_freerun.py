@@ -75,10 +75,11 @@ def test_free_running_records_every_step_and_the_counts_agree(tmp_path: Path,
 
 
 def test_a_free_running_plant_waits_for_nobody(tmp_path: Path) -> None:
-    """SIGKILL one controller mid-run: the plant keeps its clock and finishes every step
-    (in lockstep the same kill ends the run with a timeout naming the controller)."""
+    """SIGKILL one controller mid-run: the plant keeps its clock and finishes every step, and
+    its command watchdog zeroes the dead controller's held wrench (in lockstep the same kill
+    ends the run with a timeout naming the controller)."""
     cfg = paper_config("ros.clock=wall", "simulation.duration=8.0", "ros.step_timeout=3",
-                       "ros.discovery_timeout=30")
+                       "ros.discovery_timeout=30", "ros.input_watchdog=0.5")
     bag = tmp_path / "bag"
     procs: dict[str, subprocess.Popen[bytes]] = {}
     started = threading.Event()
@@ -109,6 +110,11 @@ def test_a_free_running_plant_waits_for_nobody(tmp_path: Path) -> None:
     assert rep.topics["/auv2/pose"]["count"] == 800
     acks = rep.topics["/auv2/ack"]["count"]
     assert 0 < acks < 800  # auv2's controller stopped answering; the plant went on
+    plant = _summary(bag)["final_counters"]["/plant"]
+    cut = int(plant["watchdog_steps:auv2"])
+    # zeroed from 0.5 s after the last acknowledgement to the end (a step is 0.01 s)
+    assert 800 - acks - 60 <= cut <= 800 - acks - 40
+    assert int(plant["watchdog_steps:auv1"]) == 0
 
 
 def test_follower_nodes_drive_a_plant_published_under_foreign_names(tmp_path: Path) -> None:

@@ -12,7 +12,10 @@ inputs have arrived by then and publishes step k+1; nothing waits. A wrench is a
 moment it arrives (to the next integration); one stamped k that arrives after the integration
 of step k is *late*. Acknowledgements are only watched (barrier crossings, loop latency): a
 step whose acknowledgement is not in when its integration starts is a *late step* (deadline
-miss); a tick published more than dt behind its schedule is a *late tick*.
+miss); a tick published more than dt behind its schedule is a *late tick*. A follower whose
+controller has sent neither an acknowledgement nor an input for ``ros.input_watchdog`` seconds
+has its held input zeroed (thrusters off, logged once, counted in ``watchdog_steps``) until its
+next input arrives: a dead controller's last wrench is not held for ever.
 """
 
 from __future__ import annotations
@@ -159,6 +162,9 @@ class PlantNode(GraphNode):
         self.late_inputs = 0  # wrench/channel messages that arrived after their step
         self.late_ticks = 0  # steps published more than dt behind schedule
         self.input_latency: list[float] = []  # s, pose k published -> its wrench arrived
+        self.last_heard = np.zeros(N)  # when follower i's controller last sent anything
+        self.cut = np.zeros(N, dtype=np.bool_)  # the watchdog has zeroed follower i's input
+        self.watchdog_steps = np.zeros(N, dtype=np.int64)  # steps integrated with it zeroed
         self.free_timer = None
 
     # ------------------------------------------------------------------ start
@@ -179,6 +185,7 @@ class PlantNode(GraphNode):
             return
         self.started = True
         self.wall_start = time.monotonic()
+        self.last_heard[:] = self.wall_start
         self.get_logger().info(f"all {len(self.expected_ready)} nodes ready: running "
                                f"{self.K} steps")
         if sys.stderr.isatty() and self.K >= 5000:
@@ -285,6 +292,11 @@ class PlantNode(GraphNode):
             self.input_step[i, j] = k
         self.wrenches_received[i] += 1
         now = time.monotonic()
+        self.last_heard[i] = now
+        if self.cut[i]:
+            self.cut[i] = False
+            self.get_logger().info(f"{controller_fqn(self.names[i])} is back at step {k}: "
+                                   "its input is applied again")
         if k < self.step:
             self.late_inputs += 1
         if np.isfinite(self.pub_wall[k]):
@@ -315,6 +327,7 @@ class PlantNode(GraphNode):
             acks = self.ack_wall[:, k]
             if not np.isfinite(acks).all():
                 self.late_steps += 1
+            self.watch_inputs(now)
             self.progressed()
             try:
                 self.integrate()
@@ -330,6 +343,22 @@ class PlantNode(GraphNode):
             self.publish_step()
             if self.step_started - (self.wall_start + self.step * self.sc.dt) > self.sc.dt:
                 self.late_ticks += 1
+
+    def watch_inputs(self, now: float) -> None:
+        """The command watchdog (``ros.input_watchdog``): zero the held input of every
+        follower whose controller has been silent that long."""
+        limit = self.cfg.ros.input_watchdog
+        if limit <= 0:
+            return
+        for i in np.flatnonzero(~self.cut & (now - self.last_heard > limit)):
+            self.cut[i] = True
+            self.get_logger().warning(
+                f"no acknowledgement or input from {controller_fqn(self.names[i])} for "
+                f"{now - self.last_heard[i]:.1f} s (ros.input_watchdog = {limit:g} s): its "
+                f"input is zeroed from step {self.step}")
+        for i in np.flatnonzero(self.cut):
+            self.plant.cut_input(int(i))
+            self.watchdog_steps[i] += 1
 
     def free_latency(self) -> np.ndarray:
         """Per step: pose k published -> the last acknowledgement of k arrived (s)."""
@@ -495,6 +524,8 @@ class PlantNode(GraphNode):
                 out[f"step_latency_p{q}_us"] = f"{np.percentile(lat, q) * 1e6:.1f}"
             out["step_latency_max_us"] = f"{lat.max() * 1e6:.1f}"
         for i, n in enumerate(self.names):
+            if self.free:
+                out[f"watchdog_steps:{n}"] = str(int(self.watchdog_steps[i]))
             out[f"messages_received:{n}"] = str(int(self.wrenches_received[i]))
             out[f"messages_applied:{n}"] = str(int(self.plant.delivered[i]))
         return out
