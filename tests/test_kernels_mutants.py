@@ -1,0 +1,415 @@
+"""Tests written against the survivors of the mutation run on the compiled core
+(docs/mutation.md): each checks a documented rule through a public function, against a value
+derived independently in the test (never by calling the code under test twice)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from auv_formation.controller import BarrierGains, nominal_control
+from auv_formation.engine import simulate, simulate_metrics
+from auv_formation.metrics import run_metrics, settling_time
+from auv_formation.scenario import build_scenario
+from auv_formation.sig import log_abs, sgn, sig, sig_from_log, sig_pow
+from auv_formation.triggers import TriggerParams, decide
+from plant_sim.counter_rng import STREAM_LINK, STREAM_NOISE, gaussian, uniform
+from plant_sim.disturbance import Disturbance
+from plant_sim.link import WRENCH_SLOT, Link
+from plant_sim.model import AUVParams, derivatives
+from plant_sim.plant import Plant
+from tests.conftest import paper_config
+
+P = AUVParams()
+
+# ----------------------------------------------------------------------------- counter RNG
+
+M32 = 0xFFFFFFFF
+
+
+def fmix32(h: int) -> int:
+    """murmur3's 32-bit finaliser with Python's unbounded integers (no split products)."""
+    h ^= h >> 16
+    h = (h * 0x85EBCA6B) & M32
+    h ^= h >> 13
+    h = (h * 0xC2B2AE35) & M32
+    h ^= h >> 16
+    return h
+
+
+def hash6(seed: int, stream: int, step: int, row: int, slot: int, salt: int) -> int:
+    """The chain of plant_sim/counter_rng.py's docstring: the finaliser applied in turn to the
+    seed (low and high words), the stream and salt, the step (low, high), row and slot."""
+    h = fmix32((seed & M32) ^ 0x9E3779B9)
+    h = fmix32(h ^ ((seed >> 32) & M32))
+    h = fmix32(h ^ ((stream * 0x10001 + salt) & M32))
+    h = fmix32(h ^ (step & M32))
+    h = fmix32(h ^ ((step >> 32) & M32))
+    return fmix32(h ^ ((row * 64 + slot) & M32))
+
+
+def uniform_by_hand(seed: int, stream: int, step: int, row: int, slot: int) -> float:
+    """27 + 26 = 53 random bits over 2^53."""
+    a = hash6(seed, stream, step, row, slot, 0) >> 5
+    b = hash6(seed, stream, step, row, slot, 1) >> 6
+    return (a * 2.0**26 + b) / 2.0**53
+
+
+COORDS = [(0, STREAM_LINK, 0, 0, 0), (1, STREAM_NOISE, 1, 1, 1), (7, STREAM_LINK, 123, 3, 5),
+          (2**40 + 5, STREAM_NOISE, 2**33 + 17, 999, 4), (2**63 - 1, STREAM_LINK, 10**12, 7, 2),
+          (12345, STREAM_NOISE, 30000, 1, 9)]
+
+
+def test_fmix32_known_values() -> None:
+    """The finaliser itself against published murmur3 fmix32 outputs: fmix32(0) = 0,
+    fmix32(1) = 0x514E28B7."""
+    assert fmix32(0) == 0
+    assert fmix32(1) == 0x514E28B7
+
+
+@pytest.mark.parametrize("c", COORDS)
+def test_uniform_is_the_documented_hash_of_its_coordinates(c: tuple[int, ...]) -> None:
+    assert uniform(*c) == uniform_by_hand(*c)
+
+
+@pytest.mark.parametrize("c", COORDS)
+def test_gaussian_is_box_muller_on_two_uniforms_of_its_slot(c: tuple[int, ...]) -> None:
+    seed, stream, step, row, slot = c
+    u1 = 1.0 - uniform_by_hand(seed, stream, step, row, 2 * slot)
+    u2 = uniform_by_hand(seed, stream, step, row, 2 * slot + 1)
+    want = math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+    assert gaussian(*c) == pytest.approx(want, rel=1e-15, abs=1e-15)
+
+
+def test_every_coordinate_changes_the_draw() -> None:
+    base = (11, STREAM_LINK, 40, 2, 3)
+    u0 = uniform(*base)
+    for i in range(5):
+        c = list(base)
+        c[i] += 1
+        assert uniform(*c) != u0, i
+
+
+# ----------------------------------------------------------------------------- link
+
+
+def plant(n: int = 1, link: Link | None = None, transport: str = "wrench",
+          noise_std: np.ndarray | None = None, noise_seed: int | np.ndarray = 0,
+          row_ids: np.ndarray | None = None) -> Plant:
+    return Plant(P, np.zeros((n, 5)), np.zeros((n, 5)), Disturbance(), 0.01, 1, transport,
+                 link, row_ids=row_ids, noise_std=noise_std, noise_seed=noise_seed)
+
+
+def wrench(k: int) -> np.ndarray:
+    return np.array([1.0, 2.0, 3.0, 4.0, 5.0]) * (k + 1)
+
+
+@pytest.mark.parametrize("delay", [0, 1, 3])
+def test_a_wrench_sent_at_k_is_held_from_step_k_plus_delay(delay: int) -> None:
+    """With no loss, the wrench offered at step k is the held input of the integration from
+    t_{k+delay} (and the plant holds the previous one until then)."""
+    p = plant(link=Link(0.0, delay, 0))
+    held = []
+    for k in range(8):
+        if k in (1, 4):
+            p.offer_wrench(0, wrench(k))
+        p.step()
+        held.append(p.held[0].copy())
+    for k in range(8):
+        sent = [s for s in (1, 4) if s + delay <= k]
+        want = wrench(sent[-1]) if sent else np.zeros(5)
+        np.testing.assert_array_equal(held[k], want, err_msg=f"step {k}")
+    assert p.offered == (2 if delay else 0)
+    assert p.dropped == 0
+    assert int(p.delivered[0]) == 2
+
+
+def test_channel_messages_wait_delay_steps_each() -> None:
+    p = plant(link=Link(0.0, 2, 0), transport="channels")
+    p.offer_channel(0, 3, 0.5)
+    p.step()  # k = 0 -> 1: not yet due
+    np.testing.assert_array_equal(p.held[0], 0.0)
+    p.offer_channel(0, 1, -0.25)
+    p.step()  # k = 1 -> 2: the step-0 message is due at step 2
+    np.testing.assert_array_equal(p.held[0], 0.0)
+    p.step()  # k = 2: channel 3 applied
+    np.testing.assert_array_equal(p.held[0], [0.0, 0.0, 0.0, 0.5, 0.0])
+    p.step()  # k = 3: channel 1 applied, channel 3 kept
+    np.testing.assert_array_equal(p.held[0], [0.0, -0.25, 0.0, 0.5, 0.0])
+    assert int(p.delivered[0]) == 2 and p.offered == 2
+
+
+@pytest.mark.parametrize("transport", ["wrench", "channels"])
+def test_drops_are_the_uniform_draws_of_their_coordinates(transport: str) -> None:
+    """A message sent at step k by row r is dropped iff uniform(seed, STREAM_LINK, k, r,
+    slot) < p, slot = WRENCH_SLOT for a wrench or the channel; counters count exactly."""
+    prob, seed, rows, steps = 0.4, 21, np.array([3, 8]), 60
+    p = plant(2, Link(prob, 1, seed), transport, row_ids=rows)
+    offered = dropped = 0
+    for k in range(steps):
+        for i in range(2):
+            if transport == "wrench":
+                p.offer_wrench(i, wrench(k))
+                slots = [WRENCH_SLOT]
+            else:
+                j = (k + i) % 5
+                p.offer_channel(i, j, 1e-3 * (k + 1))
+                slots = [j]
+            for s in slots:
+                offered += 1
+                dropped += uniform(seed, STREAM_LINK, k, int(rows[i]), s) < prob
+        before = p.held.copy()
+        p.step()
+        # what arrives at step k was sent at k - 1 and not dropped
+        for i in range(2):
+            if k == 0:
+                continue
+            s = WRENCH_SLOT if transport == "wrench" else (k - 1 + i) % 5
+            kept = not uniform(seed, STREAM_LINK, k - 1, int(rows[i]), s) < prob
+            if transport == "wrench":
+                want = wrench(k - 1) if kept else before[i]
+                np.testing.assert_array_equal(p.held[i], want)
+            else:
+                assert p.held[i, s] == (1e-3 * k if kept else before[i, s])
+    assert p.offered == offered and p.dropped == dropped
+    assert 0 < dropped < offered
+    assert int(p.delivered.sum()) == offered - dropped - sum(
+        not uniform(seed, STREAM_LINK, steps - 1, int(rows[i]),
+                    WRENCH_SLOT if transport == "wrench" else (steps - 1 + i) % 5) < prob
+        for i in range(2))  # the last step's survivors are still in flight
+
+
+def test_an_ideal_link_applies_at_once_and_counts_a_wrench_as_one_message() -> None:
+    p = plant()
+    p.offer_wrench(0, wrench(0))
+    np.testing.assert_array_equal(p.held[0], wrench(0))
+    assert int(p.delivered[0]) == 1 and p.offered == 0
+    c = plant(transport="channels")
+    c.offer_channel(0, 2, 1.5)
+    c.offer_channel(0, 4, -1.0)
+    np.testing.assert_array_equal(c.held[0], [0.0, 0.0, 1.5, 0.0, -1.0])
+    assert int(c.delivered[0]) == 2
+
+
+def test_a_delayed_wrench_counts_as_one_delivered_message() -> None:
+    p = plant(link=Link(0.0, 1, 0))
+    p.offer_wrench(0, wrench(0))
+    p.step()
+    p.step()
+    assert int(p.delivered[0]) == 1
+
+
+# ----------------------------------------------------------------------------- noise
+
+
+def test_measured_pose_is_eta_plus_std_times_the_noise_draw() -> None:
+    std = np.array([[0.01, 0.0, 0.02, 0.0087, 0.0], [0.0, 0.03, 0.0, 0.0, 0.001]])
+    seeds, rows = np.array([5, 9]), np.array([0, 4])
+    p = plant(2, noise_std=std, noise_seed=seeds, row_ids=rows)
+    p.eta[:] = [[1.0, -2.0, 3.0, 0.1, -0.2], [0.5, 0.25, -1.0, 0.0, 1.0]]
+    for k in range(3):
+        got = p.measured().copy()
+        for i in range(2):
+            for j in range(5):
+                g = gaussian(int(seeds[i]), STREAM_NOISE, k, int(rows[i]), j)
+                want = p.eta[i, j] + std[i, j] * g if std[i, j] > 0 else p.eta[i, j]
+                assert got[i, j] == want, (k, i, j)
+        p.step()
+    assert np.all(p.measured()[std == 0.0] == p.eta[std == 0.0])
+
+
+# ----------------------------------------------------------------------------- small pieces
+
+
+def test_sig_is_zero_at_zero_and_odd() -> None:
+    """sig^p(0) = 0 (Section 2.1), for the array form and the kernels."""
+    assert sig(np.array([0.0]), 0.8)[0] == 0.0
+    assert sig_pow(0.0, 0.8) == 0.0
+    assert sgn(0.0) == 0.0 and sgn(2.0) == 1.0 and sgn(-3.0) == -1.0
+    a = np.array([-2.0, -0.5, 0.3, 4.0])
+    np.testing.assert_allclose(sig(a, 0.8), np.abs(a) ** 0.8 * np.sign(a), rtol=1e-15)
+
+
+@pytest.mark.parametrize("a", [-3.0, -1e-3, 0.0, 2e-4, 0.7, 5.0])
+@pytest.mark.parametrize("p", [2 / 3, 0.8, 1.2, 2.0])
+def test_sig_from_log_is_the_signed_power(a: float, p: float) -> None:
+    want = abs(a) ** p * (1.0 if a > 0 else -1.0 if a < 0 else 0.0)
+    assert log_abs(a) == pytest.approx(math.log(abs(a) + 1e-300))
+    assert sig_from_log(log_abs(a), sgn(a), p) == pytest.approx(want, rel=1e-13, abs=1e-300)
+    assert sig_pow(a, p) == pytest.approx(want, rel=1e-13, abs=1e-300)
+
+
+def test_phase_shifted_disturbance_by_hand() -> None:
+    """with_phases: A sin(wt) + B cos(wt) becomes A sin(wt + p) + B cos(wt + p)."""
+    d = Disturbance.paper()
+    ph = np.linspace(-1.0, 1.0, d.a_sin.size).reshape(d.a_sin.shape)
+    s = d.with_phases(ph)
+    for t in (0.0, 3.3, 47.0):
+        want = d.const + sum(d.a_sin[f] * np.sin(d.freqs[f] * t + ph[f])
+                             + d.a_cos[f] * np.cos(d.freqs[f] * t + ph[f])
+                             for f in range(d.freqs.size))
+        np.testing.assert_allclose(s(t), want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(s.const, d.const)
+    np.testing.assert_array_equal(s.freqs, d.freqs)
+
+
+def test_disturbances_are_equal_by_value_and_hash_alike() -> None:
+    a, b = Disturbance.paper(), Disturbance.paper()
+    assert a == b and hash(a) == hash(b) and a is not b
+    assert a != Disturbance() and a != "paper"
+    for name in ("freqs", "const", "a_sin", "a_cos"):
+        arr = getattr(a, name).copy()
+        arr.flat[0] += 1.0
+        other = Disturbance(**{k: (arr if k == name else getattr(a, k))
+                               for k in ("freqs", "const", "a_sin", "a_cos")})
+        assert other != a, name
+    assert a.scaled(2.0) != a and a.scaled(1.0) is a
+    np.testing.assert_allclose(a.scaled(2.0)(5.0), 2.0 * a(5.0), rtol=1e-15)
+
+
+# ----------------------------------------------------------------------------- array wrappers
+
+
+def trigger_params(mode: str, shape: tuple[int, ...] = (5,)) -> TriggerParams:
+    return TriggerParams(mode, *(np.full(shape, v) for v in (0.1, 0.05, 0.01, 0.01, 0.1)))
+
+
+@pytest.mark.parametrize("mode", ["switching", "synchronous", "time"])
+def test_decide_on_one_row_of_five_equals_a_one_row_array(mode: str) -> None:
+    """A single follower's (5,) vectors decide as the (1, 5) array does, shapes kept."""
+    held = np.array([0.0, 0.3, 0.0, 0.05, 0.0])
+    u_bar = np.array([1.0, 0.0, -0.2, 0.0, 0.0])
+    e2 = np.array([0.2, 0.0, 0.1, 0.0, 0.0])
+    one = decide(held, u_bar, e2, trigger_params(mode), first=False)
+    two = decide(held[None], u_bar[None], e2[None], trigger_params(mode, (1, 5)), first=False)
+    for name in ("held", "fired", "varpi", "relative"):
+        a, b = getattr(one, name), getattr(two, name)
+        assert a.shape == (5,) and b.shape == (1, 5), name
+        np.testing.assert_array_equal(a, b[0], err_msg=name)
+    if mode == "synchronous":
+        assert one.fired.all()  # channel 0 crosses its threshold: all five are sent
+
+
+def test_decide_on_a_batch_of_rows_keeps_the_leading_axes() -> None:
+    rng = np.random.default_rng(3)
+    held, u_bar, e2 = (rng.normal(0, 0.3, (2, 3, 5)) for _ in range(3))
+    d = decide(held, u_bar, e2, trigger_params("synchronous", (2, 3, 5)), first=False)
+    flat = decide(held.reshape(6, 5), u_bar.reshape(6, 5), e2.reshape(6, 5),
+                  trigger_params("synchronous", (6, 5)), first=False)
+    assert d.fired.shape == (2, 3, 5)
+    np.testing.assert_array_equal(d.fired.reshape(6, 5), flat.fired)
+    np.testing.assert_array_equal(d.held.reshape(6, 5), flat.held)
+
+
+def test_synchronous_decisions_need_rows_of_five() -> None:
+    with pytest.raises(ValueError) as err:
+        decide(np.zeros(3), np.ones(3), np.ones(3), trigger_params("synchronous", (3,)),
+               first=False)
+    assert str(err.value) == "synchronous and per-row modes need rows of five channels"
+    # independent channels of another length decide one by one
+    d = decide(np.zeros(3), np.ones(3), np.full(3, 0.2), trigger_params("switching", (3,)),
+               first=False)
+    assert d.fired.shape == (3,)
+
+
+def test_model_functions_keep_the_shape_of_one_vehicle() -> None:
+    eta, sigma = np.array([1.0, 2.0, 3.0, 0.2, -0.4]), np.array([0.5, -0.1, 0.2, 0.05, 0.1])
+    ed, sd = derivatives(P, eta, sigma, np.ones(5), np.zeros(5))
+    assert ed.shape == (5,) and sd.shape == (5,)
+    e2, s2 = derivatives(P, eta[None], sigma[None], np.ones((1, 5)), np.zeros((1, 5)))
+    np.testing.assert_array_equal(ed, e2[0])
+    np.testing.assert_array_equal(sd, s2[0])
+
+
+def test_violation_flags_are_bool() -> None:
+    g = BarrierGains(kappa1=np.full(5, 1.0), kappa2=np.full(5, 1.0), b1=np.ones(5),
+                     c1=np.ones(5), b2=np.ones(5), c2=np.ones(5))
+    x = np.array([[0.5, 2.0, 0.0, 0.0, 0.0]])
+    out = nominal_control(x, np.zeros(5), np.zeros(5), np.zeros(5), np.zeros(5),
+                          np.array([[0.0, 0.0, 3.0, 0.0, 0.0]]), np.zeros(5), g)
+    assert out.violated1.dtype == np.bool_ and out.violated2.dtype == np.bool_
+    np.testing.assert_array_equal(out.violated1, [[False, True, False, False, False]])
+    assert out.violated2[0, 2]
+
+
+# ----------------------------------------------------------------------------- accumulated metrics
+
+ACC_CASES = [
+    ("simulation.duration=4.0",),
+    ("simulation.duration=3.0", "transport.mode=channels", "transport.drop_probability=0.3",
+     "transport.delay_steps=2", "transport.seed=4", "sensors.pose_noise_std=0.01",
+     "metrics.tail_fraction=0.3", "trigger.mode=synchronous"),
+]
+STOPS = ("simulation.duration=2.0", "followers[1].initial_velocity=[6, 0, 0, 0, 0]")
+
+
+def assert_same_metrics(a, b) -> None:
+    for key, va in a.__dict__.items():
+        vb = getattr(b, key)
+        if key == "median_inter_event_s":
+            assert vb == [None] * 5
+        elif isinstance(va, list):
+            assert len(va) == len(vb) == 5, key
+            for x, y in zip(va, vb, strict=True):
+                assert (x is None) == (y is None), key
+                if isinstance(x, float):
+                    assert y == pytest.approx(x, rel=1e-12, abs=0), key
+                else:
+                    assert x == y, key
+        else:
+            assert va == vb, key
+
+
+@pytest.mark.parametrize("overrides", ACC_CASES, ids=["paper", "lossy"])
+def test_accumulated_metrics_equal_the_arrays_metrics_field_by_field(
+        overrides: tuple[str, ...]) -> None:
+    """simulate_metrics (no per-step arrays) gives every field of run_metrics on the arrays
+    (the median interval, which needs every interval, is documented as None), and the e1
+    settling time is metrics.settling_time of |e1| in the 1 % band of kappa1."""
+    cfg = paper_config(*overrides)
+    m = cfg.metrics
+    r = simulate(cfg, progress=False)
+    full = run_metrics(r, m.observer_band_x, m.observer_band_v, m.tail_fraction)
+    bm = simulate_metrics(build_scenario(cfg))
+    assert bm.steps_done == [r.steps_done] and bm.stop_reasons == [r.stop_reason]
+    assert bm.wall_s > 0.0
+    for a, b in zip(full, bm.followers[0], strict=True):
+        assert_same_metrics(a, b)
+    K = r.steps_done
+    for i, got in enumerate(bm.e1_settling_s[0]):
+        band = 0.01 * r.kappa1[i]
+        want = [settling_time(r.signals["e1"][:K, i, j:j + 1], r.t[:K], band[j])[0]
+                for j in range(5)]
+        assert got == want, i
+
+
+@pytest.mark.xfail(strict=True, reason="known divergence: for a run stopped by a barrier "
+                   "crossing at step k the accumulators also fold step k (steps k + 1, the "
+                   "crossing counted) and their tail starts at the full horizon's tail (tail "
+                   "RMS 0.0), while run_metrics scores the k steps before the stop")
+def test_accumulated_metrics_of_a_stopped_run_equal_the_arrays_metrics() -> None:
+    cfg = paper_config(*STOPS)
+    full = run_metrics(simulate(cfg, progress=False))
+    for a, b in zip(full, simulate_metrics(build_scenario(cfg)).followers[0], strict=True):
+        assert_same_metrics(a, b)
+
+
+def test_row_ids_and_link_seeds_fix_the_draws_of_a_batch_row() -> None:
+    lossy = ("simulation.duration=1.0", "transport.drop_probability=0.3",
+             "sensors.pose_noise_std=0.01")
+    base = simulate_metrics([paper_config(*lossy)])
+    again = simulate_metrics([paper_config(*lossy)], row_ids=np.array([0, 1]),
+                             link_seeds=np.array([0, 0]))
+    seeded = simulate_metrics([paper_config(*lossy, "transport.seed=9")])
+    by_arg = simulate_metrics([paper_config(*lossy)], link_seeds=np.array([9, 9]))
+    swapped = simulate_metrics([paper_config(*lossy)], row_ids=np.array([1, 0]))
+
+    def key(b):
+        return [(f.channel_updates, f.tail_rms_e1) for f in b.followers[0]]
+
+    assert [f.name for f in base.followers[0]] == ["0/auv1", "0/auv2"]  # batch row names
+    assert key(again) == key(base)
+    assert key(by_arg) == key(seeded) != key(base)
+    assert key(swapped) != key(base)
