@@ -11,10 +11,17 @@ import pytest
 
 from auv_formation.controller import BarrierGains, nominal_control
 from auv_formation.engine import simulate, simulate_metrics
+from auv_formation.event_controller import (
+    HoldState,
+    applied_input,
+    control_step,
+    initial_hold,
+    wrench_from_input,
+)
 from auv_formation.metrics import run_metrics, settling_time
 from auv_formation.scenario import build_scenario
 from auv_formation.sig import log_abs, sgn, sig, sig_from_log, sig_pow
-from auv_formation.triggers import TriggerParams, decide
+from auv_formation.triggers import TRIGGER_STATE, TriggerParams, decide
 from plant_sim.counter_rng import STREAM_LINK, STREAM_NOISE, gaussian, uniform
 from plant_sim.disturbance import Disturbance
 from plant_sim.link import WRENCH_SLOT, Link
@@ -413,3 +420,74 @@ def test_row_ids_and_link_seeds_fix_the_draws_of_a_batch_row() -> None:
     assert key(again) == key(base)
     assert key(by_arg) == key(seeded) != key(base)
     assert key(swapped) != key(base)
+
+
+# ----------------------------------------------------------------------------- control step
+
+
+@pytest.mark.parametrize("overrides", [(), ("transport.mode=channels",),
+                                       ("controller.vd_dot=backward",)],
+                         ids=["wrench", "channels", "backward"])
+def test_control_step_is_the_law_then_the_trigger_on_the_applied_input(
+        overrides: tuple[str, ...]) -> None:
+    """control_step's outputs, wired through the public functions: the law (23) by
+    nominal_control, the decision by decide on the input the vehicle receives (R M^-1 tau in
+    wrench transport, u_eq in channels), the held wrench M R^-1 u_eq, the hold carried on."""
+    sc = build_scenario(paper_config("simulation.duration=1.0", *overrides))
+    rng = np.random.default_rng(7)
+    hold = initial_hold(sc.n)
+    backward = sc.config.controller.vd_dot == "backward"
+    for k in range(3):
+        x = sc.eta0 + rng.normal(0.0, 0.02, (sc.n, 5))
+        x0, x0d, x0dd = (rng.normal(0.0, 0.1, 5) for _ in range(3))
+        vh, drift = rng.normal(0.0, 0.1, (sc.n, 5)), rng.normal(0.0, 0.1, (sc.n, 5))
+        cs = control_step(sc, hold, x, x0, x0d, x0dd, vh, drift)
+        law = nominal_control(x, x0, x0d, x0dd, sc.offsets, vh, drift, sc.gains,
+                              hold.v_d_prev if backward else None,
+                              sc.dt if backward else None)
+        for name in ("e1", "e2", "v_d", "v_d_dot", "e_bar", "u_bar", "violated1",
+                     "violated2"):
+            np.testing.assert_array_equal(getattr(cs.control, name), getattr(law, name),
+                                          err_msg=name)
+        before = applied_input(sc, hold, x)
+        dec = decide(before, law.u_bar, law.e2, sc.trigger, first=k == 0)
+        for name in ("held", "fired", "varpi", "relative"):
+            np.testing.assert_allclose(getattr(cs.decision, name), getattr(dec, name),
+                                       rtol=1e-12, atol=1e-15, err_msg=name)
+        np.testing.assert_array_equal(cs.applied, cs.decision.held)
+        assert cs.send.dtype == np.bool_
+        np.testing.assert_array_equal(cs.send, cs.decision.fired.any(axis=1))
+        if sc.transport == "wrench":
+            sent = cs.send[:, None]
+            np.testing.assert_allclose(
+                cs.tau, np.where(sent, wrench_from_input(sc, x, cs.applied), hold.tau),
+                rtol=1e-12, atol=1e-12)
+        else:
+            np.testing.assert_allclose(cs.tau, wrench_from_input(sc, x, cs.applied),
+                                       rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(cs.state.u_eq, cs.applied)
+        np.testing.assert_array_equal(cs.state.v_d_prev, law.v_d)
+        assert cs.state.step == k + 1 and cs.state.trigger.shape == (sc.n, TRIGGER_STATE)
+        hold = cs.state
+
+
+def test_applied_input_and_wrench_by_hand() -> None:
+    """R(eta) M^-1 tau and M R(eta)^-1 u_eq with R of Eq. (10) written out."""
+    sc = build_scenario(paper_config("simulation.duration=1.0"))
+    eta = np.array([[1.0, 2.0, 0.5, 0.3, -0.7], [0.0, 0.0, 0.0, -0.2, 2.0]])
+    tau = np.array([[10.0, -5.0, 3.0, 1.0, -2.0], [0.0, 4.0, -1.0, 0.5, 0.25]])
+    m = sc.params.mass_diag
+    want = np.empty((2, 5))
+    for i in range(2):
+        th, ps = eta[i, 3], eta[i, 4]
+        R = np.array([[np.cos(ps) * np.cos(th), -np.sin(ps), np.cos(ps) * np.sin(th), 0, 0],
+                      [np.sin(ps) * np.cos(th), np.cos(ps), np.sin(ps) * np.sin(th), 0, 0],
+                      [-np.sin(th), 0, np.cos(th), 0, 0],
+                      [0, 0, 0, 1, 0], [0, 0, 0, 0, 1 / np.cos(th)]])
+        want[i] = R @ (tau[i] / m)
+    hold = HoldState(tau=tau, u_eq=np.zeros((2, 5)), v_d_prev=None, step=1)
+    np.testing.assert_allclose(applied_input(sc, hold, eta), want, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(wrench_from_input(sc, eta, want), tau, rtol=1e-12, atol=1e-12)
+    ch = build_scenario(paper_config("simulation.duration=1.0", "transport.mode=channels"))
+    u = np.arange(10.0).reshape(2, 5)
+    np.testing.assert_array_equal(applied_input(ch, HoldState(tau, u, None, 1), eta), u)
