@@ -24,9 +24,10 @@ from auv_formation.sig import log_abs, sgn, sig, sig_from_log, sig_pow
 from auv_formation.triggers import TRIGGER_STATE, TriggerParams, decide
 from plant_sim.counter_rng import STREAM_LINK, STREAM_NOISE, gaussian, uniform
 from plant_sim.disturbance import Disturbance
+from plant_sim.integrate import rk4_step
 from plant_sim.link import WRENCH_SLOT, Link
-from plant_sim.model import AUVParams, derivatives
-from plant_sim.plant import Plant
+from plant_sim.model import THETA_LIMIT, AUVParams, SingularAttitudeError, derivatives
+from plant_sim.plant import Plant, advance_rows
 from tests.conftest import paper_config
 
 P = AUVParams()
@@ -491,3 +492,87 @@ def test_applied_input_and_wrench_by_hand() -> None:
     ch = build_scenario(paper_config("simulation.duration=1.0", "transport.mode=channels"))
     u = np.arange(10.0).reshape(2, 5)
     np.testing.assert_array_equal(applied_input(ch, HoldState(tau, u, None, 1), eta), u)
+
+
+# ----------------------------------------------------------------------------- plant stepping
+
+
+def _near_singular_plant(which: int) -> Plant:
+    eta0, sigma0 = np.zeros((3, 5)), np.zeros((3, 5))
+    eta0[which, 3] = THETA_LIMIT - 1e-3
+    sigma0[which, 3] = 1.0  # q = 1 rad/s: theta passes the limit within the step
+    return Plant(P, eta0, sigma0, Disturbance(), 0.01)
+
+
+@pytest.mark.parametrize("which", [0, 2])
+def test_advance_rows_returns_the_first_singular_vehicle(which: int) -> None:
+    for w, want in ((which, which), (None, -1)):
+        p = _near_singular_plant(which) if w is not None else plant(3)
+        bad = advance_rows(True, True, 0, 0, 0.0, p.freqs, p.models, p.eta, p.sigma, p.held,
+                           p.ring_val, p.ring_mask, p._trig, p.d_const, p.d_sin, p.d_cos,
+                           p.dt, p.substeps, p._work, p.delivered)
+        assert bad == want
+
+
+@pytest.mark.parametrize("which", [0, 2])
+def test_plant_step_names_the_vehicle_that_became_singular(which: int) -> None:
+    p = _near_singular_plant(which)
+    with pytest.raises(SingularAttitudeError, match=f"of vehicle {which} is within"):
+        p.step()
+
+
+# ----------------------------------------------------------------------------- rk4_step wrapper
+
+
+def test_rk4_step_on_one_vehicle_and_on_integer_or_list_inputs() -> None:
+    """(5,) vectors give (5,) results equal to the (1, 5) rows; an integer pose, velocity or
+    a list wrench is taken as the same float values (documented shapes (N, 5) or (5,))."""
+    eta = np.array([1.0, -2.0, 3.0, 0.0, 1.0])
+    sigma = np.array([1.0, 0.0, 0.0, 0.0, 0.0])
+    tau = [20.0, -10.0, 5.0, 1.0, 2.0]
+    d = Disturbance.paper()
+    e1, s1 = rk4_step(P, 0.5, eta, sigma, np.array(tau), d, 0.1)
+    assert e1.shape == (5,) and s1.shape == (5,)
+    e2, s2 = rk4_step(P, 0.5, eta[None], sigma[None], np.array(tau)[None], d, 0.1)
+    np.testing.assert_array_equal(e1, e2[0])
+    np.testing.assert_array_equal(s1, s2[0])
+    e3, s3 = rk4_step(P, 0.5, eta.astype(int), sigma.astype(int), tau, d, 0.1)
+    assert e3.dtype == np.float64 and s3.dtype == np.float64
+    np.testing.assert_array_equal(e3, e1)
+    np.testing.assert_array_equal(s3, s1)
+
+
+def test_rk4_step_refuses_a_callable_with_its_reason() -> None:
+    with pytest.raises(TypeError) as err:
+        rk4_step(P, 0.0, np.zeros(5), np.zeros(5), lambda e: e, Disturbance(), 0.1)
+    assert str(err.value) == ("rk4_step holds an array: a body wrench, or u_eq with "
+                              "earth_input=True")
+
+
+def test_plant_integrates_each_vehicle_with_its_own_model_and_disturbance() -> None:
+    """A list of models (model error) and of disturbances, one per vehicle, against rk4_step
+    of each vehicle alone; integer initial states are taken as floats."""
+    heavy = AUVParams(m=450.0, X_u=-30.0)
+    d0, d1 = Disturbance.paper(), Disturbance.paper().scaled(2.0)
+    eta0 = np.array([[0, 0, 1, 0, 0], [2, 1, 0, 0, 1]])  # integers
+    sigma0 = np.array([[1, 0, 0, 0, 0], [0, 1, 0, 0, 0]])
+    p = Plant([P, heavy], eta0, sigma0, [d0, d1], 0.1)
+    tau = np.array([[30.0, 5.0, -4.0, 1.0, 0.5], [10.0, -20.0, 3.0, -1.0, 2.0]])
+    for i in range(2):
+        p.offer_wrench(i, tau[i])
+    p.step()
+    p.step()
+    for i, (par, dist) in enumerate(((P, d0), (heavy, d1))):
+        e, s = eta0[i].astype(float), sigma0[i].astype(float)
+        for k in range(2):
+            e, s = rk4_step(par, 0.1 * k, e, s, tau[i], dist, 0.1)
+        np.testing.assert_allclose(p.eta[i], e, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(p.sigma[i], s, rtol=1e-13, atol=1e-13)
+    assert p.params is P
+
+
+def test_default_noise_seed_is_zero() -> None:
+    std = np.full((1, 5), 0.01)
+    p = plant(noise_std=std)
+    want = [std[0, j] * gaussian(0, STREAM_NOISE, 0, 0, j) for j in range(5)]
+    np.testing.assert_array_equal(p.measured()[0], want)
