@@ -19,6 +19,7 @@ from auv_formation.event_controller import (
     wrench_from_input,
 )
 from auv_formation.metrics import run_metrics, settling_time
+from auv_formation.observers import FDO, FTDO, RSDASO, ObserverState
 from auv_formation.scenario import build_scenario
 from auv_formation.sig import log_abs, sgn, sig, sig_from_log, sig_pow
 from auv_formation.triggers import TRIGGER_STATE, TriggerParams, decide
@@ -26,7 +27,13 @@ from plant_sim.counter_rng import STREAM_LINK, STREAM_NOISE, gaussian, uniform
 from plant_sim.disturbance import Disturbance
 from plant_sim.integrate import rk4_step
 from plant_sim.link import WRENCH_SLOT, Link
-from plant_sim.model import THETA_LIMIT, AUVParams, SingularAttitudeError, derivatives
+from plant_sim.model import (
+    THETA_LIMIT,
+    AUVParams,
+    SingularAttitudeError,
+    check_attitude,
+    derivatives,
+)
 from plant_sim.plant import Plant, advance_rows
 from tests.conftest import paper_config
 
@@ -576,3 +583,49 @@ def test_default_noise_seed_is_zero() -> None:
     p = plant(noise_std=std)
     want = [std[0, j] * gaussian(0, STREAM_NOISE, 0, 0, j) for j in range(5)]
     np.testing.assert_array_equal(p.measured()[0], want)
+
+
+# ----------------------------------------------------------------------------- observer wrappers
+
+
+@pytest.mark.parametrize("obs", [RSDASO(), FDO(), FTDO()], ids=lambda o: o.name)
+def test_observer_on_one_vehicle_keeps_the_shape_and_equals_the_row_form(obs) -> None:
+    """output/advance on (5,) vectors (one vehicle, as a node holds it), integer inputs
+    taken as floats, against the (1, 5) form; the state is not modified in place."""
+    x0 = np.array([1, 2, 3, 0, 1])  # integers
+    s = obs.initial_state(x0)
+    x = np.array([1.01, 1.98, 3.02, 0.01, 0.99])
+    u = np.array([1, 0, 0, 0, 0])  # integers
+    o1 = obs.output(s, x)
+    s1 = obs.advance(o1, u, 0.01)
+    r = obs.initial_state(x0[None].astype(float))
+    o2 = obs.output(r, x[None])
+    s2 = obs.advance(o2, u[None].astype(float), 0.01)
+    for name in ("x_tilde", "x_hat_dot", "drift", "d_hat_dot"):
+        a, b = getattr(o1, name), getattr(o2, name)
+        assert a.shape == (5,), name
+        np.testing.assert_array_equal(a, b[0], err_msg=name)
+    for name in ("x_hat", "v_hat", "d_hat"):
+        a, b = getattr(s1, name), getattr(s2, name)
+        assert a.shape == (5,) and a.dtype == np.float64, name
+        np.testing.assert_array_equal(a, b[0], err_msg=name)
+    np.testing.assert_array_equal(s.x_hat, x0)  # unchanged
+    np.testing.assert_array_equal(o1.x_tilde, x - x0)
+
+
+def test_check_attitude_takes_one_pose() -> None:
+    check_attitude(np.array([1.0, 2.0, 3.0, 0.3, 2.0]))
+    with pytest.raises(SingularAttitudeError, match="not finite"):
+        check_attitude(np.array([np.nan, 0.0, 0.0, 0.0, 0.0]))
+
+
+def test_observer_advance_of_an_integer_state_is_a_float_state() -> None:
+    obs = RSDASO()
+    ints = ObserverState(x_hat=np.array([[1, 2, 3, 0, 1]]), v_hat=np.zeros((1, 5), int),
+                         d_hat=np.zeros((1, 5), int))
+    floats = ObserverState(*(a.astype(float) for a in (ints.x_hat, ints.v_hat, ints.d_hat)))
+    x = np.array([[1.3, 2.0, 2.9, 0.0, 1.0]])
+    a = obs.advance(obs.output(ints, x), np.ones(5), 0.1)
+    b = obs.advance(obs.output(floats, x), np.ones(5), 0.1)
+    for name in ("x_hat", "v_hat", "d_hat"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
