@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from auv_formation.controller import BarrierGains, nominal_control
-from auv_formation.engine import simulate, simulate_metrics
+from auv_formation.engine import simulate, simulate_batch, simulate_metrics
 from auv_formation.event_controller import (
     HoldState,
     applied_input,
@@ -629,3 +629,15 @@ def test_observer_advance_of_an_integer_state_is_a_float_state() -> None:
     b = obs.advance(obs.output(floats, x), np.ones(5), 0.1)
     for name in ("x_hat", "v_hat", "d_hat"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
+
+
+def test_batch_defaults_keep_e1_e2_and_every_group_reports_its_settling() -> None:
+    short = paper_config("simulation.duration=1.0")
+    r, slices = simulate_batch([short, short])
+    assert set(r.signals) == {"e1", "e2"} and [s.stop - s.start for s in slices] == [2, 2]
+    r2, _ = simulate_batch([short], signals=("e1", "e2", "u_eq"))
+    assert set(r2.signals) == {"e1", "e2", "u_eq"}
+    bm = simulate_metrics([short, short])
+    one = simulate_metrics([short])
+    assert [len(s) for s in bm.e1_settling_s] == [2, 2]
+    assert bm.e1_settling_s[1] == bm.e1_settling_s[0] == one.e1_settling_s[0]
