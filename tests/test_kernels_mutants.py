@@ -22,6 +22,7 @@ from auv_formation.metrics import run_metrics, settling_time
 from auv_formation.observers import FDO, FTDO, RSDASO, ObserverState
 from auv_formation.scenario import build_scenario
 from auv_formation.sig import log_abs, sgn, sig, sig_from_log, sig_pow
+from auv_formation.stepper import ControllerStepper, ObserverStepper
 from auv_formation.triggers import TRIGGER_STATE, TriggerParams, decide
 from plant_sim.counter_rng import STREAM_LINK, STREAM_NOISE, gaussian, uniform
 from plant_sim.disturbance import Disturbance
@@ -136,6 +137,7 @@ def test_a_wrench_sent_at_k_is_held_from_step_k_plus_delay(delay: int) -> None:
         sent = [s for s in (1, 4) if s + delay <= k]
         want = wrench(sent[-1]) if sent else np.zeros(5)
         np.testing.assert_array_equal(held[k], want, err_msg=f"step {k}")
+    assert p.delivered.dtype == np.int64
     assert p.offered == (2 if delay else 0)
     assert p.dropped == 0
     assert int(p.delivered[0]) == 2
@@ -463,7 +465,9 @@ def test_control_step_is_the_law_then_the_trigger_on_the_applied_input(
             np.testing.assert_allclose(getattr(cs.decision, name), getattr(dec, name),
                                        rtol=1e-12, atol=1e-15, err_msg=name)
         np.testing.assert_array_equal(cs.applied, cs.decision.held)
-        assert cs.send.dtype == np.bool_
+        assert cs.send.dtype == np.bool_ and cs.decision.fired.dtype == np.bool_
+        assert cs.decision.relative.dtype == np.bool_
+        assert cs.control.violated1.dtype == cs.control.violated2.dtype == np.bool_
         np.testing.assert_array_equal(cs.send, cs.decision.fired.any(axis=1))
         if sc.transport == "wrench":
             sent = cs.send[:, None]
@@ -641,3 +645,39 @@ def test_batch_defaults_keep_e1_e2_and_every_group_reports_its_settling() -> Non
     one = simulate_metrics([short])
     assert [len(s) for s in bm.e1_settling_s] == [2, 2]
     assert bm.e1_settling_s[1] == bm.e1_settling_s[0] == one.e1_settling_s[0]
+
+
+def test_steppers_hold_one_followers_vectors_equal_to_the_array_path() -> None:
+    """ObserverStepper / ControllerStepper (what the nodes call): every attribute a (5,)
+    vector (flags bool) equal to the array functions on the same follower."""
+    sc = build_scenario(paper_config("simulation.duration=1.0")).rows(1)
+    ost, cst = ObserverStepper(sc), ControllerStepper(sc)
+    obs, hold = sc.observer, initial_hold(1)
+    x = sc.eta0[0] + 0.01
+    state = obs.initial_state(x[None])
+    ref = sc.references()
+    for k in range(3):
+        ost.output(x)
+        out = obs.output(state, x[None])
+        for name in ("x_tilde", "x_hat_dot", "drift", "d_hat_dot"):
+            assert getattr(ost, name).shape == (5,), name
+            np.testing.assert_array_equal(getattr(ost, name), getattr(out, name)[0])
+        for name in ("x_hat", "v_hat", "d_hat"):
+            assert getattr(ost, name).shape == (5,), name
+            np.testing.assert_array_equal(getattr(ost, name), getattr(state, name)[0])
+        send = cst.step(k, x, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], ost.v_hat, ost.drift)
+        cs = control_step(sc, hold, x[None], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
+                          out.state.v_hat, out.drift)
+        assert send is bool(cs.send[0])
+        assert cst.fired.dtype == np.bool_ and cst.violated is False
+        for name, want in (("applied", cs.applied), ("tau", cs.tau), ("fired", cs.decision.fired),
+                           ("varpi", cs.decision.varpi), ("e1", cs.control.e1),
+                           ("e2", cs.control.e2), ("v_d", cs.control.v_d),
+                           ("u_bar", cs.control.u_bar)):
+            got = getattr(cst, name)
+            assert got.shape == (5,), name
+            np.testing.assert_array_equal(got, want[0], err_msg=name)
+        ost.advance(cst.applied)
+        state = obs.advance(out, cs.applied, sc.dt)
+        hold = cs.state
+        x = x + 0.001
