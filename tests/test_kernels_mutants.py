@@ -681,3 +681,15 @@ def test_steppers_hold_one_followers_vectors_equal_to_the_array_path() -> None:
         state = obs.advance(out, cs.applied, sc.dt)
         hold = cs.state
         x = x + 0.001
+
+
+def test_control_step_accepts_a_hold_without_trigger_state() -> None:
+    """A HoldState built without its trigger state (the default) decides as initial_hold."""
+    sc = build_scenario(paper_config("simulation.duration=1.0"))
+    bare = HoldState(tau=np.zeros((2, 5)), u_eq=np.zeros((2, 5)), v_d_prev=None, step=0)
+    args = (sc.eta0 + 0.01, np.zeros(5), np.zeros(5), np.zeros(5), np.zeros((2, 5)),
+            np.zeros((2, 5)))
+    a = control_step(sc, bare, *args)
+    b = control_step(sc, initial_hold(2), *args)
+    np.testing.assert_array_equal(a.applied, b.applied)
+    assert a.state.trigger.shape == (2, TRIGGER_STATE)
