@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from auv_formation.accumulators import C_STEPS, I_OUT_E1, Accumulators, settling_e1
 from auv_formation.controller import BarrierGains, nominal_control
 from auv_formation.engine import simulate, simulate_batch, simulate_metrics
 from auv_formation.event_controller import (
@@ -355,6 +356,7 @@ def test_violation_flags_are_bool() -> None:
 
 ACC_CASES = [
     ("simulation.duration=4.0",),
+    ("simulation.duration=0.02",),  # two steps: a one-step tail
     ("simulation.duration=3.0", "transport.mode=channels", "transport.drop_probability=0.3",
      "transport.delay_steps=2", "transport.seed=4", "sensors.pose_noise_std=0.01",
      "metrics.tail_fraction=0.3", "trigger.mode=synchronous"),
@@ -379,7 +381,7 @@ def assert_same_metrics(a, b) -> None:
             assert va == vb, key
 
 
-@pytest.mark.parametrize("overrides", ACC_CASES, ids=["paper", "lossy"])
+@pytest.mark.parametrize("overrides", ACC_CASES, ids=["paper", "two-steps", "lossy"])
 def test_accumulated_metrics_equal_the_arrays_metrics_field_by_field(
         overrides: tuple[str, ...]) -> None:
     """simulate_metrics (no per-step arrays) gives every field of run_metrics on the arrays
@@ -693,3 +695,20 @@ def test_control_step_accepts_a_hold_without_trigger_state() -> None:
     b = control_step(sc, initial_hold(2), *args)
     np.testing.assert_array_equal(a.applied, b.applied)
     assert a.state.trigger.shape == (2, TRIGGER_STATE)
+
+
+@pytest.mark.parametrize("last_out", [-1, 0, 5, 7, 8, 9])
+def test_accumulated_settling_equals_settling_time_of_the_arrays(last_out: int) -> None:
+    """The last step outside the band (or none, -1) of a 10-step run gives the time
+    metrics.settling_time gives on an error array with that pattern."""
+    K, dt = 10, 0.1
+    err = np.zeros((K, 5))
+    if last_out >= 0:
+        err[: last_out + 1, 0] = 1.0
+        err[last_out, 1] = 1.0
+    acc = Accumulators(1)
+    acc.counts[0, C_STEPS] = K
+    for j in range(5):
+        out = np.flatnonzero(err[:, j] >= 0.5)
+        acc.ia[0, I_OUT_E1, j] = out[-1] if out.size else -1
+    assert settling_e1(acc, 0, dt) == settling_time(err, np.arange(K) * dt, 0.5)
