@@ -712,3 +712,15 @@ def test_accumulated_settling_equals_settling_time_of_the_arrays(last_out: int) 
         out = np.flatnonzero(err[:, j] >= 0.5)
         acc.ia[0, I_OUT_E1, j] = out[-1] if out.size else -1
     assert settling_e1(acc, 0, dt) == settling_time(err, np.arange(K) * dt, 0.5)
+
+
+@pytest.mark.parametrize("mode", ["switching", "relative", "fixed", "synchronous"])
+def test_decide_first_fires_even_with_nothing_to_correct(mode: str) -> None:
+    """t = t_0 fires every channel although varpi equals the held input (|m| = 0); the same
+    inputs later fire nothing."""
+    z = np.zeros((2, 5))
+    p = trigger_params(mode, (2, 5))
+    first = decide(z, z, z, p, first=True)
+    later = decide(z, z, z, p, first=False)
+    assert first.fired.all() and not later.fired.any()
+    np.testing.assert_array_equal(first.varpi, z)
