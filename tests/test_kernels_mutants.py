@@ -330,6 +330,10 @@ def test_synchronous_decisions_need_rows_of_five() -> None:
     d = decide(np.zeros(3), np.ones(3), np.full(3, 0.2), trigger_params("switching", (3,)),
                first=False)
     assert d.fired.shape == (3,)
+    g = decide(np.zeros((2, 3)), np.ones((2, 3)), np.full((2, 3), 0.2),
+               trigger_params("switching", (2, 3)), first=False)
+    assert g.fired.shape == g.held.shape == (2, 3)
+    np.testing.assert_array_equal(g.varpi[1], d.varpi)
 
 
 def test_model_functions_keep_the_shape_of_one_vehicle() -> None:
