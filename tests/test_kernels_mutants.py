@@ -728,3 +728,139 @@ def test_decide_first_fires_even_with_nothing_to_correct(mode: str) -> None:
     later = decide(z, z, z, p, first=False)
     assert first.fired.all() and not later.fired.any()
     np.testing.assert_array_equal(first.varpi, z)
+
+
+# ----------------------------------------------------------------------------- kernels in the loop
+
+
+def test_rsdaso_with_distinct_mu_and_eps_is_eq_11() -> None:
+    """Eq. (11) by hand with every gain different (the paper's mu = eps hides a swap)."""
+    o = RSDASO(a_bar=0.75, b_bar=1.3, mu=(3.0, 5.0, 7.0), eps=(11.0, 13.0, 17.0), gamma=2.0)
+    rng = np.random.default_rng(5)
+    xh, vh, dh = (rng.normal(0, 0.3, (2, 5)) for _ in range(3))
+    x = xh + rng.normal(0, 0.2, (2, 5))
+    out = o.output(ObserverState(xh, vh, dh), x)
+    e = x - xh
+
+    def s(p: float) -> np.ndarray:
+        return np.abs(e) ** p * np.sign(e)
+
+    a = [i * 0.75 - (i - 1) for i in (1, 2, 3)]
+    b = [i * 1.3 - (i - 1) for i in (1, 2, 3)]
+    np.testing.assert_allclose(out.x_hat_dot, vh + 3 * s(a[0]) + 11 * s(b[0]), rtol=1e-12)
+    np.testing.assert_allclose(out.drift, dh + 5 * s(a[1]) + 13 * s(b[1]), rtol=1e-12)
+    np.testing.assert_allclose(out.d_hat_dot, 7 * s(a[2]) + 17 * s(b[2]) + 2.0 * np.sign(e),
+                               rtol=1e-12)
+
+
+def test_floored_barrier_slope_by_hand_near_a_tiny_bound() -> None:
+    """Below E_FLOOR the slope keeps both terms of [p D + (p - 1) e^2], visible when kappa is
+    of the order of the floor."""
+    from auv_formation.controller import E_FLOOR, barrier_slope
+
+    kap, e = 1.5e-6, np.array([9e-7, -5e-7])
+    D = kap * kap - e * e
+    want = 0.0
+    for g, p in ((2.0, 1.2), (3.0, 0.8)):
+        want = want + g * E_FLOOR ** (p - 1) * D ** (-(p + 1) / 2) * (p * D + (p - 1) * e * e)
+    got = barrier_slope(e, np.full(2, kap * kap), (np.full(2, 2.0), np.full(2, 3.0)), (1.2, 0.8))
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+
+
+def test_the_result_does_not_depend_on_the_chunk_size(monkeypatch) -> None:
+    """The loop runs in chunks of CHUNK steps (progress bar between them): chunks of 7 steps
+    give the 2000-step chunk's numbers exactly."""
+    import auv_formation.engine as engine
+
+    cfg = paper_config("simulation.duration=0.5", "transport.delay_steps=2",
+                       "transport.drop_probability=0.2", "sensors.pose_noise_std=0.01")
+    a = simulate(cfg, progress=False)
+    monkeypatch.setattr(engine, "CHUNK", 7)
+    b = simulate(cfg, progress=False)
+    np.testing.assert_array_equal(a.fired, b.fired)
+    np.testing.assert_array_equal(a.eta, b.eta)
+    np.testing.assert_array_equal(a.delivered, b.delivered)
+
+
+def test_a_delayed_lossless_link_delays_in_the_engine() -> None:
+    """transport.delay_steps with no loss: the engine equals the plant-and-steppers path,
+    and differs from the ideal link."""
+    from tests.test_lockstep import node_path
+
+    cfg = paper_config("simulation.duration=0.5", "transport.delay_steps=2")
+    r = simulate(cfg, progress=False)
+    ref = node_path(cfg)
+    np.testing.assert_array_equal(r.fired, ref["fired"])
+    np.testing.assert_array_equal(r.eta, ref["eta"])
+    ideal = simulate(paper_config("simulation.duration=0.5"), progress=False)
+    assert not np.array_equal(r.eta, ideal.eta)
+    assert r.fired.dtype == np.bool_ and r.relative.dtype == np.bool_ and r.sent.dtype == np.bool_
+
+
+def _crossings(r) -> list[tuple[int, str, int, int, float, float]]:
+    """Every |e| >= kappa in the steps that ran, the stopping step included, from the
+    recorded signals (step, follower, channel, error, value, kappa)."""
+    last = r.steps_done + (1 if r.stop_reason and "barrier" in r.stop_reason else 0)
+    out = []
+    for err, name, kap in ((1, "e1", r.kappa1), (2, "e2", r.kappa2)):
+        e = r.signals[name][:last]
+        for k, q, j in zip(*np.nonzero(~(np.abs(e) < kap)), strict=True):
+            out.append((int(k), r.names[q], int(j), err, float(e[k, q, j]), float(kap[q, j])))
+    return sorted(out, key=lambda c: (c[0], c[3]))
+
+
+def test_violations_and_stop_reason_of_a_barrier_crossing() -> None:
+    cfg = paper_config(*STOPS)
+    r = simulate(cfg, progress=False)
+    want = _crossings(r)
+    got = [(v.step, v.follower, v.channel, v.error, v.value, v.kappa) for v in r.violations]
+    assert got == want and len(want) >= 1
+    assert all(v.t == pytest.approx(v.step * cfg.simulation.dt) for v in r.violations)
+    k, name, j, err, value, kap = want[0]
+    assert r.stop_reason == (f"barrier crossed: follower {name} channel {j + 1} |e{err}| = "
+                             f"{abs(value):.4g} >= kappa{err} = {kap:g} at t = "
+                             f"{k * cfg.simulation.dt:.2f} s (step {k})")
+    # without the e1/e2 arrays only the crossing that stopped the run is known
+    bare = simulate(cfg, progress=False, signals=("u_eq",))
+    assert [(v.step, v.follower, v.channel, v.error, v.value, v.kappa, v.t)
+            for v in bare.violations] == [(k, name, j, err, value, kap,
+                                           k * cfg.simulation.dt)]
+
+
+def test_stop_reason_of_a_later_batch_row_names_its_own_bound() -> None:
+    """In a batch, the crossing of group 1's second follower reports that follower's
+    kappa2 (1.5 here), not another row's."""
+    ok = paper_config("simulation.duration=1.0")
+    broken = paper_config("simulation.duration=1.0",
+                          "followers[1].initial_velocity=[9, 0, 0, 0, 0]",
+                          "followers[1].kappa2=1.5")
+    alone = simulate(broken, progress=False)
+    assert "kappa2 = 1.5" in alone.stop_reason
+    bm = simulate_metrics([ok, broken])
+    assert bm.stop_reasons[0] is None
+    assert bm.stop_reasons[1] == alone.stop_reason.replace("follower auv2", "follower 1/auv2")
+
+
+def test_a_saturated_run_counts_every_violation_on_both_paths() -> None:
+    cfg = paper_config("simulation.duration=1.0", "controller.on_violation=saturate",
+                       "followers[1].initial_velocity=[6, 0, 0, 0, 0]")
+    r = simulate(cfg, progress=False)
+    assert r.steps_done == cfg.simulation.steps and r.stop_reason is None
+    full = run_metrics(r, cfg.metrics.observer_band_x, cfg.metrics.observer_band_v,
+                       cfg.metrics.tail_fraction)
+    acc = simulate_metrics(build_scenario(cfg)).followers[0]
+    assert full[1].constraint_violations == len([v for v in r.violations
+                                                 if v.follower == "auv2"]) > 1
+    for a, b in zip(full, acc, strict=True):
+        assert_same_metrics(a, b)
+
+
+def test_a_pose_that_becomes_singular_stops_the_engine_with_its_reason() -> None:
+    cfg = paper_config("simulation.duration=1.0", "controller.on_violation=saturate",
+                       "followers[0].initial_velocity=[0, 0, 0, 40, 0]")
+    r = simulate(cfg, progress=False)
+    assert r.steps_done < cfg.simulation.steps
+    assert r.stop_reason is not None and "where R(eta) is singular" in r.stop_reason
+    assert r.stop_reason.startswith(f"step {r.steps_done}: pitch theta")
+    bm = simulate_metrics(build_scenario(cfg))
+    assert bm.steps_done == [r.steps_done] and bm.stop_reasons == [r.stop_reason]
