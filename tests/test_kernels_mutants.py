@@ -864,3 +864,28 @@ def test_a_pose_that_becomes_singular_stops_the_engine_with_its_reason() -> None
     assert r.stop_reason.startswith(f"step {r.steps_done}: pitch theta")
     bm = simulate_metrics(build_scenario(cfg))
     assert bm.steps_done == [r.steps_done] and bm.stop_reasons == [r.stop_reason]
+
+
+def test_coriolis_by_hand_for_a_vehicle_with_distinct_added_masses() -> None:
+    """Table A1 has m22 = m33 (and I_y = I_z), which hides a swap of the two; another
+    vehicle does not."""
+    from plant_sim.model import coriolis_times_velocity
+
+    p = AUVParams(m=400.0, X_udot=-40.0, Y_vdot=-250.0, Z_wdot=-330.0)
+    m11, m22, m33 = p.mass_diag[:3]
+    assert len({m11, m22, m33}) == 3
+    u, v, w, q, r = 0.7, -0.3, 0.2, 0.1, -0.4
+    want = [m33 * w * q - m22 * v * r, m11 * u * r, -m11 * u * q, (m11 - m33) * u * w,
+            (m22 - m11) * u * v]
+    np.testing.assert_allclose(coriolis_times_velocity(p, np.array([u, v, w, q, r])), want,
+                               rtol=1e-14)
+
+
+def test_disturbance_coefficients_of_one_are_kept() -> None:
+    d = Disturbance(np.array([0.3, 2.0]), np.array([1.0, 0.0, 0.0, 0.0, 1.0]),
+                    np.array([[1.0, 0.0, 2.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0, 0.0]]),
+                    np.array([[0.0, 1.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.0, 0.0, 3.0]]))
+    for t in (0.0, 1.7):
+        want = d.const + sum(d.a_sin[f] * np.sin(d.freqs[f] * t) + d.a_cos[f] * np.cos(
+            d.freqs[f] * t) for f in range(2))
+        np.testing.assert_allclose(d(t), want, rtol=1e-15, atol=1e-15)
