@@ -19,9 +19,9 @@ from plant_sim.jit import inline_kernel
 __all__ = ["Accumulators", "accumulate_row", "metrics_from_accumulators"]
 
 #: Float rows: tail sums of e1^2 and of (v - v_hat)^2, max |e1|/kappa1, max |e2|/kappa2,
-#: min kappa1 - |e1|, min kappa2 - |e2|.
-A_TAIL_E1, A_TAIL_V, A_MAX1, A_MAX2, A_MIN1, A_MIN2 = range(6)
-N_FLOAT = 6
+#: min kappa1 - |e1|, min kappa2 - |e2|, tail sum of the true pose error's square.
+A_TAIL_E1, A_TAIL_V, A_MAX1, A_MAX2, A_MIN1, A_MIN2, A_TAIL_TRUE = range(7)
+N_FLOAT = 7
 #: Integer rows: updates, last fired step, smallest gap (steps), violations, last step outside
 #: the observer's pose band, its velocity band, and the e1 band.
 I_UPDATES, I_LAST, I_GAP, I_VIOL, I_OUT_X, I_OUT_V, I_OUT_E1 = range(7)
@@ -51,10 +51,11 @@ class Accumulators:
 @inline_kernel
 def accumulate_row(k: int, tail_start: int, fired: np.ndarray, send: bool, e1: np.ndarray,
                    e2: np.ndarray, kappa1: np.ndarray, kappa2: np.ndarray,
-                   x_err: np.ndarray, v_err: np.ndarray, band_x: float, band_v: float,
-                   band_e1: np.ndarray, fa: np.ndarray, ia: np.ndarray,
+                   x_err: np.ndarray, v_err: np.ndarray, e1_true: np.ndarray, band_x: float,
+                   band_v: float, band_e1: np.ndarray, fa: np.ndarray, ia: np.ndarray,
                    counts: np.ndarray) -> None:
-    """Fold step k of one follower into its accumulators (``fa``, ``ia``, ``counts``)."""
+    """Fold step k of one follower into its accumulators (``fa``, ``ia``, ``counts``);
+    ``e1`` is the error the law sees, ``e1_true`` the plant's true pose error (m, rad)."""
     tail = k >= tail_start
     counts[C_STEPS] += 1
     if send:
@@ -73,6 +74,7 @@ def accumulate_row(k: int, tail_start: int, fired: np.ndarray, send: bool, e1: n
         if tail:
             fa[A_TAIL_E1, j] += e1[j] * e1[j]
             fa[A_TAIL_V, j] += v_err[j] * v_err[j]
+            fa[A_TAIL_TRUE, j] += e1_true[j] * e1_true[j]
         fa[A_MAX1, j] = max(fa[A_MAX1, j], a1 / kappa1[j])
         fa[A_MAX2, j] = max(fa[A_MAX2, j], a2 / kappa2[j])
         fa[A_MIN1, j] = min(fa[A_MIN1, j], kappa1[j] - a1)
@@ -132,4 +134,5 @@ def metrics_from_accumulators(acc: Accumulators, row: int, name: str, dt: float
         observer_settling_x_s=_settling(ia[I_OUT_X], K, dt),
         observer_settling_v_s=_settling(ia[I_OUT_V], K, dt),
         observer_tail_rms_v=[float(v) for v in np.sqrt(fa[A_TAIL_V] / nt)],
+        tail_rms_e1_true=[float(v) for v in np.sqrt(fa[A_TAIL_TRUE] / nt)],
     )

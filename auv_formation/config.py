@@ -150,7 +150,9 @@ class TriggerConfig:
     docs/choices.md) use ``tolerance`` (m, rad), the tracking error the trigger may cost,
     turned into the thresholds by the laws; ``dwell_steps``: no event within that many steps
     of the last (-); ``sigma`` in [0, 1): the Lyapunov rule's share (-); ``lam`` (1/s),
-    ``theta`` (s), ``eta0`` (-): Girard's dynamic rule."""
+    ``theta`` (s), ``eta0`` (-): Girard's dynamic rule. ``filter`` (s): the time constant
+    tau_f of a first-order low-pass through which every trigger sees the law's u_bar and e2
+    and which it sends (beyond the paper, a remedy for pose noise; docs/choices.md); 0 = off."""
 
     mode: Literal["switching", "relative", "fixed", "synchronous", "time", "vector",
                   "integral", "dynamic", "lyapunov"] = "switching"
@@ -165,6 +167,7 @@ class TriggerConfig:
     lam: float = 1.0  # 1/s
     theta: float = 1.0  # s
     eta0: float = 0.0
+    filter: float = 0.0  # s
 
 
 @dataclass(frozen=True)
@@ -374,6 +377,10 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
     _require(t.lam * s.dt <= 700.0, "trigger.lam", t.lam,
              f"must be <= 700/dt = {700.0 / s.dt:.4g} 1/s (exp(lam dt) must be representable)")
     _require(math.isfinite(t.eta0) and t.eta0 >= 0, "trigger.eta0", t.eta0, "must be >= 0")
+    _require(math.isfinite(t.filter) and t.filter >= 0, "trigger.filter", t.filter,
+             "must be >= 0 (s): the time constant of the trigger's low-pass (0 = off)")
+    _require(t.filter <= s.duration, "trigger.filter", t.filter,
+             f"must be <= simulation.duration = {s.duration!r} s")
     theta_min = math.expm1(t.lam * s.dt) / t.lam
     _require(math.isfinite(t.theta) and t.theta >= theta_min, "trigger.theta", t.theta,
              f"must be >= (exp(lam dt) - 1)/lam = {theta_min:.4g} s (keeps the budget >= 0)")

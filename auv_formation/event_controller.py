@@ -27,7 +27,13 @@ import numpy as np
 from auv_formation.controller import L_E2, L_UBAR, L_VD, ControlOutput, law_row
 from auv_formation.message_triggers import message_row
 from auv_formation.scenario import Scenario
-from auv_formation.triggers import M_VECTOR, TRIGGER_STATE, TriggerDecision, decide_row
+from auv_formation.triggers import (
+    M_VECTOR,
+    TRIGGER_STATE,
+    TriggerDecision,
+    decide_row,
+    filter_row,
+)
 from plant_sim.jit import kernel
 from plant_sim.model import attitude, rotate, rotate_inverse
 
@@ -40,9 +46,10 @@ __all__ = ["HOLD_ROWS", "WORK_ROWS", "ControlStep", "HoldState", "applied_input"
 H_TAU, H_UEQ, H_VDPREV, H_HIST = range(4)
 HOLD_ROWS = 3
 #: Rows of the work array: applied input before the decision, after it, varpi, the input the
-#: observer integrates (all m/s^2, rad/s^2).
-W_HELD, W_NEW, W_VARPI, W_OBS = range(4)
-WORK_ROWS = 4
+#: observer integrates (all m/s^2, rad/s^2), the trigger's u_bar and e2 (filtered with
+#: ``trigger.filter``, else the law's).
+W_HELD, W_NEW, W_VARPI, W_OBS, W_UF, W_EF = range(6)
+WORK_ROWS = 6
 
 
 @kernel
@@ -59,7 +66,9 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     input before the decision, the input after it, varpi, the input the observer integrates
     (the one after the decision, or with the delay model the wrench sent d steps ago);
     ``flags`` rows: fired, relative branch. Modes from ``M_VECTOR`` on are the whole-message
-    rules (:func:`~auv_formation.message_triggers.message_row`).
+    rules (:func:`~auv_formation.message_triggers.message_row`). The trigger sees ``u_bar``
+    and ``e2`` through :func:`~auv_formation.triggers.filter_row` (unchanged unless
+    ``trigger.filter > 0``); the law's own outputs in ``lout`` are never filtered.
     """
     law_row(x, x0, x0d, x0dd, offset, vh, drift, gains, lopts, hold[H_VDPREV], step > 0, dt,
             lout, bad)
@@ -72,11 +81,12 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     else:
         for j in range(5):
             held[j] = hold[H_UEQ, j]
+    filter_row(tc, tstate, step == 0, lout[L_UBAR], lout[L_E2], work[W_UF], work[W_EF])
     if mode >= M_VECTOR:
-        message_row(mode, tc, tstate, step == 0, held, lout, gains, lopts, dt, work[W_NEW],
-                    flags[0], work[W_VARPI], flags[1])
+        message_row(mode, tc, tstate, step == 0, held, lout, work[W_UF], gains, lopts, dt,
+                    work[W_NEW], flags[0], work[W_VARPI], flags[1])
     else:
-        decide_row(mode, tc, tstate, step == 0, held, lout[L_UBAR], lout[L_E2], work[W_NEW],
+        decide_row(mode, tc, tstate, step == 0, held, work[W_UF], work[W_EF], work[W_NEW],
                    flags[0], work[W_VARPI], flags[1])
     send = False
     for j in range(5):

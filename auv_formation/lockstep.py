@@ -37,8 +37,9 @@ __all__ = ["SIG_INDEX", "STATUS_RUNNING", "STATUS_SINGULAR", "STATUS_VIOLATION",
 
 #: Index of each recordable signal (the order of :data:`auv_formation.result.SIGNALS`).
 SIG_INDEX: dict[str, int] = {n: i for i, n in enumerate(
-    ("x_hat", "v_hat", "d_hat", "x_tilde", "e1", "e2", "v_d", "u_bar", "varpi", "u_eq", "tau"))}
-_XH, _VH, _DH, _XT, _E1, _E2, _VD, _UB, _VP, _UQ, _TAU = range(11)
+    ("x_hat", "v_hat", "d_hat", "x_tilde", "e1", "e2", "v_d", "u_bar", "varpi", "u_eq", "tau",
+     "e1_true"))}
+_XH, _VH, _DH, _XT, _E1, _E2, _VD, _UB, _VP, _UQ, _TAU, _E1T = range(12)
 
 #: Group status.
 STATUS_RUNNING, STATUS_VIOLATION, STATUS_SINGULAR = 0, 1, 2
@@ -163,6 +164,7 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
         vtrue = np.empty(5)
         xerr = np.empty(5)
         verr = np.empty(5)
+        e1t = np.empty(5)
         w = np.empty((RK4_WORK, 5))
         for k in range(k0, k1):
             violated = False
@@ -195,8 +197,9 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                 for j in range(5):
                     xerr[j] = r.eta[i, j] - r.xh[i, j]
                     verr[j] = vtrue[j] - r.vh[i, j]
+                    e1t[j] = r.eta[i, j] - sh.x0[k, j] + r.offsets[i, j]
                 accumulate_row(k, sh.tail_start, flags[q, 0], send[q], lout[q, L_E1],
-                               lout[q, L_E2], r.gains[i, 0], r.gains[i, 1], xerr, verr,
+                               lout[q, L_E2], r.gains[i, 0], r.gains[i, 1], xerr, verr, e1t,
                                sh.band_x, sh.band_v, r.band_e1[i], r.fa[i], r.ia[i],
                                r.counts[i])
                 if events:
@@ -222,6 +225,8 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                             log_sig[lg.slot[_UQ], k, i, j] = work[q, W_OBS, j]
                         if lg.slot[_TAU] >= 0:
                             log_sig[lg.slot[_TAU], k, i, j] = r.hold[i, H_TAU, j]
+                        if lg.slot[_E1T] >= 0:
+                            log_sig[lg.slot[_E1T], k, i, j] = e1t[j]
                 for j in range(5):
                     if (bad[q, 0, j] or bad[q, 1, j]) and not violated:
                         violated = True

@@ -86,19 +86,20 @@ S_INT, S_ETA, S_AGE = 0, 5, 6
 
 @inline_kernel
 def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
-                held: np.ndarray, lout: np.ndarray, gains: np.ndarray, lopts: np.ndarray,
-                dt: float, new_held: np.ndarray, fired: np.ndarray, varpi: np.ndarray,
-                relative: np.ndarray) -> None:
+                held: np.ndarray, lout: np.ndarray, u_bar: np.ndarray, gains: np.ndarray,
+                lopts: np.ndarray, dt: float, new_held: np.ndarray, fired: np.ndarray,
+                varpi: np.ndarray, relative: np.ndarray) -> None:
     """One whole-message decision for one follower (module docstring): ``held`` is the input
     applied now, ``lout`` the law's outputs (:func:`~auv_formation.controller.law_row`),
-    ``dt`` the step h (s). On an event all five channels take ``u_bar``; ``first`` forces
-    one and resets the state (I = 0, eta = eta0)."""
+    ``u_bar`` the input the rule compares with and sends (the law's ``u_bar``, or its
+    low-pass with ``trigger.filter``: :func:`~auv_formation.triggers.filter_row`), ``dt`` the
+    step h (s). On an event all five channels take ``u_bar``; ``first`` forces one and resets
+    the state (I = 0, eta = eta0)."""
     if first:
         for j in range(5):
             tstate[S_INT + j] = 0.0
         tstate[S_ETA] = tc[T_RULE, R_ETA0]
         tstate[S_AGE] = 0.0
-    u_bar = lout[L_UBAR]
     allow = first or tstate[S_AGE] > tc[T_GATE, G_DWELL]
     norm = 0.0  # ||m||_S
     worst = 0.0  # max_j |I + h m|_j / tol_v,j
@@ -202,8 +203,8 @@ def _message_rows(modes: np.ndarray, tc: np.ndarray, tstate: np.ndarray, first: 
                   dt: float, new_held: np.ndarray, fired: np.ndarray, varpi: np.ndarray,
                   relative: np.ndarray) -> None:
     for i in range(held.shape[0]):
-        message_row(modes[i], tc[i], tstate[i], first, held[i], lout[i], gains[i], lopts, dt,
-                    new_held[i], fired[i], varpi[i], relative[i])
+        message_row(modes[i], tc[i], tstate[i], first, held[i], lout[i], lout[i, L_UBAR],
+                    gains[i], lopts, dt, new_held[i], fired[i], varpi[i], relative[i])
 
 
 def message_decide(mode: str, tc: np.ndarray, tstate: np.ndarray, first: bool,

@@ -42,6 +42,9 @@ class FollowerMetrics:
     observer_settling_x_s: list[float | None]  # time after which |x - x_hat| < band
     observer_settling_v_s: list[float | None]  # time after which |v - v_hat| < band
     observer_tail_rms_v: list[float]  # m/s, rad/s
+    #: tail RMS of the true pose error eta - x0 + P (m, rad): tail_rms_e1 is the error the law
+    #: sees, which carries the sensor noise; None when the run did not record it
+    tail_rms_e1_true: list[float] | None = None
 
 
 def inter_event_intervals(fired: np.ndarray, dt: float) -> list[np.ndarray]:
@@ -81,8 +84,10 @@ def follower_metrics(
     band_x: float = 1e-3,
     band_v: float = 2e-2,
     tail_fraction: float = 0.5,
+    e1_true: np.ndarray | None = None,
 ) -> FollowerMetrics:
-    """Metrics of one follower from (K, 5) arrays of events and errors."""
+    """Metrics of one follower from (K, 5) arrays of events and errors (``e1_true``: the true
+    pose error, if recorded)."""
     K = fired.shape[0]
     t = np.arange(K) * dt
     updates = fired.sum(axis=0).astype(int)
@@ -111,6 +116,8 @@ def follower_metrics(
         observer_settling_v_s=none5 if v_err is None else settling_time(v_err, t, band_v),
         observer_tail_rms_v=[0.0] * 5 if v_err is None else
         [float(v) for v in np.sqrt(np.mean(v_err[tail] ** 2, axis=0))],
+        tail_rms_e1_true=None if e1_true is None else
+        [float(v) for v in np.sqrt(np.mean(e1_true[tail] ** 2, axis=0))],
     )
 
 
@@ -131,7 +138,8 @@ def run_metrics(result: SimResult, band_x: float = 1e-3, band_v: float = 2e-2,
         v_err = v_true[:, i] - r.signals["v_hat"][:, i] if "v_hat" in r.signals else None
         out.append(follower_metrics(
             name, r.dt, r.fired[:, i], r.signals["e1"][:, i], r.signals["e2"][:, i],
-            r.kappa1[i], r.kappa2[i], x_err, v_err, band_x, band_v, tail_fraction))
+            r.kappa1[i], r.kappa2[i], x_err, v_err, band_x, band_v, tail_fraction,
+            r.signals["e1_true"][:, i] if "e1_true" in r.signals else None))
     return out
 
 

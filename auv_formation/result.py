@@ -9,8 +9,11 @@ import numpy as np
 __all__ = ["SIGNALS", "SimResult", "Violation"]
 
 #: Per-step signals of shape (K, N, 5) recorded by the engine (values at t_k, k = 0..K-1).
+#: ``e1`` is the error (18) the law sees (from the measured pose, or x_hat); ``e1_true`` the
+#: plant's true pose error ``eta - x0 + P`` (m, rad), which differs from it by the sensor noise.
 SIGNALS: tuple[str, ...] = (
     "x_hat", "v_hat", "d_hat", "x_tilde", "e1", "e2", "v_d", "u_bar", "varpi", "u_eq", "tau",
+    "e1_true",
 )
 
 

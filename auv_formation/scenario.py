@@ -16,7 +16,7 @@ from auv_formation.controller import BarrierGains
 from auv_formation.leader import LeaderReference, Reference, leader_from_config
 from auv_formation.message_triggers import message_constants
 from auv_formation.observers import FDO, FTDO, RSDASO, Observer
-from auv_formation.triggers import MESSAGE_MODES, TriggerParams
+from auv_formation.triggers import G_FILT, MESSAGE_MODES, TriggerParams, filter_gain
 from plant_sim.disturbance import Disturbance
 from plant_sim.model import AUVParams
 
@@ -168,6 +168,10 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
             gains.b2, gains.c2, c.alpha, c.beta, t.sigma, t.lam, t.theta, t.eta0,
             t.dwell_steps, cfg.simulation.dt)
         extra = {"tol_u": tol_u, "tol_v": tol_v, "rule": rule, "gate": gate}
+    if t.filter > 0.0:  # the trigger's low-pass (triggers.filter_row)
+        gate = extra.get("gate", np.zeros((n, 5)))
+        gate[:, G_FILT] = filter_gain(t.filter, cfg.simulation.dt)
+        extra["gate"] = gate
     trig = TriggerParams(
         mode=t.mode, delta=_channels(t.delta, n), ell=_channels(t.ell, n),
         s1=_channels(t.s1, n), s2=_channels(t.s2, n), chi=_channels(t.chi, n), **extra,

@@ -35,7 +35,8 @@ import numpy as np
 from plant_sim.jit import inline_kernel, kernel
 
 __all__ = ["ALL_MODES", "MESSAGE_MODES", "MODE_CODES", "TRIGGER_MODES", "TriggerDecision",
-           "TriggerParams", "decide", "decide_row", "varpi_fixed", "varpi_relative"]
+           "TriggerParams", "decide", "decide_row", "filter_gain", "filter_inputs",
+           "filter_row", "varpi_fixed", "varpi_relative"]
 
 TriggerMode = Literal["switching", "relative", "fixed", "synchronous", "time", "vector",
                       "integral", "dynamic", "lyapunov"]
@@ -56,9 +57,47 @@ M_VECTOR, M_INTEGRAL, M_DYNAMIC, M_LYAPUNOV = range(5, 9)
 T_DELTA, T_ELL, T_S1, T_S2, T_CHI, T_TOL_U, T_TOL_V, T_RULE, T_GATE = range(9)
 TRIGGER_CONSTANTS = 9
 R_SIGMA, R_LAM, R_THETA, R_ETA0, R_EPS_V = range(5)
-G_DWELL, G_A, G_B = range(3)
-#: Length of a follower's trigger state (for rules with internal variables).
-TRIGGER_STATE = 8
+#: Row T_GATE also holds the input filter's gain ``G_FILT = 1 - exp(-h / tau_f)`` (0: no
+#: filter; ``trigger.filter``, :func:`filter_row`).
+G_DWELL, G_A, G_B, G_FILT = range(4)
+#: Length of a follower's trigger state (for rules with internal variables): entries 0-6 are
+#: the whole-message rules' (auv_formation/message_triggers.py), from :data:`S_UF` the
+#: filtered u_bar (5), from :data:`S_EF` the filtered e2 (5).
+TRIGGER_STATE = 18
+S_UF, S_EF = 8, 13
+
+
+def filter_gain(tau_f: float, dt: float) -> float:
+    """``1 - exp(-h / tau_f)``: the exact step of ``tau_f y' = u - y`` for ``u`` held over
+    ``h = dt`` (s); 0 when ``tau_f = 0`` (no filter)."""
+    return float(-np.expm1(-dt / tau_f)) if tau_f > 0.0 else 0.0
+
+
+@inline_kernel
+def filter_row(tc: np.ndarray, tstate: np.ndarray, first: bool, u_bar: np.ndarray,
+               e2: np.ndarray, u_f: np.ndarray, e2_f: np.ndarray) -> None:
+    """The trigger's input filter (``trigger.filter = tau_f`` s; docs/choices.md, "Pose
+    noise"): with ``g = tc[T_GATE, G_FILT] = 1 - exp(-h / tau_f)``::
+
+        y_0 = u_0,    y_k = y_k-1 + g (u_k - y_k-1)      for u = u_bar (23) and u = e2 (18)
+
+    the exact discretisation of ``tau_f y' = u - y``; the state is the follower's trigger
+    state (:data:`S_UF`, :data:`S_EF`). ``g = 0``: no filter, ``u_f = u_bar``, ``e2_f = e2``
+    (the same numbers, bit for bit)."""
+    g = tc[T_GATE, G_FILT]
+    for j in range(5):
+        if g > 0.0:
+            if first:
+                tstate[S_UF + j] = u_bar[j]
+                tstate[S_EF + j] = e2[j]
+            else:
+                tstate[S_UF + j] = tstate[S_UF + j] + g * (u_bar[j] - tstate[S_UF + j])
+                tstate[S_EF + j] = tstate[S_EF + j] + g * (e2[j] - tstate[S_EF + j])
+            u_f[j] = tstate[S_UF + j]
+            e2_f[j] = tstate[S_EF + j]
+        else:
+            u_f[j] = u_bar[j]
+            e2_f[j] = e2[j]
 
 
 @inline_kernel
@@ -240,3 +279,25 @@ def varpi_fixed(u_bar: np.ndarray, e2: np.ndarray) -> np.ndarray:
     d = decide(np.zeros(np.shape(u_bar)), u_bar, e2,
                TriggerParams("fixed", 1.0, 0.5, 1.0, np.inf, 1.0), first=False)
     return d.varpi
+
+
+@kernel
+def _filter_rows(tc: np.ndarray, tstate: np.ndarray, first: bool, u_bar: np.ndarray,
+                 e2: np.ndarray, u_f: np.ndarray, e2_f: np.ndarray) -> None:
+    for i in range(u_bar.shape[0]):
+        filter_row(tc[i], tstate[i], first, u_bar[i], e2[i], u_f[i], e2_f[i])
+
+
+def filter_inputs(tc: np.ndarray, tstate: np.ndarray, first: bool, u_bar: np.ndarray,
+                  e2: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`filter_row` for every row (tests and analysis): ``tc`` (N, TRIGGER_CONSTANTS,
+    5), ``tstate`` (N, TRIGGER_STATE) updated in place, ``u_bar`` and ``e2`` (N, 5); returns
+    the filtered ``(u_bar, e2)``."""
+    n = u_bar.shape[0]
+    if tstate.shape != (n, TRIGGER_STATE):
+        raise ValueError(f"tstate must be ({n}, {TRIGGER_STATE})")
+    u_f, e2_f = np.empty((n, 5)), np.empty((n, 5))
+    _filter_rows(np.ascontiguousarray(tc, dtype=float), tstate, bool(first),
+                 np.ascontiguousarray(u_bar, dtype=float), np.ascontiguousarray(e2, dtype=float),
+                 u_f, e2_f)
+    return u_f, e2_f

@@ -111,6 +111,13 @@ CASES = [
      "controller.link_delay_steps=5", "transport.drop_probability=0.2", "transport.seed=3"),
     ("simulation.duration=2.0", "observer.switch=implicit", "trigger.mode=time",
      "controller.pose=estimate", "sensors.pose_noise_std=0.01"),
+    # the trigger's low-pass against pose noise (trigger.filter): a whole-message rule, and
+    # the paper's per-channel rule fed the filtered u_bar and e2
+    ("simulation.duration=2.0", "observer.switch=implicit", "trigger.mode=integral",
+     "controller.hold=0.1", "trigger.tolerance=0.01", "trigger.filter=0.1",
+     "sensors.pose_noise_std=[0.01, 0.01, 0.01, 0.0087, 0.0087]", "sensors.seed=4"),
+    ("simulation.duration=2.0", "trigger.filter=0.05", "sensors.pose_noise_std=0.01",
+     "controller.pose=estimate", "transport.mode=channels"),
     ("simulation.duration=2.0", "followers[1].initial_velocity=[6, 0, 0, 0, 0]"),  # stops
 ]
 
@@ -155,7 +162,7 @@ def test_accumulated_metrics_equal_the_metrics_of_the_arrays() -> None:
         assert a.observer_settling_x_s == b.observer_settling_x_s
         assert a.observer_settling_v_s == b.observer_settling_v_s
         for key in ("tail_rms_e1", "max_abs_e1_over_kappa", "max_abs_e2_over_kappa",
-                    "min_margin_e1", "min_margin_e2", "observer_tail_rms_v"):
+                    "min_margin_e1", "min_margin_e2", "observer_tail_rms_v", "tail_rms_e1_true"):
             np.testing.assert_allclose(getattr(a, key), getattr(b, key), rtol=1e-12,
                                        err_msg=key)
 
@@ -192,7 +199,7 @@ def test_a_batch_mixing_trigger_families_equals_single_runs() -> None:
 
 def test_accumulators_start_empty() -> None:
     a = Accumulators(3)
-    assert a.fa.shape == (3, 6, 5) and a.ia.shape == (3, 7, 5) and a.counts.sum() == 0
+    assert a.fa.shape == (3, 7, 5) and a.ia.shape == (3, 7, 5) and a.counts.sum() == 0
 
 
 _SCRIPT = """

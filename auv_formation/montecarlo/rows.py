@@ -18,6 +18,9 @@ channels unless said otherwise)::
     max_e2_over_kappa_<f>     the same for e2 (-)
     tail_rms_e1_<f>           RMS of e1 over the metrics' tail (m or rad)
     tail_rms_e1_max           the largest over followers
+    tail_rms_true_e1_<f>      RMS of the true pose error eta - x0 + P over the tail (m or
+                              rad): e1 above is what the law sees and carries the sensor noise
+    tail_rms_true_e1_max      the largest over followers
     e1_settling_s_<f>         time after which |e1| stays inside 1 % of kappa1 in every
                               channel (s); empty: not settled by the end
     obs_settling_x_s_<f>      the same for |x - x_hat| < metrics.observer_band_x
@@ -71,6 +74,8 @@ def csv_columns(names: Sequence[str]) -> list[str]:
     for f in names:
         cols += [f"max_e1_over_kappa_{f}", f"max_e2_over_kappa_{f}", f"tail_rms_e1_{f}"]
     cols.append("tail_rms_e1_max")
+    cols += [f"tail_rms_true_e1_{f}" for f in names]
+    cols.append("tail_rms_true_e1_max")
     for f in names:
         cols += [f"e1_settling_s_{f}", f"obs_settling_x_s_{f}", f"obs_settling_v_s_{f}"]
     cols += [f"wrench_{f}" for f in names]
@@ -111,6 +116,11 @@ def make_row(run: int, draw: RunDraw, names: Sequence[str], kappa1: np.ndarray,
         row[f"max_e2_over_kappa_{f}"] = float(max(m.max_abs_e2_over_kappa))
         row[f"tail_rms_e1_{f}"] = float(max(m.tail_rms_e1))
     row["tail_rms_e1_max"] = float(max(max(m.tail_rms_e1) for m in followers))
+    true = [None if m.tail_rms_e1_true is None else float(max(m.tail_rms_e1_true))
+            for m in followers]
+    for f, v in zip(names, true, strict=True):
+        row[f"tail_rms_true_e1_{f}"] = v
+    row["tail_rms_true_e1_max"] = None if None in true else max(true)  # type: ignore[type-var]
     for f, m, s in zip(names, followers, e1_settling, strict=True):
         row[f"e1_settling_s_{f}"] = _worst(s)
         row[f"obs_settling_x_s_{f}"] = _worst(m.observer_settling_x_s)
