@@ -4,6 +4,7 @@ and no module imports one that imports it back."""
 from __future__ import annotations
 
 import ast
+import subprocess
 from pathlib import Path
 
 from tests.conftest import ROOT
@@ -63,3 +64,15 @@ def test_no_import_cycles() -> None:
     for m in graph:
         if m not in state:
             visit(m)
+
+
+def test_the_repository_cites_nothing_outside_itself() -> None:
+    """Code, configs and docs cite docs/ and the paper's equation numbers, never a design
+    document that is not in the repository."""
+    root = Path(__file__).resolve().parents[1]
+    files = subprocess.run(["git", "ls-files"], cwd=root, capture_output=True, text=True,
+                           check=True).stdout.split()
+    banned = ("../" + "shared", "spec " + "§")
+    found = [f"{f}: {b}" for f in files if f.endswith((".py", ".md", ".yaml", ".toml", ".txt"))
+             for b in banned if b in (root / f).read_text(errors="replace")]
+    assert found == []
