@@ -21,6 +21,7 @@ next input arrives: a dead controller's last wrench is not held for ever.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from typing import Any
@@ -430,7 +431,10 @@ class PlantNode(GraphNode):
             return
         now = time.monotonic()
         for topic, allowed in self._obeyed:
-            for info in self.get_publishers_info_by_topic(topic):
+            infos = self.get_publishers_info_by_topic(topic)
+            if self._twin_graph(topic, infos):
+                return
+            for info in infos:
                 if info.node_name == UNKNOWN_NODE:
                     # discovery has the endpoint but not (yet) its node's name: our own
                     # controller looks like this for a moment; a bare DDS writer forever
@@ -451,6 +455,26 @@ class PlantNode(GraphNode):
                     self.end_run(False, what + " (ros.on_intruder: stop)")
                     return
                 self.get_logger().error(what + "; going on (ros.on_intruder: report)")
+
+    def _twin_graph(self, topic: str, infos: list[Any]) -> bool:
+        """Two publishers under one of our node names on a topic the plant obeys: a second
+        run of this graph shares the ROS domain, and each run would take the other's wrenches
+        and poses. Stop (or report) with a message that says so; return True if stopped."""
+        names = [f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos
+                 if i.node_name != UNKNOWN_NODE]
+        twins = sorted({n for n in names if names.count(n) > 1})
+        if not twins or (twins[0], topic) in self.intruders:
+            return False
+        self.intruders[(twins[0], topic)] = time.monotonic()
+        domain = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
+        what = (f"another run shares ROS_DOMAIN_ID {domain}: {len(names)} publishers on "
+                f"{topic} are named {', '.join(twins)}, which this graph runs once; give "
+                "each run its own ROS_DOMAIN_ID")
+        if self.cfg.ros.on_intruder == "stop":
+            self.end_run(False, what + " (ros.on_intruder: stop)")
+            return True
+        self.get_logger().error(what + "; going on (ros.on_intruder: report)")
+        return False
 
     # ------------------------------------------------------------------ timeouts / end
 
