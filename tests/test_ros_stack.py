@@ -116,6 +116,26 @@ def test_mcap_ros2_decodes_every_message_with_sim_time(composed_run) -> None:
     assert seen == STEPS
 
 
+def test_every_stamped_message_is_logged_at_its_own_stamp(composed_run) -> None:
+    """Log time = the message's header stamp (a MarkerArray's: its first marker's), for every
+    topic: recover, report and any reader that orders by log time rely on it."""
+    bag, _ = composed_run
+    checked: dict[str, int] = {}
+    with next(bag.glob("*.mcap")).open("rb") as fh:
+        for m in read_ros2_messages(fh):
+            msg = m.ros_msg
+            if hasattr(msg, "markers"):
+                if not msg.markers:
+                    continue
+                msg = msg.markers[0]
+            if not hasattr(msg, "header"):
+                continue
+            st = msg.header.stamp
+            assert st.sec * 10**9 + st.nanosec == m.log_time_ns, m.channel.topic
+            checked[m.channel.topic] = checked.get(m.channel.topic, 0) + 1
+    assert checked.get("/formation/markers", 0) > 0 and checked.get("/auv1/pose", 0) > 0
+
+
 def test_every_message_of_every_topic_decodes_with_both_independent_readers(
         composed_run) -> None:
     """rosbags (directory, type hashes checked) and mcap-ros2-support read each message."""

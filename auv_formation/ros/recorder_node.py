@@ -35,7 +35,9 @@ _STAMP = struct.Struct("<iI")
 _HEADER_FIRST = {"trajectory_msgs/msg/MultiDOFJointTrajectory", "nav_msgs/msg/Odometry",
                  "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/AccelStamped",
                  "rosgraph_msgs/msg/Clock", "diagnostic_msgs/msg/DiagnosticArray",
-                 "nav_msgs/msg/Path", "visualization_msgs/msg/MarkerArray"}
+                 "nav_msgs/msg/Path"}
+#: a sequence of stamped messages: the stamp of the first element (after the sequence length)
+_FIRST_ELEMENT_STAMPED = {"visualization_msgs/msg/MarkerArray"}
 
 
 class RecorderNode(GraphNode):
@@ -88,6 +90,15 @@ class RecorderNode(GraphNode):
                 write(topic, data, ns)
                 if topic == DIAGNOSTICS:
                     self._on_diagnostics(data)
+        elif type_name in _FIRST_ELEMENT_STAMPED:
+            def cb(data: bytes) -> None:
+                (n,) = struct.unpack_from("<I", data, 4)
+                if n:
+                    sec, nsec = _STAMP.unpack_from(data, 8)
+                    ns = sec * 1_000_000_000 + nsec
+                else:  # an empty array has no stamp
+                    ns = self.last_ns
+                write(topic, data, ns)
         elif type_name == "std_msgs/msg/Float64MultiArray":
             def cb(data: bytes) -> None:
                 msg = deserialize_message(data, Float64MultiArray)
