@@ -218,6 +218,9 @@ def test_a_ros_run_whose_first_step_is_not_finite(tmp_path: Path,
     assert main(["count", str(bag)]) == 1
     out = capsys.readouterr().out
     assert "problem: the run did not finish: stopped at step 0: " in out
+    # ... at once and saying why, not after ros.step_timeout as a message "never arrived"
+    assert "was refused (not finite) and there is no earlier input to hold" in out
+    assert "never arrived" not in out
     # the plant refused the non-finite wrench of each controller, and count says so
     assert "/plant: /auv1/wrench:not finite: 1" in out
     assert "/plant: /auv2/wrench:not finite: 1" in out

@@ -127,6 +127,7 @@ class GraphNode(Node):
                 if (box is not None and exc.step is not None
                         and box.next <= exc.step <= box.next + box.window):
                     box.refused.setdefault(exc.step, time.monotonic())
+                    box.refused_reason.setdefault(exc.step, exc.reason)
 
         sub = self.create_subscription(msg_type, topic, guarded, LOCKSTEP, raw=raw)
         self._expected.append((sub, "sub", len(self.graph.topic(topic).publishers)))
@@ -213,6 +214,9 @@ class GraphNode(Node):
         changed = False
         for topic, box in self.inboxes.items():
             k = box.next
+            if box.cannot_substitute(k, now, grace):
+                self.unrecoverable(topic, k, box.refused_reason.get(k, "refused"))
+                return
             if box.substitute_due(k, now, grace):
                 box.put(k, box.last)
                 self.substituted[topic] += 1
@@ -221,6 +225,10 @@ class GraphNode(Node):
                 changed = True
         if changed:
             self.resume()
+
+    def unrecoverable(self, topic: str, step: int, reason: str) -> None:
+        """An awaited step's only message was refused and nothing can stand in for it
+        (override: the plant ends the run; the other nodes wait for it to)."""
 
     def _check_progress(self) -> None:
         if self.outcome.done() or not self._ready_sent:

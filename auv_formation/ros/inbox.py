@@ -22,6 +22,7 @@ class StepInbox(Generic[T]):
         self._items: dict[int, T] = {}
         self.last: T | None = None  # the last value taken (the last good one)
         self.refused: dict[int, float] = {}  # step -> when a message for it was refused
+        self.refused_reason: dict[int, str] = {}  # step -> why (the first refusal)
 
     def admit(self, step: int) -> None:
         """Raise :class:`BadMessageError` if a value for ``step`` would be refused (called by
@@ -53,6 +54,7 @@ class StepInbox(Generic[T]):
         self.next = step + 1
         self.last = value
         self.refused = {k: t for k, t in self.refused.items() if k > step}
+        self.refused_reason = {k: r for k, r in self.refused_reason.items() if k > step}
         return value
 
     def substitute_due(self, step: int, now: float, grace: float) -> bool:
@@ -61,6 +63,14 @@ class StepInbox(Generic[T]):
         t = self.refused.get(step)
         return (t is not None and step == self.next and step not in self._items
                 and self.last is not None and now - t > grace)
+
+    def cannot_substitute(self, step: int, now: float, grace: float) -> bool:
+        """True when ``step`` is awaited, its only message so far was refused more than
+        ``grace`` seconds ago, and there is no earlier good value to hold instead (the first
+        step): the step can never complete."""
+        t = self.refused.get(step)
+        return (t is not None and step == self.next and step not in self._items
+                and self.last is None and now - t > grace)
 
     def skip_to(self, step: int) -> None:
         """Nothing is expected before ``step`` any more (a step without a message)."""

@@ -503,9 +503,20 @@ class PlantNode(GraphNode):
                 silent.append(f"no acknowledgement of step {k} from {who}"
                               + (f" ({who} reports: {note})" if note else ""))
             elif not self._inputs_complete(i, a):
-                silent.append(f"{who} acknowledged step {k} with a message that never arrived")
+                why = self._refusal(i, k)
+                silent.append(f"{who} acknowledged step {k} with a message that "
+                              + (f"the plant refused ({why})" if why else "never arrived"))
         self.end_run(False, f"lockstep timed out after {self.cfg.ros.step_timeout:g} s at "
                      f"step {k}: " + "; ".join(silent))
+
+    def _refusal(self, i: int, k: int) -> str | None:
+        """Why the plant refused follower i's input message for step k, if it did."""
+        boxes = [self.inputs[i]] if self.sc.transport == "wrench" else self.channel_inputs[i]
+        return next((b.refused_reason[k] for b in boxes if k in b.refused_reason), None)
+
+    def unrecoverable(self, topic: str, step: int, reason: str) -> None:
+        self.end_run(False, f"step {step}: the only message on {topic} for step {step} was "
+                     f"refused ({reason}) and there is no earlier input to hold instead")
 
     def end_run(self, ok: bool, reason: str | None) -> None:
         if self.outcome.done():
