@@ -47,7 +47,8 @@ def _stages() -> list:
         sc = build_scenario(cfg)
         tr = cfg.transport
         plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt, 1, sc.transport,
-                      Link(tr.drop_probability, tr.delay_steps, tr.seed))
+                      Link(tr.drop_probability, tr.delay_steps, tr.seed),
+                      noise_std=sc.noise_std, noise_seed=sc.noise_seed)  # as the plant node
         obs = sc.observer
         state = obs.initial_state(plant.measured())
         hold = initial_hold(sc.n)
