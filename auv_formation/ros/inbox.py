@@ -36,13 +36,7 @@ class StepInbox(Generic[T]):
             raise BadMessageError(self.kind, f"duplicate for step {step}")
 
     def put(self, step: int, value: T) -> None:
-        if step < self.next:
-            raise BadMessageError(self.kind, f"stamp from the past (step {step} < {self.next})")
-        if step > self.next + self.window:
-            raise BadMessageError(self.kind, f"stamp from the future (step {step} > "
-                                  f"{self.next + self.window})")
-        if step in self._items:
-            raise BadMessageError(self.kind, f"duplicate for step {step}")
+        self.admit(step)
         self._items[step] = value
 
     def has(self, step: int) -> bool:

@@ -330,18 +330,8 @@ class PlantNode(GraphNode):
                 self.late_steps += 1
             self.watch_inputs(now)
             self.progressed()
-            try:
-                self.integrate()
-            except SingularAttitudeError as exc:
-                self.end_run(False, f"step {k}: {exc}")
+            if not self.advance(k):
                 return
-            self.step = k + 1
-            if self.bar is not None and self.step % 500 == 0:
-                self.bar.update(500)
-            if self.step >= self.K:
-                self.end_run(True, None)
-                return
-            self.publish_step()
             if self.step_started - (self.wall_start + self.step * self.sc.dt) > self.sc.dt:
                 self.late_ticks += 1
 
@@ -408,18 +398,24 @@ class PlantNode(GraphNode):
             return
         if k < len(self.latency):
             self.latency[k] = time.monotonic() - self.step_started
+        self.advance(k)
+
+    def advance(self, k: int) -> bool:
+        """Integrate k -> k+1 and publish step k+1; False once the run has ended (the last
+        step, or a singular attitude)."""
         try:
             self.integrate()
         except SingularAttitudeError as exc:
             self.end_run(False, f"step {k}: {exc}")
-            return
+            return False
         self.step = k + 1
         if self.bar is not None and self.step % 500 == 0:
             self.bar.update(500)
         if self.step >= self.K:
             self.end_run(True, None)
-        else:
-            self.publish_step()
+            return False
+        self.publish_step()
+        return True
 
     # ------------------------------------------------------------------ who commands
 
