@@ -178,8 +178,10 @@ def _print_count(bag: str, baseline: str | None, json_path: str | None) -> int:
 def cmd_launch(args: argparse.Namespace) -> int:
     """Run the scenario on ROS 2 (processes or composed), record, count."""
     from auv_formation.budget import check_memory, ros_bytes
+    from auv_formation.ros.entry import check_ros_environment
     from auv_formation.ros.launch import launch
 
+    check_ros_environment()
     check_output_file("--count-json", args.count_json)
     check_new_dir("--bag", args.bag)
     args.only = _items("--only", args.only)
@@ -322,7 +324,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     import os
 
     from auv_formation.bench import run_bench
+    from auv_formation.ros.entry import check_ros_environment
 
+    if not args.no_ros:
+        check_ros_environment()
     check_output_file("--json", args.json)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     doc = run_bench(repeats=args.repeats, quick=args.quick, ros=not args.no_ros,

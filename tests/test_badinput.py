@@ -395,3 +395,37 @@ def test_a_sweep_whose_runs_stop_at_step_0_says_why_before_sweeping(
     assert _one_line(err).startswith("sweep: runs would stop at step 0, with no step to take "
                                      "metrics of: trigger switching: ")
     assert not (tmp_path / "s").exists()
+
+
+@pytest.mark.parametrize("value", ["abc", "300", "233", "-1", "1.5", "0x10", "1_0"])
+def test_a_bad_ros_domain_id_is_one_line_before_any_node_starts(value: str,
+                                                                tmp_path: Path) -> None:
+    env = dict(os.environ, ROS_DOMAIN_ID=value)
+    for args in (["launch", str(PAPER), "--steps", "5", "--composed",
+                  "--bag", str(tmp_path / "b")], ):
+        proc = subprocess.run([str(EXE), *args], capture_output=True, text=True, env=env,
+                              timeout=120)
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.strip().splitlines()[-1] == (
+            f"config error: ROS_DOMAIN_ID = {value!r}: must be an integer in [0, 232] "
+            "(environment variable; Fast DDS computes its UDP ports from it)")
+        assert not (tmp_path / "b").exists()
+    node = subprocess.run([str(EXE.parent / "auv-plant"), "--config", str(PAPER)],
+                          capture_output=True, text=True, env=env, timeout=120)
+    assert node.returncode == 2 and "Traceback" not in node.stderr
+
+
+@given(st.text(max_size=6) | st.integers(-10**6, 10**6).map(str)
+       | st.sampled_from(["1_0", "٣", "²", " 7 ", "232", "233"]))
+@settings(max_examples=200, deadline=None)
+def test_ros_domain_id_rule_accepts_exactly_the_integers_fast_dds_can_use(raw: str) -> None:
+    from auv_formation.ros.entry import MAX_DOMAIN_ID, check_ros_environment
+
+    s = raw.strip()
+    ok = s == "" or (set(s) <= set("0123456789") and int(s) <= MAX_DOMAIN_ID)
+    try:
+        check_ros_environment({"ROS_DOMAIN_ID": raw})
+    except ConfigError:
+        assert not ok
+    else:
+        assert ok

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -47,6 +48,26 @@ def make_executor(kind: str, context: Any = None) -> Any:
 
         return EventsExecutor(context=context)
     return rclpy.executors.SingleThreadedExecutor(context=context)
+
+
+#: the largest ROS_DOMAIN_ID Fast DDS can compute its UDP ports for (7400 + 250 d + offsets
+#: must stay below 65536)
+MAX_DOMAIN_ID = 232
+
+
+def check_ros_environment(environ: dict[str, str] | None = None) -> None:
+    """Refuse a ROS_DOMAIN_ID that rcl or Fast DDS would fail on later (a traceback from
+    rclpy.init, or a DDS error and a graph that never discovers itself), with one line
+    (:class:`ConfigError`). Unset or empty means domain 0."""
+    env = os.environ if environ is None else environ
+    raw = env.get("ROS_DOMAIN_ID", "")
+    if raw.strip() == "":
+        return
+    rule = (f"must be an integer in [0, {MAX_DOMAIN_ID}] (environment variable; Fast DDS "
+            "computes its UDP ports from it)")
+    digits = raw.strip()
+    if not (digits.isascii() and digits.isdigit()) or int(digits) > MAX_DOMAIN_ID:
+        raise ConfigError("ROS_DOMAIN_ID", raw, rule)  # rcl reads plain decimal digits only
 
 
 def init_rclpy(args: list[str] | None = None) -> None:
@@ -146,6 +167,11 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
     try:
         cfg: ScenarioConfig = load_config(config, [f"ros.clock={args.clock}"] if args.clock
                                           else [])
+    except ConfigError as exc:
+        print(f"config error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        check_ros_environment()
     except ConfigError as exc:
         print(f"config error: {exc}", file=sys.stderr)
         return 2
