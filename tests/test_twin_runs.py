@@ -1,7 +1,9 @@
 """Two runs of the graph in one ROS domain: each would take the other's wrenches and poses.
 
-Both stop, and say why, instead of one failing later with a timeout that names a message that
-"never arrived" (what a second run on the default domain used to do to the first).
+The second stops before its first step and says why; the first goes on untouched (its nodes
+ignore the second's ``done``, which carries another run id). Before, a second run on the
+default domain refused the first's stamps, timed out naming a message that "never arrived",
+and its ``done`` stopped the first run's nodes.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ def _reason(bag: Path) -> str:
     return str(doc["run"]["reason"])
 
 
-def test_a_second_run_in_the_same_domain_stops_both_and_says_why(tmp_path: Path) -> None:
+def test_a_second_run_in_the_same_domain_stops_and_the_first_goes_on(tmp_path: Path) -> None:
     cfg = paper_config("simulation.duration=60.0", "ros.discovery_timeout=60")
     cfg_path = tmp_path / "c.yaml"
     cfg_path.write_text(config_to_yaml(cfg))
@@ -53,10 +55,15 @@ def test_a_second_run_in_the_same_domain_stops_both_and_says_why(tmp_path: Path)
             capture_output=True, text=True, timeout=120, env=dict(os.environ))
         first.join(120)
     assert not first.is_alive()
-    a = out["a"]
-    assert second.returncode == 1 and a.code == 1  # type: ignore[attr-defined]
+    assert second.returncode == 1, second.stderr
     assert TWIN in second.stderr and "Traceback" not in second.stderr
-    for run in ("a", "b"):
-        reason = _reason(tmp_path / run)
-        assert TWIN in reason, reason
-        assert "/auv1/controller" in reason or "/auv2/controller" in reason, reason
+    reason = _reason(tmp_path / "b")
+    assert TWIN in reason and ("/auv1/controller" in reason or "/auv2/controller" in reason)
+    a = out["a"]
+    assert a.code == 0, a.message  # type: ignore[attr-defined]
+    doc = json.loads(read_metadata_records(tmp_path / "a")["auv_formation_recording"]["summary"])
+    assert doc["run"]["ok"] and doc["run"]["steps_done"] == 6000
+    # the second run's done reached the first run's nodes and was refused by each
+    refused = [k for v in doc["final_counters"].values() for k in v
+               if "from another run" in k]
+    assert refused, doc["final_counters"]

@@ -25,7 +25,7 @@ from std_msgs.msg import String
 
 from auv_formation.config import ScenarioConfig
 from auv_formation.ros.qos import LATCHED, LOCKSTEP
-from auv_formation.ros.topics import DIAGNOSTICS, DONE, READY, Graph, NodeSpec
+from auv_formation.ros.topics import DIAGNOSTICS, DONE, READY, Graph, NodeSpec, run_id
 from msgs_adapters import BadMessageError
 
 __all__ = ["GraphNode", "RunOutcome"]
@@ -190,6 +190,10 @@ class GraphNode(Node):
             doc = json.loads(msg.data)
         except json.JSONDecodeError:
             self.reject(DONE, "not JSON")
+            return
+        ours, theirs = run_id(), str(doc.get("run_id", ""))
+        if ours and theirs != ours:  # a second graph in this ROS domain ended its run
+            self.reject(DONE, "from another run")
             return
         self.on_done(doc)
 

@@ -80,10 +80,12 @@ def init_rclpy(args: list[str] | None = None) -> None:
 
 
 def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] | None = None,
-              ) -> int:
+              teardown: bool = True) -> int:
     """Spin ``nodes`` on one executor until each has resolved its outcome, or until SIGINT /
     SIGTERM (exit status 128 + signal). ``on_exit`` runs in every case (the recorder's
-    ``close_bag``: an interrupted run still leaves a finished bag)."""
+    ``close_bag``: an interrupted run still leaves a finished bag). ``teardown=False`` skips
+    destroying the nodes and shutting rclpy down, for a process that exits right after
+    (:func:`_main`): that teardown has been seen to spin for ever in the EventsExecutor."""
     import signal
     import threading
 
@@ -137,12 +139,13 @@ def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] 
             signal.signal(sg, handler)
         if on_exit is not None:
             on_exit()
-        for n in nodes:
-            try:
-                n.destroy_node()
-            except Exception:
-                pass
-        rclpy.try_shutdown()
+        if teardown:
+            for n in nodes:
+                try:
+                    n.destroy_node()
+                except Exception:
+                    pass
+            rclpy.try_shutdown()
     return code
 
 
@@ -187,7 +190,13 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
     node = build_node(role, cfg, follower=follower, bag=getattr(args, "bag", None),
                       floor=args.floor)
     on_exit = node.close_bag if role == "recorder" else None
-    return run_nodes([node], args.executor, on_exit)
+    code = run_nodes([node], args.executor, on_exit, teardown=False)
+    # the run is over and its results are out (bag closed, counters published): leave
+    # without rclpy's teardown, which can hang a finished node process (seen: a plant
+    # spinning at 60 % CPU in EventHandler.__exit__ for minutes after its run)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
 
 
 def build_node(role: str, cfg: ScenarioConfig, follower: str | None = None,

@@ -16,6 +16,7 @@ import sys
 import tempfile
 import threading
 import time
+import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +24,7 @@ from pathlib import Path
 from auv_formation.config import ScenarioConfig
 from auv_formation.config_dump import config_to_yaml
 from auv_formation.config_loader import ConfigError
-from auv_formation.ros.topics import graph
+from auv_formation.ros.topics import RUN_ID_ENV, graph
 
 __all__ = ["LaunchResult", "launch"]
 
@@ -160,9 +161,18 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
 
     ensure_compiled()  # a note and a progress bar when the cache is cold
     compile_kernels()  # loads them here too: the nodes then find a warm cache
-    if composed:
-        return _launch_composed(cfg, nodes, bag, executor or "events", floor)
-    return _launch_processes(cfg, nodes, bag, executor or "events", quiet, floor, on_started)
+    saved = os.environ.get(RUN_ID_ENV)
+    os.environ[RUN_ID_ENV] = uuid.uuid4().hex[:16]  # the nodes' run (inherited by children)
+    try:
+        if composed:
+            return _launch_composed(cfg, nodes, bag, executor or "events", floor)
+        return _launch_processes(cfg, nodes, bag, executor or "events", quiet, floor,
+                                 on_started)
+    finally:
+        if saved is None:
+            os.environ.pop(RUN_ID_ENV, None)
+        else:
+            os.environ[RUN_ID_ENV] = saved
 
 
 def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],

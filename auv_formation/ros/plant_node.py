@@ -52,6 +52,7 @@ from auv_formation.ros.topics import (
     channel_topic,
     controller_fqn,
     every,
+    run_id,
 )
 from auv_formation.scenario import build_scenario
 from msgs_adapters import (
@@ -75,6 +76,9 @@ __all__ = ["INTRUDER_CHECK_S", "PlantNode"]
 INTRUDER_CHECK_S = 0.25
 #: how long a publisher may stay without a node name before it counts as an intruder (s)
 UNNAMED_GRACE_S = 2.0
+#: a twin node name counts as a second run while messages stamped outside this run's window
+#: of steps came in on that topic within this many seconds
+TWIN_EVIDENCE_S = 10.0
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
@@ -145,6 +149,7 @@ class PlantNode(GraphNode):
         #: does not name (ros.on_intruder decides whether that stops the run)
         self.intruders: dict[tuple[str, str], float] = {}
         self._unnamed: dict[tuple[str, str], float] = {}
+        self.foreign_stamp_at: dict[str, float] = {}  # topic -> last stamp out of our window
         self._obeyed = [(self.resolve_topic_name(t.name), set(t.publishers))
                         for t in graph.subscribed_by(PLANT)]
         self.intruder_timer = self.create_timer(INTRUDER_CHECK_S, self.check_intruders)
@@ -452,6 +457,11 @@ class PlantNode(GraphNode):
                     return
                 self.get_logger().error(what + "; going on (ros.on_intruder: report)")
 
+    def reject(self, topic: str, reason: str) -> None:
+        super().reject(topic, reason)
+        if reason.startswith("stamp from the"):  # out of this run's window of steps
+            self.foreign_stamp_at[topic] = time.monotonic()
+
     def _twin_graph(self, topic: str, infos: list[Any]) -> bool:
         """Two publishers under one of our node names on a topic the plant obeys: a second
         run of this graph shares the ROS domain, and each run would take the other's wrenches
@@ -459,7 +469,10 @@ class PlantNode(GraphNode):
         names = [f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos
                  if i.node_name != UNKNOWN_NODE]
         twins = sorted({n for n in names if names.count(n) > 1})
-        if not twins or (twins[0], topic) in self.intruders:
+        # a twin name alone may be the endpoint of a killed process that discovery has not
+        # dropped yet; a live second run also sends messages stamped for its own steps
+        live = time.monotonic() - self.foreign_stamp_at.get(topic, -1e9) < TWIN_EVIDENCE_S
+        if not twins or not live or (twins[0], topic) in self.intruders:
             return False
         self.intruders[(twins[0], topic)] = time.monotonic()
         domain = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
@@ -524,7 +537,8 @@ class PlantNode(GraphNode):
         wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
         if reason:
             self.get_logger().error(reason)
-        doc = {"steps_done": self.step, "ok": ok, "reason": reason, "wall_s": wall}
+        doc = {"steps_done": self.step, "ok": ok, "reason": reason, "wall_s": wall,
+               "run_id": run_id()}
         self.done_pub.publish(String(data=json.dumps(doc)))
         self.finish(ok, reason)
 

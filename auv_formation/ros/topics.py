@@ -6,6 +6,7 @@ record), by the count tool, and to write ``docs/topics.md``. Pure Python: no rcl
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 from auv_formation.config import ScenarioConfig
@@ -261,3 +262,14 @@ def topics_markdown(cfg: ScenarioConfig) -> str:
         "counts them correctly and decodes every other topic.",
     ]
     return "\n".join(lines) + "\n"
+
+
+#: environment variable naming one launched run: ``launch`` sets it for every node it starts;
+#: the plant's ``/lockstep/done`` carries it and a node ignores a done message of another run
+#: (a second graph in the same ROS domain). Unset (nodes started by hand): every done counts.
+RUN_ID_ENV = "AUV_FORMATION_RUN_ID"
+
+
+def run_id() -> str:
+    """This process's run id (empty when not started by ``launch``)."""
+    return os.environ.get(RUN_ID_ENV, "")
