@@ -162,7 +162,10 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
     ensure_compiled()  # a note and a progress bar when the cache is cold
     compile_kernels()  # loads them here too: the nodes then find a warm cache
     saved = os.environ.get(RUN_ID_ENV)
-    os.environ[RUN_ID_ENV] = uuid.uuid4().hex[:16]  # the nodes' run (inherited by children)
+    if not saved and only is None:
+        # the whole graph starts here: one id for its nodes (inherited by children). A graph
+        # split over hosts (--only) keeps the caller's id, if any: the same on every host
+        os.environ[RUN_ID_ENV] = uuid.uuid4().hex[:16]
     try:
         if composed:
             return _launch_composed(cfg, nodes, bag, executor or "events", floor)

@@ -79,6 +79,9 @@ UNNAMED_GRACE_S = 2.0
 #: a twin node name counts as a second run while messages stamped outside this run's window
 #: of steps came in on that topic within this many seconds
 TWIN_EVIDENCE_S = 10.0
+#: before its first step the plant waits up to this long (s) for that evidence when it sees a
+#: twin name, instead of starting beside a second run
+TWIN_SETTLE_S = 3.0
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
@@ -150,9 +153,10 @@ class PlantNode(GraphNode):
         self.intruders: dict[tuple[str, str], float] = {}
         self._unnamed: dict[tuple[str, str], float] = {}
         self.foreign_stamp_at: dict[str, float] = {}  # topic -> last stamp out of our window
+        self._twin_seen: dict[str, float] = {}  # topic -> first twin name before the start
         self._obeyed = [(self.resolve_topic_name(t.name), set(t.publishers))
                         for t in graph.subscribed_by(PLANT)]
-        self.intruder_timer = self.create_timer(INTRUDER_CHECK_S, self.check_intruders)
+        self.intruder_timer = self.create_timer(INTRUDER_CHECK_S, self._intruder_tick)
         self.bar = None
         self.latency = np.zeros(self.K)  # s, from publishing step k to its last answer
         # serialised straight into template payloads (msgs_adapters.raw): standard types on
@@ -189,6 +193,8 @@ class PlantNode(GraphNode):
         self.check_intruders()
         if self.outcome.done():
             return
+        if self._twin_suspected():
+            return  # the intruder timer calls again; a second run shows itself meanwhile
         self.started = True
         self.wall_start = time.monotonic()
         self.last_heard[:] = self.wall_start
@@ -424,6 +430,11 @@ class PlantNode(GraphNode):
 
     # ------------------------------------------------------------------ who commands
 
+    def _intruder_tick(self) -> None:
+        self.check_intruders()
+        if not self.started and self._twin_seen:
+            self.maybe_start()  # a start put off by a twin name
+
     def check_intruders(self) -> None:
         """Every publisher on a wrench / channel / ack topic must be the controller the graph
         names for it. DDS here has no security plugin: this is a check, not a protection (a
@@ -456,6 +467,21 @@ class PlantNode(GraphNode):
                     self.end_run(False, what + " (ros.on_intruder: stop)")
                     return
                 self.get_logger().error(what + "; going on (ros.on_intruder: report)")
+
+    def _twin_suspected(self) -> bool:
+        """Before the first step: a twin controller name on a topic the plant obeys, for less
+        than TWIN_SETTLE_S. A live second run sends its stamps meanwhile (and
+        :meth:`_twin_graph` stops this one); a dead process's endpoint sends nothing."""
+        now = time.monotonic()
+        for topic, _ in self._obeyed:
+            names = [f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                     for i in self.get_publishers_info_by_topic(topic)
+                     if i.node_name != UNKNOWN_NODE]
+            if len(names) != len(set(names)):
+                first = self._twin_seen.setdefault(topic, now)
+                if now - first < TWIN_SETTLE_S:
+                    return True
+        return False
 
     def reject(self, topic: str, reason: str) -> None:
         super().reject(topic, reason)

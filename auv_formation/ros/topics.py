@@ -264,9 +264,10 @@ def topics_markdown(cfg: ScenarioConfig) -> str:
     return "\n".join(lines) + "\n"
 
 
-#: environment variable naming one launched run: ``launch`` sets it for every node it starts;
-#: the plant's ``/lockstep/done`` carries it and a node ignores a done message of another run
-#: (a second graph in the same ROS domain). Unset (nodes started by hand): every done counts.
+#: environment variable naming one launched run: ``launch`` of the whole graph sets it for
+#: every node it starts (a part of the graph, ``--only``, keeps the caller's value: set the same
+#: one on every host); the plant's ``/lockstep/done`` carries it and a node ignores a done
+#: message of another run (a second graph in the same ROS domain). Unset: every done counts.
 RUN_ID_ENV = "AUV_FORMATION_RUN_ID"
 
 
