@@ -889,3 +889,88 @@ def test_disturbance_coefficients_of_one_are_kept() -> None:
         want = d.const + sum(d.a_sin[f] * np.sin(d.freqs[f] * t) + d.a_cos[f] * np.cos(
             d.freqs[f] * t) for f in range(2))
         np.testing.assert_allclose(d(t), want, rtol=1e-15, atol=1e-15)
+
+
+def test_channels_due_at_the_same_step_count_one_message_each() -> None:
+    """Channels transport: every channel message delivered counts as one, also when several
+    fall due at the same step (kills link_deliver mutant 12, ``n = 1`` for ``n += 1``)."""
+    p = plant(link=Link(0.0, 1, 0), transport="channels")
+    for j, v in ((0, 0.5), (2, -1.0), (4, 2.0)):
+        p.offer_channel(0, j, v)
+    p.step()  # k = 0: not yet due
+    assert int(p.delivered[0]) == 0
+    p.step()  # k = 1: the three channels of step 0 arrive together
+    np.testing.assert_array_equal(p.held[0], [0.5, 0.0, -1.0, 0.0, 2.0])
+    assert int(p.delivered[0]) == 3 and p.offered == 3
+
+
+@pytest.mark.parametrize("transport", ["wrench", "channels"])
+def test_a_draw_equal_to_the_drop_probability_keeps_the_message(transport: str) -> None:
+    """A message is dropped iff its draw is strictly below the drop probability (docs: the
+    draw is uniform on [0, 1), so P(drop) = p exactly). With p set to the message's own draw
+    it is kept (kills link_offer mutants 23 and 52, ``<=`` for ``<``)."""
+    seed, slot = 5, WRENCH_SLOT if transport == "wrench" else 2
+    u = uniform(seed, STREAM_LINK, 0, 0, slot)
+    assert 0.0 < u < 1.0
+    p = plant(link=Link(u, 1, seed), transport=transport)
+    if transport == "wrench":
+        p.offer_wrench(0, wrench(0))
+    else:
+        p.offer_channel(0, slot, 0.75)
+    p.step()
+    p.step()
+    assert p.offered == 1 and p.dropped == 0
+    assert int(p.delivered[0]) == 1
+
+
+@pytest.mark.parametrize("row_modes", [None, ("switching", "lyapunov")])
+def test_decide_sends_a_whole_message_mode_to_message_decide(row_modes) -> None:
+    """The per-channel decision refuses the whole-message rules with the one line naming the
+    function to use (kills decide mutants 78-82, the message replaced or changed)."""
+    mode = "vector" if row_modes is None else "mixed"
+    p = TriggerParams(mode, 1.0, 0.5, 0.1, 0.2, 1.0, row_modes=row_modes)
+    want = ("whole-message modes decide on the whole wrench: use "
+            "auv_formation.message_triggers.message_decide")
+    with pytest.raises(ValueError) as err:
+        decide(np.zeros((2, 5)), np.ones((2, 5)), np.ones((2, 5)), p, first=False)
+    assert str(err.value) == want
+
+
+def test_advance_rows_names_the_first_of_two_singular_vehicles() -> None:
+    """Vehicles 0 and 2 both pass the attitude limit in the same step: the first is named
+    (kills plant.advance_rows mutants 54 and 55, ``bad <= 0`` / ``bad < 1`` for ``bad < 0``,
+    which name the last)."""
+    eta0, sigma0 = np.zeros((3, 5)), np.zeros((3, 5))
+    eta0[[0, 2], 3] = THETA_LIMIT - 1e-3
+    sigma0[[0, 2], 3] = 1.0
+    p = Plant(P, eta0, sigma0, Disturbance(), 0.01)
+    bad = advance_rows(True, True, 0, 0, 0.0, p.freqs, p.models, p.eta, p.sigma, p.held,
+                       p.ring_val, p.ring_mask, p._trig, p.d_const, p.d_sin, p.d_cos,
+                       p.dt, p.substeps, p._work, p.delivered)
+    assert bad == 0
+
+
+def test_a_plant_built_without_a_noise_seed_draws_with_seed_zero() -> None:
+    """Plant's own default ``noise_seed`` is 0 (kills Plant.__init__ mutant 4, default 1;
+    the ``plant`` helper above always passes the seed)."""
+    std = np.full((1, 5), 0.01)
+    p = Plant(P, np.zeros((1, 5)), np.zeros((1, 5)), Disturbance(), 0.01, noise_std=std)
+    want = [std[0, j] * gaussian(0, STREAM_NOISE, 0, 0, j) for j in range(5)]
+    np.testing.assert_array_equal(p.measured()[0], want)
+
+
+def test_control_step_reports_each_barrier_violation_under_its_own_name() -> None:
+    """A velocity estimate far past the bound of e2 in one channel, the pose on its
+    reference: control_step's violated1 and violated2 are the law's, and differ from each
+    other (kills control_step mutant 134, ``violated1=bad[:, 1]``)."""
+    sc = build_scenario(paper_config("simulation.duration=1.0"))
+    hold = initial_hold(sc.n)
+    x0, zero = np.zeros(5), np.zeros((sc.n, 5))
+    x = x0 - sc.offsets  # every follower on its desired pose x0 - P (18): e1 = 0
+    v_hat = zero.copy()
+    v_hat[0, 0] = 100.0  # 100 m/s in surge: far past the e2 bound
+    law = nominal_control(x, x0, x0, x0, sc.offsets, v_hat, zero, sc.gains)
+    assert law.violated2.any() and not law.violated1.any()
+    cs = control_step(sc, hold, x, x0, x0, x0, v_hat, zero)
+    np.testing.assert_array_equal(cs.control.violated1, law.violated1)
+    np.testing.assert_array_equal(cs.control.violated2, law.violated2)
