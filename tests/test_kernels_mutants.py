@@ -974,3 +974,32 @@ def test_control_step_reports_each_barrier_violation_under_its_own_name() -> Non
     cs = control_step(sc, hold, x, x0, x0, x0, v_hat, zero)
     np.testing.assert_array_equal(cs.control.violated1, law.violated1)
     np.testing.assert_array_equal(cs.control.violated2, law.violated2)
+
+
+def test_accumulated_metrics_of_a_run_stopped_at_step_0_and_of_a_one_step_run() -> None:
+    """A run stopped at step 0 still decided once (its step 0 counts: steps = 1, every channel
+    fired), so no reduction; a channel that fired at most once has no inter-event interval
+    (None). Kills metrics_from_accumulators 76; its K = 0 branches (50, 57, 60, 67) are
+    unreachable from a run, since a run has at least its step 0."""
+    stopped = simulate_metrics([paper_config("controller.c2=1e308")])
+    assert stopped.steps_done == [0]
+    one = simulate_metrics([paper_config("simulation.duration=0.01")])
+    assert one.steps_done == [1]
+    for bm in (stopped, one):
+        for f in bm.followers[0]:
+            assert f.steps == 1 and f.channel_updates == [1] * 5
+            assert f.reduction_pct == [0.0] * 5
+            assert f.min_inter_event_s == [None] * 5
+
+
+def test_the_delay_model_is_used_from_a_one_step_delay() -> None:
+    """With a link that delays every wrench by one step, telling the controller so
+    (``controller.link_delay_steps: 1``) lets the observer integrate the input the plant
+    really holds: its velocity estimate is better on average (the engine's kernel path; the
+    survivor control_step 25 is in the Python wrapper, which the engine does not call)."""
+    def obs_v(d: int) -> float:
+        bm = simulate_metrics([paper_config("simulation.duration=20", "transport.delay_steps=1",
+                                            f"controller.link_delay_steps={d}")])
+        return float(np.mean([np.mean(f.observer_tail_rms_v) for f in bm.followers[0]]))
+
+    assert obs_v(1) < 0.95 * obs_v(0)
