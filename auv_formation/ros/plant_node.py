@@ -85,6 +85,16 @@ TWIN_SETTLE_S = 3.0
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
 
 
+def _fqn(info: Any) -> str:
+    """The fully qualified node name of a publisher's endpoint info."""
+    return f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+
+
+def _named(infos: list[Any]) -> list[str]:
+    """The node names of the publishers whose node discovery has named (one per endpoint)."""
+    return [_fqn(i) for i in infos if i.node_name != UNKNOWN_NODE]
+
+
 class PlantNode(GraphNode):
     """The plant simulator of every follower (one :class:`~plant_sim.plant.Plant`)."""
 
@@ -456,8 +466,7 @@ class PlantNode(GraphNode):
                         continue
                     who = f"an unnamed DDS participant (writer {gid})"
                 else:
-                    ns = info.node_namespace.rstrip("/")
-                    who = f"{ns}/{info.node_name}"
+                    who = _fqn(info)
                 if who in allowed or (who, topic) in self.intruders:
                     continue
                 self.intruders[(who, topic)] = now
@@ -474,9 +483,7 @@ class PlantNode(GraphNode):
         :meth:`_twin_graph` stops this one); a dead process's endpoint sends nothing."""
         now = time.monotonic()
         for topic, _ in self._obeyed:
-            names = [f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                     for i in self.get_publishers_info_by_topic(topic)
-                     if i.node_name != UNKNOWN_NODE]
+            names = _named(self.get_publishers_info_by_topic(topic))
             if len(names) != len(set(names)):
                 first = self._twin_seen.setdefault(topic, now)
                 if now - first < TWIN_SETTLE_S:
@@ -492,8 +499,7 @@ class PlantNode(GraphNode):
         """Two publishers under one of our node names on a topic the plant obeys: a second
         run of this graph shares the ROS domain, and each run would take the other's wrenches
         and poses. Stop (or report) with a message that says so; return True if stopped."""
-        names = [f"{i.node_namespace.rstrip('/')}/{i.node_name}" for i in infos
-                 if i.node_name != UNKNOWN_NODE]
+        names = _named(infos)
         twins = sorted({n for n in names if names.count(n) > 1})
         # a twin name alone may be the endpoint of a killed process that discovery has not
         # dropped yet; a live second run also sends messages stamped for its own steps
