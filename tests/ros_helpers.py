@@ -29,29 +29,57 @@ def isolated_ros_env() -> Iterator[int]:
                     os.environ[k] = v
 
 
-class Injector:
+class ForeignNode:
+    """An rclpy node of the test's own (own context), outside the graph under test, spun on a
+    thread: ``__init__`` creates ``self.node``, the subclass adds its publishers and timers,
+    then calls :meth:`start`; :meth:`close` stops and destroys it."""
+
+    def __init__(self, name: str) -> None:
+        import rclpy
+        from rclpy.context import Context
+
+        self.ctx = Context()
+        rclpy.init(context=self.ctx)
+        self.node = rclpy.create_node(name, context=self.ctx)
+
+    def start(self) -> None:
+        import threading
+
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self._stop = False
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        while not self._stop:
+            self.ex.spin_once(timeout_sec=0.05)
+
+    def close(self) -> None:
+        self._stop = True
+        self.thread.join(timeout=5)
+        self.node.destroy_node()
+        self.ctx.try_shutdown()
+
+
+class Injector(ForeignNode):
     """A foreign rclpy node that publishes bad messages into a running graph: non-finite
     values and stamps from the past and the future, on the lockstep topics, while the run
     goes on (it follows ``/clock``)."""
 
     def __init__(self, dt_ns: int, every: int = 25) -> None:
-        import threading
-
-        import rclpy
         from geometry_msgs.msg import WrenchStamped
         from nav_msgs.msg import Odometry
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import Float64MultiArray
         from trajectory_msgs.msg import MultiDOFJointTrajectory
 
         from auv_formation.ros.qos import LOCKSTEP
 
+        super().__init__("injector")
         self.dt_ns, self.every = dt_ns, every
-        self.ctx = Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node("injector", context=self.ctx)
         n = self.node
         self.pubs = {
             "pose": n.create_publisher(Odometry, "/auv1/pose", LOCKSTEP),
@@ -66,15 +94,7 @@ class Injector:
         self.expected = {"pose": 3, "estimate": 2, "reference": 3, "ack": 3, "wrench": 2}
         self.last = -1
         n.create_subscription(Clock, "/clock", self._on_clock, 10)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(n)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop:
-            self.ex.spin_once(timeout_sec=0.05)
+        self.start()
 
     def _on_clock(self, msg: object) -> None:
         import numpy as np
@@ -102,9 +122,3 @@ class Injector:
             return
         self.pubs[key].publish(msg)
         self.sent[key] += 1
-
-    def close(self) -> None:
-        self._stop = True
-        self.thread.join(timeout=5)
-        self.node.destroy_node()
-        self.ctx.try_shutdown()

@@ -5,7 +5,6 @@ configured. Real nodes, real DDS, an injector node of its own."""
 from __future__ import annotations
 
 import json
-import threading
 from pathlib import Path
 
 import numpy as np
@@ -14,46 +13,27 @@ import pytest
 from auv_formation.bag import read_metadata_records
 from auv_formation.ros.launch import launch
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env
+from tests.ros_helpers import ForeignNode, isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(180)]
 
 BASE = ("simulation.duration=4.0", "ros.step_timeout=3", "ros.discovery_timeout=30")
 
 
-class WrenchInjector:
+class WrenchInjector(ForeignNode):
     """A node called ``/intruder`` publishing well-formed wrenches on ``/auv1/wrench``."""
 
     def __init__(self) -> None:
-        import rclpy
         from geometry_msgs.msg import WrenchStamped
-        from rclpy.context import Context
-        from rclpy.executors import SingleThreadedExecutor
 
         import msgs_adapters as ma
         from auv_formation.ros.qos import LOCKSTEP
 
-        self.ctx = Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node("intruder", context=self.ctx)
+        super().__init__("intruder")
         pub = self.node.create_publisher(WrenchStamped, "/auv1/wrench", LOCKSTEP)
         msg = ma.wrench_to_msg(0, 10_000_000, "auv1", np.array([50.0, 0, 0, 0, 0]))
         self.node.create_timer(0.05, lambda: pub.publish(msg))
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop:
-            self.ex.spin_once(timeout_sec=0.05)
-
-    def close(self) -> None:
-        self._stop = True
-        self.thread.join(timeout=5)
-        self.node.destroy_node()
-        self.ctx.try_shutdown()
+        self.start()
 
 
 @pytest.mark.parametrize("clock", ["sim", "wall"])
