@@ -42,7 +42,7 @@ def test_a_failed_bench_run_is_retried_once_reported_and_the_rest_measured() -> 
     from auv_formation.bench import bench_ros
     from auv_formation.config import with_changes
     from auv_formation.ros.launch import launch
-    from tests.ros_helpers import isolated_ros_env
+    from tests.ros.helpers import isolated_ros_env
 
     calls: list[str] = []
 

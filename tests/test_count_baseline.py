@@ -15,7 +15,7 @@ from auv_formation.config.parsing import ConfigError
 from auv_formation.counting import check_baseline
 from auv_formation.recording import FollowerRecord, RecordedRun
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 K = 50
 

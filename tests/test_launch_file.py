@@ -40,7 +40,7 @@ from auv_formation.config.dump import config_to_yaml
 from auv_formation.ros.graph_processes import PACKAGE, graph_processes
 from auv_formation.ros.topics import RUN_ID_ENV
 from tests.conftest import PAPER
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = ROOT / "launch" / "formation.launch.py"

@@ -15,7 +15,7 @@ from rosbags.highlevel import AnyReader
 from auv_formation.cli import main
 from auv_formation.report import default_out
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 STEPS = 300
 PNG = b"\x89PNG\r\n\x1a\n"

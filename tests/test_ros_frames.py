@@ -36,7 +36,7 @@ from msgs_adapters.odometry import (
 )
 from msgs_adapters.raw import RawReader
 from msgs_adapters.wrench import msg_to_wrench, wrench_to_bytes, wrench_to_msg, wrench_writer
-from tests.ros_helpers import ForeignNode, isolated_ros_env, run_split
+from tests.ros.helpers import ForeignNode, isolated_ros_env, run_split
 
 finite = st.floats(-1e3, 1e3, allow_nan=False)
 angle = st.floats(-1.4, 1.4)  # |theta| < pi/2: the 5-DOF attitude

@@ -19,7 +19,7 @@ from auv_formation.scenario import build_scenario
 from auv_formation.triggers import MESSAGE_MODES
 from auv_formation.triggers.layout import TC_GATE, TG_CAP
 from tests.conftest import ROOT
-from tests.test_message_triggers import Rule, _started
+from tests.test_triggers_message import Rule, _started
 
 EFFICIENT = ROOT / "config" / "efficient.yaml"
 

@@ -134,7 +134,7 @@ def _observer_traces(view, observer_runs: list[str] | None, jobs: int,
     traces = engine_traces(view.config, view.steps, 1)
     src = (f"Three in-process engine runs (`auv_formation.engine.simulate`) of the bag's own "
            f"configuration, {view.steps} steps, differing only in `observer.kind`. A lockstep "
-           "ROS run gives the same states as the engine run (tests/test_ros_stack.py requires "
+           "ROS run gives the same states as the engine run (tests/ros/test_stack.py requires "
            "1e-9); the check below compares the engine run with the bag.")
     return traces, src
 

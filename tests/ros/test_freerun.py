@@ -26,7 +26,7 @@ from auv_formation.engine import simulate
 from auv_formation.recording import read_run
 from auv_formation.ros.launch import launch
 from tests.conftest import paper_config
-from tests.ros_helpers import StepWatch, isolated_ros_env
+from tests.ros.helpers import StepWatch, isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
 

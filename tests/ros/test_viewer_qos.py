@@ -28,7 +28,7 @@ from auv_formation.recording import read_run
 from auv_formation.ros.launch import launch
 from auv_formation.ros.topics import graph
 from tests.conftest import paper_config
-from tests.ros_helpers import ForeignNode, isolated_ros_env
+from tests.ros.helpers import ForeignNode, isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(1500)]
 

@@ -23,7 +23,7 @@ from mcap.records import MessageIndex
 from auv_formation.bag import recover
 from auv_formation.counting import count_bag
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 from tests.test_recover_cut import _zstd_blocks
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(600)]

@@ -24,7 +24,7 @@ from auv_formation.counting import count_bag, table1_text
 from auv_formation.ros import launch as launch_mod
 from auv_formation.ros.launch import launch
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env, run_split
+from tests.ros.helpers import isolated_ros_env, run_split
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 
@@ -182,7 +182,7 @@ sys.exit(main(["launch", sys.argv[1], "--bag", sys.argv[2],
 
 
 def test_cli_shows_the_failing_nodes_last_lines(tmp_path: Path) -> None:
-    paper = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
+    paper = Path(__file__).resolve().parents[2] / "config" / "paper.yaml"
     with isolated_ros_env():
         proc = subprocess.run([sys.executable, "-c", _CLI_WITH_FAILING_PLANT, str(paper),
                                str(tmp_path / "b")], capture_output=True, text=True,

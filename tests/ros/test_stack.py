@@ -20,7 +20,7 @@ from auv_formation.engine import simulate
 from auv_formation.recording import read_run
 from auv_formation.ros.launch import launch
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
 
@@ -217,7 +217,7 @@ def test_count_cli_json_shape_and_time_triggered_baseline(tmp_path: Path,
 
 
 def test_count_reads_a_bag_written_by_rosbag2(capsys: pytest.CaptureFixture[str]) -> None:
-    fixture = Path(__file__).resolve().parent / "fixtures" / "rosbag2"
+    fixture = Path(__file__).resolve().parents[1] / "fixtures" / "rosbag2"
     assert main(["count", str(fixture / "talker.mcap")]) == 0
     out = capsys.readouterr().out
     assert "/topic" in out and "/rosout" in out

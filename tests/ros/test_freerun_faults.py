@@ -6,7 +6,7 @@ was still in flight), and a holding controller at the smallest watchdog (its
 acknowledgements keep it alive).
 
 Real nodes over real DDS in their own domain. Faults are applied on a step of the run
-(:class:`~tests.ros_helpers.StepWatch`), never after a sleep, and what is asserted holds
+(:class:`~tests.ros.helpers.StepWatch`), never after a sleep, and what is asserted holds
 however loaded the machine is.
 """
 
@@ -27,7 +27,7 @@ from auv_formation.counting import count_bag
 from auv_formation.recording import read_run
 from auv_formation.ros.launch import LaunchResult, launch
 from tests.conftest import ROOT, paper_config
-from tests.ros_helpers import StepWatch, isolated_ros_env, launch_and_act
+from tests.ros.helpers import StepWatch, isolated_ros_env, launch_and_act
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 

@@ -28,7 +28,7 @@ from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.launch import launch
 from msgs_adapters import BadMessageError
 from tests.conftest import PAPER, paper_config
-from tests.ros_helpers import isolated_ros_env, run_split
+from tests.ros.helpers import isolated_ros_env, run_split
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 

@@ -29,7 +29,7 @@ from auv_formation.recording import read_run
 from auv_formation.ros.launch import launch
 from auv_formation.ros.topics import RUN_ID_ENV
 from tests.conftest import paper_config
-from tests.ros_helpers import StepWatch, isolated_ros_env, run_split
+from tests.ros.helpers import StepWatch, isolated_ros_env, run_split
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import PAPER
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(900)]
 

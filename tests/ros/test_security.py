@@ -14,7 +14,7 @@ from auv_formation.bag import read_metadata_records
 from auv_formation.cli import main
 from auv_formation.ros.launch import launch
 from tests.conftest import paper_config
-from tests.ros_helpers import ForeignNode, isolated_ros_env
+from tests.ros.helpers import ForeignNode, isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(180)]
 

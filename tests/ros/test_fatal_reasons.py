@@ -22,7 +22,7 @@ import pytest
 from auv_formation.ros.entry import parse_fatal_line
 from auv_formation.ros.launch import LaunchResult, launch
 from tests.conftest import PAPER, paper_config
-from tests.ros_helpers import StepWatch, isolated_ros_env, launch_and_act
+from tests.ros.helpers import StepWatch, isolated_ros_env, launch_and_act
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 

@@ -24,7 +24,7 @@ from auv_formation.counting import count_bag
 from auv_formation.engine import simulate
 from auv_formation.recording import read_run
 from tests.conftest import PAPER, SKIP_PREFIX, paper_config
-from tests.netns import can_make_namespaces, hosts
+from tests.ros.netns import can_make_namespaces, hosts
 
 WHY_NOT = can_make_namespaces()
 #: CI sets this (.ci/run): there the tests must run, and fail rather than skip when they cannot

@@ -22,7 +22,7 @@ from auv_formation.ros.launch import launch
 from auv_formation.scenario import build_scenario
 from plant_sim.thrusters import A_B, allocate
 from tests.conftest import ROOT
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(400)]
 

@@ -17,7 +17,7 @@ from auv_formation.ros.launch import launch
 from auv_formation.ros.topics import every
 from msgs_adapters.frames import ENU_FROM_NED, FLU_FROM_FRD
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 

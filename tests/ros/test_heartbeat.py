@@ -19,7 +19,7 @@ from mcap_ros2.reader import read_ros2_messages
 from auv_formation.ros.launch import launch
 from auv_formation.ros.topics import graph
 from tests.conftest import paper_config
-from tests.ros_helpers import ForeignNode, isolated_ros_env
+from tests.ros.helpers import ForeignNode, isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 
