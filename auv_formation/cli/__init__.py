@@ -7,6 +7,7 @@
 ``recover``            salvage a damaged or unfinished bag
 ``discovery_server``   Fast DDS's discovery server (several machines)
 ``count``              message counts and Table 1 from a bag
+``params``             the ROS 2 params file of a scenario's nodes
 ``report``             the paper's figures and report.md from a bag
 ``sweep``              trigger modes x thresholds: messages against error
 ``montecarlo``         robustness study over initial states, disturbances, model error
@@ -30,6 +31,7 @@ from auv_formation.cli import (
     discovery_server,
     launch,
     montecarlo,
+    params,
     recover,
     report,
     simulate,
@@ -42,8 +44,8 @@ from auv_formation.config.parsing import ConfigError
 __all__ = ["build_parser", "join_negative_values", "main"]
 
 #: The subcommands, in the order ``--help`` lists them.
-COMMANDS = (simulate, launch, bench, recover, discovery_server, count, report, sweep,
-            montecarlo)
+COMMANDS = (simulate, launch, bench, recover, discovery_server, count, params, report,
+            sweep, montecarlo)
 
 
 def build_parser() -> argparse.ArgumentParser:

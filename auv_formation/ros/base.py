@@ -25,6 +25,7 @@ from std_msgs.msg import String
 
 from auv_formation.config import ScenarioConfig
 from auv_formation.ros.heartbeat import Heartbeat
+from auv_formation.ros.node_params import declare_node_parameters
 from auv_formation.ros.qos import LATCHED, profile, recorder_profile
 from auv_formation.ros.topics import DIAGNOSTICS, DONE, PLANT, READY, Graph, NodeSpec, run_id
 from msgs_adapters import BadMessageError
@@ -108,6 +109,8 @@ class GraphNode(Node):
     def __init__(self, spec: NodeSpec, cfg: ScenarioConfig, graph: Graph, **kwargs: Any) -> None:
         super().__init__(spec.name, namespace=spec.namespace, **kwargs)
         self.spec, self.cfg, self.graph = spec, cfg, graph
+        # read-only start-up parameters and the scenario's mirror (docs/ros.md, "Parameters")
+        declare_node_parameters(self, spec.role, cfg)
         self.dt_ns = cfg.simulation.dt_ns
         #: free-running (``ros.clock: wall``): no node waits for another's acknowledgement
         self.free = cfg.ros.clock == "wall"

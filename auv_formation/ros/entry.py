@@ -1,15 +1,17 @@
 """Console-script entry points of the nodes (``auv-plant``, ``auv-leader``, ``auv-observer``,
 ``auv-controller``, ``auv-recorder``) and the in-process runner used by ``--composed``.
 
-Each takes ``--config PATH`` (a scenario YAML) and, where it applies, ``--follower NAME`` and
-``--bag DIR``; everything after ``--ros-args`` is handed to rclpy as usual (remaps, params, log
-levels). ``-p config:=PATH`` / ``-p follower:=NAME`` are accepted as alternatives.
+Each node reads its ROS parameters (docs/ros.md, "Parameters"): ``config`` (a scenario YAML),
+``set`` (overrides), and where it applies ``follower`` or ``bag``, from ``--ros-args``
+(``--params-file FILE``, ``-p NAME:=VALUE``, ``-r __ns:=/auv1``) as any ROS node does. The
+flags ``--config PATH``, ``--follower NAME``, ``--bag DIR`` are the same parameters (turned
+into ``-p`` overrides after the user's own, so a flag wins): one path
+(:mod:`auv_formation.ros.node_params`).
 """
 
 from __future__ import annotations
 
 import ipaddress
-import itertools
 import os
 import re
 import socket
@@ -17,10 +19,16 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from auv_formation.config import ScenarioConfig, load_config
+from auv_formation.config import ScenarioConfig
 from auv_formation.config.parsing import NO_VALUE, ConfigError
 from auv_formation.one_line_parser import OneLineParser
 from auv_formation.outputs import check_new_dir
+from auv_formation.ros.node_params import (
+    StartupParams,
+    flag_overrides,
+    load_startup,
+    read_startup,
+)
 
 __all__ = ["EXIT_CONFIG", "EXIT_FAILED", "EXIT_INTERRUPTED", "FATAL_PREFIX",
            "check_discovery_server", "fatal_line", "make_executor", "parse_fatal_line",
@@ -55,13 +63,6 @@ def _split_ros_args(argv: Sequence[str]) -> tuple[list[str], list[str]]:
         i = argv.index("--ros-args")
         return argv[:i], argv[i:]
     return argv, []
-
-
-def _ros_param(ros_args: list[str], name: str) -> str | None:
-    for a, b in itertools.pairwise(ros_args):
-        if a in ("-p", "--param") and b.startswith(f"{name}:="):
-            return b.split(":=", 1)[1]
-    return None
 
 
 def make_executor(kind: str, context: Any = None) -> Any:
@@ -268,12 +269,13 @@ def run_nodes(nodes: list[Any], executor_kind: str, on_exit: Callable[[], None] 
 def _main(role: str, argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
     ours, ros_args = _split_ros_args(argv[1:])
-    p = OneLineParser(prog=f"auv-{role}", description=f"the {role} node")
-    p.add_argument("--config", help="scenario YAML (or -p config:=PATH)")
+    p = OneLineParser(prog=f"auv-{role}", description=f"the {role} node (its parameters: "
+                      "docs/ros.md, \"Parameters\")")
+    p.add_argument("--config", help="scenario YAML (the parameter config: -p config:=PATH)")
     if role in ("observer", "controller"):
-        p.add_argument("--follower", help="follower name (or -p follower:=NAME)")
+        p.add_argument("--follower", help="follower name (the parameter follower)")
     if role == "recorder":
-        p.add_argument("--bag", required=True, help="bag directory to create")
+        p.add_argument("--bag", help="bag directory to create (the parameter bag)")
     p.add_argument("--executor", choices=("single", "events"), default="events")
     p.add_argument("--clock", choices=("sim", "wall"),
                    help="override ros.clock: sim (lockstep) or wall (free-running)")
@@ -281,34 +283,18 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
                    help="benchmark floor: same graph and traffic, no computation")
     try:  # every argument problem is one line (auv_formation/one_line_parser.py)
         args = p.parse_args(ours)
-        config = args.config or _ros_param(ros_args, "config")
-        if not config:
-            raise ConfigError("--config", NO_VALUE, "required (or -p config:=PATH)")
-        cfg: ScenarioConfig = load_config(config, [f"ros.clock={args.clock}"] if args.clock
-                                          else [])
-        if role == "recorder":
-            check_new_dir("--bag", args.bag)
-    except ConfigError as exc:
-        print(f"config error: {exc}", file=sys.stderr)
-        return 2
-    try:
         check_ros_environment()
     except ConfigError as exc:
         print(f"config error: {exc}", file=sys.stderr)
-        return 2
-    follower = None
-    if role in ("observer", "controller"):
-        follower = args.follower or _ros_param(ros_args, "follower")
-        names = [f.name for f in cfg.followers]
-        if follower not in names:
-            print(f"config error: --follower = {follower!r}: must be one of {names}",
-                  file=sys.stderr)
-            return 2
-    if role in ("plant", "observer", "controller") and not args.floor:
-        from auv_formation.compile import ensure_compiled
-
-        # a warm cache after launch; a note and a bar if started alone
-        ensure_compiled("plant" if role == "plant" else "follower")
+        return EXIT_CONFIG
+    follower_flag = getattr(args, "follower", None)
+    bag_flag = getattr(args, "bag", None)
+    flags = {name: f"--{name}" for name, v in (("config", args.config),
+                                               ("follower", follower_flag),
+                                               ("bag", bag_flag)) if v is not None}
+    # the flags are parameter overrides after the user's own (a flag wins, as a later -p)
+    ros_args = [*(ros_args or ["--ros-args"]),
+                *flag_overrides(args.config, follower_flag, bag_flag)]
     try:
         init_rclpy([argv[0], *ros_args], quiet_errors=True)
     except KeyboardInterrupt:
@@ -318,10 +304,37 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
                           f"{_rcl_message(exc)}")
         print(f"config error: {err}", file=sys.stderr)
         return EXIT_CONFIG
+    try:
+        startup = read_startup(role, follower_flag, flags)
+        cfg: ScenarioConfig = load_startup(startup, [f"ros.clock={args.clock}"] if args.clock
+                                           else [])
+        if role == "recorder":
+            if startup.bag is None:
+                raise ConfigError("bag", NO_VALUE, "required for /recorder: --bag DIR, "
+                                  "-p bag:=DIR or a params file (auv-formation params --bag)")
+            check_new_dir(startup.key("bag"), startup.bag)
+    except ConfigError as exc:
+        print(f"config error: {exc}", file=sys.stderr)
+        sys.stderr.flush()
+        os._exit(EXIT_CONFIG)  # rclpy is initialised: leave without its teardown
+    except KeyboardInterrupt:
+        os._exit(EXIT_INTERRUPTED)
+    except Exception as exc:  # e.g. a node name or namespace remap rcl refuses
+        err = ConfigError("--ros-args", " ".join(ros_args[1:]), f"refused by rcl: "
+                          f"{_rcl_message(exc)}")
+        print(f"config error: {err}", file=sys.stderr)
+        sys.stderr.flush()
+        os._exit(EXIT_CONFIG)
+    follower = startup.follower
+    if role in ("plant", "observer", "controller") and not args.floor:
+        from auv_formation.compile import ensure_compiled
+
+        # a warm cache after launch; a note and a bar if started alone
+        ensure_compiled("plant" if role == "plant" else "follower")
     fqn = f"/{follower}/{role}" if follower else f"/{role}"
     try:
-        node = build_node(role, cfg, follower=follower, bag=getattr(args, "bag", None),
-                          floor=args.floor)
+        node = build_node(role, cfg, follower=follower, bag=startup.bag, floor=args.floor,
+                          startup=startup)
     except KeyboardInterrupt:
         os._exit(EXIT_INTERRUPTED)
     except Exception as exc:  # e.g. a remap to a name rclpy refuses when creating a topic
@@ -343,11 +356,17 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
 
 
 def build_node(role: str, cfg: ScenarioConfig, follower: str | None = None,
-               bag: str | None = None, floor: bool = False, **kwargs: Any) -> Any:
-    """Create one node of the graph by role (``floor``: the no-computation variant)."""
+               bag: str | None = None, floor: bool = False,
+               startup: StartupParams | None = None, **kwargs: Any) -> Any:
+    """Create one node of the graph by role (``floor``: the no-computation variant);
+    ``startup``: the parameters it was started from, declared on it (``parameter_overrides``,
+    which win over the command line's)."""
     from auv_formation.ros.topics import graph
 
     g = graph(cfg)
+    if startup is not None:
+        kwargs["parameter_overrides"] = [*kwargs.get("parameter_overrides", []),
+                                         *startup.as_overrides()]
     if floor and role != "recorder":
         from auv_formation.ros import floor as fl
 

@@ -197,13 +197,28 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
             os.environ[RUN_ID_ENV] = saved
 
 
+def _config_file(cfg: ScenarioConfig) -> Path:
+    """``cfg`` written to a new temporary file: the ``config`` the nodes start from."""
+    cfg_path = Path(tempfile.mkdtemp(prefix="auv-formation-")) / "config.yaml"
+    cfg_path.write_text(config_to_yaml(cfg))
+    return cfg_path
+
+
 def _launch_composed(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
                      bag: str | None, executor: str, floor: bool = False) -> LaunchResult:
     from auv_formation.ros.entry import build_node, init_rclpy, run_nodes
+    from auv_formation.ros.node_params import StartupParams, load_startup
 
     t0 = time.monotonic()
+    # the same start-up as a node process's: parameters naming the config file, the config
+    # loaded from them, each node given them as its parameter_overrides
+    path = str(_config_file(cfg))
+    startup = {(r, f): StartupParams(r, path, follower=f, bag=bag if r == "recorder" else None)
+               for r, f in nodes}
+    cfg = load_startup(StartupParams("plant", path))
     init_rclpy()
-    built = [build_node(r, cfg, follower=f, bag=bag, floor=floor) for r, f in nodes]
+    built = [build_node(r, cfg, follower=f, bag=bag, floor=floor, startup=startup[(r, f)])
+             for r, f in nodes]
     recorders = [n for (r, _), n in zip(nodes, built, strict=True) if r == "recorder"]
 
     def close() -> None:
@@ -239,9 +254,7 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
                       on_started: Callable[[dict[str, subprocess.Popen[bytes]]], None] | None
                       = None) -> LaunchResult:
     t0 = time.monotonic()
-    tmp = tempfile.mkdtemp(prefix="auv-formation-")
-    cfg_path = Path(tmp) / "config.yaml"
-    cfg_path.write_text(config_to_yaml(cfg))
+    cfg_path = _config_file(cfg)
     procs: dict[str, subprocess.Popen[bytes]] = {}
     tails: dict[str, _StderrTail] = {}
     started = threading.Event()  # the plant logged that every node is ready
