@@ -165,7 +165,7 @@ def test_the_launch_file_declares_its_arguments_with_the_installed_paper_config(
     done = _describe(standins, prefix, tmp_path, bag=str(tmp_path / "bag"))
     assert done.returncode == 0, done.stderr
     declared = json.loads(done.stdout.splitlines()[-1])["declared"]
-    assert set(declared) == {"config", "bag", "executor"}
+    assert set(declared) == {"config", "bag", "executor", "params_file"}
     assert declared["config"]["default"] == str(prefix / "share" / PACKAGE / "config" /
                                                 "paper.yaml")
     assert declared["executor"] == {"default": "events", "choices": ["events", "single"]}

@@ -19,7 +19,7 @@ from auv_formation.config.parsing import ConfigError
 from auv_formation.ros.topics import RUN_ID_ENV, graph
 
 __all__ = ["EXECUTORS", "PACKAGE", "NodeProcess", "executable", "graph_processes",
-           "warm_kernel_cache"]
+           "params_file_processes", "warm_kernel_cache"]
 
 #: the ROS 2 package name (package.xml), under which ``ros2 run`` finds the executables
 PACKAGE = "auv_formation"
@@ -29,11 +29,15 @@ EXECUTORS = ("events", "single")
 @dataclass(frozen=True)
 class NodeProcess:
     """One node process: ``label`` as ``auv-formation launch`` names it (``plant``,
-    ``observer:auv1``, ...), the executable in ``lib/auv_formation/`` and its arguments."""
+    ``observer:auv1``, ...), the executable in ``lib/auv_formation/`` and its arguments;
+    started from a params file: that file and the node's namespace (a follower's node:
+    ``/auv1``; launch passes them as ``--params-file`` and ``-r __ns:=``)."""
 
     label: str
     executable: str
     arguments: tuple[str, ...]
+    namespace: str | None = None
+    params_file: str | None = None
 
 
 def executable(role: str) -> str:
@@ -72,6 +76,58 @@ def graph_processes(config: str | Path, bag: str | None, executor: str = "events
             args += ["--bag", str(Path(bag).resolve())]
         label = role if follower is None else f"{role}:{follower}"
         procs.append(NodeProcess(label, executable(role), tuple(args)))
+    run_id = os.environ.get(RUN_ID_ENV) or uuid.uuid4().hex[:16]
+    return run_id, procs
+
+
+def params_file_processes(params_file: str | Path, executor: str = "events",
+                          ) -> tuple[str, list[NodeProcess]]:
+    """As :func:`graph_processes`, for nodes started from a params file (``auv-formation
+    params``): the file is checked as the nodes will read it (its ``config`` and ``set``
+    load, it has a section for every node of the graph, the recorder's ``bag`` is new), and
+    each node gets only the file, its namespace and the executor.
+
+    Raises
+    ------
+    ConfigError
+        an unreadable file, a bad config or override, a node without its section, no
+        ``bag`` or one that exists, an executor not in :data:`EXECUTORS`.
+    """
+    from auv_formation.config.parsing import read_yaml_file
+    from auv_formation.ros.launch import _select
+
+    if executor not in EXECUTORS:
+        raise ConfigError("executor", executor, f"must be one of {list(EXECUTORS)}")
+    path = Path(params_file).resolve()
+    doc = read_yaml_file(path)
+
+    def section(fqn: str) -> dict:
+        entry = doc.get(fqn) if isinstance(doc, dict) else None
+        params = entry.get("ros__parameters") if isinstance(entry, dict) else None
+        if not isinstance(params, dict):
+            raise ConfigError("params_file", str(params_file), f"has no section {fqn} with "
+                              "ros__parameters (write it with auv-formation params)")
+        return params
+
+    plant = section("/plant")
+    if not isinstance(plant.get("config"), str):
+        raise ConfigError("params_file", str(params_file), "/plant names no config")
+    sets = plant.get("set") or []
+    cfg = load_config(plant["config"], [sets] if isinstance(sets, str) else list(sets))
+    g = graph(cfg)
+    for node in g.nodes:
+        section(node.fqn)
+    bag = section("/recorder").get("bag")
+    if not bag:
+        raise ConfigError("bag", bag, "the params file's /recorder names no bag (auv-formation "
+                          "params --bag DIR)")
+    if Path(bag).exists():
+        raise ConfigError("bag", bag, "already exists; choose a new directory")
+    procs = []
+    for role, follower in _select(cfg, None):
+        label = role if follower is None else f"{role}:{follower}"
+        procs.append(NodeProcess(label, executable(role), ("--executor", executor),
+                                 follower, str(path)))
     run_id = os.environ.get(RUN_ID_ENV) or uuid.uuid4().hex[:16]
     return run_id, procs
 

@@ -141,12 +141,6 @@ def read_startup(role: str, follower_flag: str | None, flags: dict[str, str],
                               + ", ".join(known))
     source = tuple(flags.items())
     keys = dict(source)
-    config = _as_string("config", given.get("config"), keys.get("config", "config")) \
-        if "config" in given else None
-    if config is None:
-        raise ConfigError("config", NO_VALUE, f"required for {fqn}: --config PATH, "
-                          "-p config:=PATH or a params file (auv-formation params)")
-    overrides = _as_overrides(given.get("set"), "set")
     follower = None
     if "follower" in known:
         key = keys.get("follower", "follower")
@@ -161,6 +155,12 @@ def read_startup(role: str, follower_flag: str | None, flags: dict[str, str],
         if namespace not in ("/", f"/{follower}"):
             raise ConfigError(key, follower, f"disagrees with the node's namespace "
                               f"{namespace}: the graph names it /{follower}/{role}")
+    config = _as_string("config", given.get("config"), keys.get("config", "config")) \
+        if "config" in given else None
+    if config is None:
+        raise ConfigError("config", NO_VALUE, f"required for {fqn}: --config PATH, "
+                          "-p config:=PATH or a params file (auv-formation params)")
+    overrides = _as_overrides(given.get("set"), "set")
     bag = None
     if "bag" in known and "bag" in given:
         bag = _as_string("bag", given["bag"], keys.get("bag", "bag"))
