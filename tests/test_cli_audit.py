@@ -138,6 +138,15 @@ for v in ("x", "999.1.1.1", "", "nan"):
 _case(["sweep", "CFG"], "--out", "required")
 _case(["sweep", "CFG", "--out", "FILE"], "--out", "not a directory")
 _case(["sweep", "CFG", "--out", "RO/s"], "--out", "not writable")
+
+# -- params (the ROS params file)
+_case(["params", "MISSING", "--out", "FILE"], "MISSING", "cannot read the file")
+_case(["params", "CFG", "--out", "FILE", "--set", "nokey"], "--set nokey", "key=value")
+_case(["params", "CFG", "--out", "FILE", "--set", "trigger.s1=-1"], "trigger.s1", "must be > 0")
+_case(["params", "CFG", "--out", "FILE", "--bag", "DIR"], "--bag", "already exists")
+_case(["params", "CFG", "--out", "CFG"], "--out", "is the input CONFIG")
+_case(["params", "CFG", "--out", "DIR"], "--out", "is a directory")
+_case(["params", "CFG", "--out", "RO/p.yaml"], "--out", "not writable")
 for flag in ("--grid", "--tolerance-grid"):
     for v, rule in (("-1", "> 0"), ("0", "> 0"), ("1e400", "> 0"), ("nan", "> 0"),
                     ("inf", "> 0"), ("abc", "numbers"), (",", "empty item")):
@@ -233,7 +242,7 @@ def test_a_bad_value_is_one_line_naming_the_flag_and_exit_2(
 NODE_CASES = [
     (["auv-plant", "--config", "MISSING"], "MISSING", "cannot read the file"),
     (["auv-plant", "--config", "DIR"], "DIR", "is a directory"),
-    (["auv-plant"], "--config", "required"),
+    (["auv-plant"], "config", "required"),  # the parameter: --config, -p or a params file
     (["auv-plant", "--config", "CFG", "--executor", "bogus"], "--executor", "must be one of"),
     (["auv-leader", "--config", "CFG", "--clock", "bogus"], "--clock", "must be one of"),
     (["auv-observer", "--config", "CFG", "--follower", "bogus"], "--follower",
@@ -241,7 +250,7 @@ NODE_CASES = [
     (["auv-controller", "--config", "CFG", "--bogus"], "--bogus", "unknown argument"),
     (["auv-recorder", "--config", "CFG", "--bag", "DIR"], "--bag", "already exists"),
     (["auv-recorder", "--config", "CFG", "--bag", "RO/b"], "--bag", "not writable"),
-    (["auv-recorder", "--config", "CFG"], "--bag", "required"),
+    (["auv-recorder", "--config", "CFG"], "bag", "required"),
 ]
 
 

@@ -48,7 +48,7 @@ def _doc(path: Path) -> dict:
 
 def test_the_params_file_has_one_section_per_graph_node_with_its_parameters(
         tmp_path: Path) -> None:
-    out, bag = tmp_path / "p.yaml", tmp_path / "runs" / "b1"
+    out, bag = tmp_path / "new" / "dir" / "p.yaml", tmp_path / "runs" / "b1"
     sets = ["trigger.s1=0.02", "trigger.ell=[0.01, 0.02, 0.05, 0.03, 0.1]"]
     argv = ["params", str(PAPER), "--bag", str(bag), "--out", str(out)]
     for s in sets:

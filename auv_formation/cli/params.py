@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from auv_formation.outputs import check_new_dir, check_output_file, write_text
 
@@ -32,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
     check_output_file("--out", args.out, inputs={"CONFIG": args.config, "--bag": args.bag},
                       bag_dirs=("--bag",))
     cfg = load_config(args.config, list(args.overrides))  # the nodes will load the same
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)  # checked: it can be created
     write_text(args.out, params_yaml(cfg, args.config, list(args.overrides), args.bag))
     print(f"params: wrote {args.out} ({cfg.name}: {len(cfg.followers)} followers, "
           f"{len(args.overrides)} overrides)", file=sys.stderr)
