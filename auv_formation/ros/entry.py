@@ -292,11 +292,12 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
     flags = {name: f"--{name}" for name, v in (("config", args.config),
                                                ("follower", follower_flag),
                                                ("bag", bag_flag)) if v is not None}
-    # the flags are parameter overrides after the user's own (a flag wins, as a later -p)
-    ros_args = [*(ros_args or ["--ros-args"]),
-                *flag_overrides(args.config, follower_flag, bag_flag)]
+    # the flags are parameter overrides after the user's own (a flag wins, as a later -p),
+    # in a --ros-args section of their own; messages quote the user's part only
+    overrides = flag_overrides(args.config, follower_flag, bag_flag)
+    rcl_args = [*ros_args, *(["--ros-args", *overrides] if overrides else [])]
     try:
-        init_rclpy([argv[0], *ros_args], quiet_errors=True)
+        init_rclpy([argv[0], *rcl_args], quiet_errors=True)
     except KeyboardInterrupt:
         os._exit(EXIT_INTERRUPTED)
     except Exception as exc:  # RCLError, UnknownROSArgsError: rcl refused --ros-args
