@@ -373,7 +373,12 @@ def test_the_launch_file_refuses_a_params_file_it_cannot_run_in_one_line(
         "auv_formation.config.parsing.ConfigError: bag = None: the params file's /recorder "
         "names no bag"), done.stderr
     doc = _doc(params)
-    del doc["/auv2/controller"]
+    doc["/auv1/observer"]["ros__parameters"]["set"] = ["trigger.s1=0.02"]
+    params.write_text(yaml.safe_dump(doc))
+    done = _launch(request, tmp_path, params_file=str(params))
+    assert "/auv1/observer has set = ['trigger.s1=0.02'], /plant None: every node" in \
+        done.stderr.strip().splitlines()[-1], done.stderr
+    del doc["/auv1/observer"]["ros__parameters"]["set"], doc["/auv2/controller"]
     params.write_text(yaml.safe_dump(doc))
     done = _launch(request, tmp_path, params_file=str(params))
     assert "has no section /auv2/controller" in done.stderr.strip().splitlines()[-1]

@@ -90,8 +90,9 @@ def params_file_processes(params_file: str | Path, executor: str = "events",
     Raises
     ------
     ConfigError
-        an unreadable file, a bad config or override, a node without its section, no
-        ``bag`` or one that exists, an executor not in :data:`EXECUTORS`.
+        an unreadable file, a bad config or override, a node without its section or with
+        another ``config`` or ``set`` than the plant's, no ``bag`` or one that exists, an
+        executor not in :data:`EXECUTORS`.
     """
     from auv_formation.config.parsing import read_yaml_file
     from auv_formation.ros.launch import _select
@@ -115,8 +116,13 @@ def params_file_processes(params_file: str | Path, executor: str = "events",
     sets = plant.get("set") or []
     cfg = load_config(plant["config"], [sets] if isinstance(sets, str) else list(sets))
     g = graph(cfg)
-    for node in g.nodes:
-        section(node.fqn)
+    for node in g.nodes:  # one scenario for the whole graph
+        params = section(node.fqn)
+        for key in ("config", "set"):
+            if params.get(key) != plant.get(key):
+                raise ConfigError("params_file", str(params_file), f"{node.fqn} has {key} = "
+                                  f"{params.get(key)!r}, /plant {plant.get(key)!r}: every node "
+                                  "of a graph runs the same scenario")
     bag = section("/recorder").get("bag")
     if not bag:
         raise ConfigError("bag", bag, "the params file's /recorder names no bag (auv-formation "
