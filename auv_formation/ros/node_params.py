@@ -173,8 +173,7 @@ def load_startup(params: StartupParams, extra: list[str] | None = None) -> Scena
     try:
         cfg = load_config(params.config, [*params.overrides, *(extra or [])])
     except ConfigError as exc:
-        if exc.key.startswith("--set ") and "--set" not in params.source:
-            # the override came from the set parameter: say so
+        if exc.key.startswith("--set "):  # a node has no --set flag: it is the parameter
             raise ConfigError("set " + exc.key[len("--set "):], NO_VALUE, exc.rule) from None
         raise
     if params.follower is not None and "follower" in startup_names(params.role):
