@@ -237,6 +237,8 @@ def test_params_file_problems_are_one_line_naming_the_parameter(tmp_path: Path) 
         ("controller", ["-r", "__ns:=/auv2", "-p", "follower:=auv1"],
          "follower = 'auv1': disagrees with the node's namespace /auv2"),
         ("controller", [], "follower: required for /controller"),
+        ("plant", ["-p", "set:=bogus"], "set bogus: an override must look like key=value"),
+        ("plant", ["-p", "set:=[1, 2]"], "set = [1, 2]: must be a list of KEY=VALUE strings"),
         ("observer", ["-r", "__ns:=/auv9"], "config: required for /auv9/observer"),
         ("observer", ["-r", "__ns:=/auv9", "-p", f"config:={PAPER}"],
          "follower = 'auv9': must be one of"),
