@@ -30,8 +30,8 @@ from auv_formation.config.dump import config_to_yaml
 from auv_formation.ros.launch import _script, launch
 from auv_formation.ros.topics import RUN_ID_ENV, TICK, graph
 from tests.conftest import paper_config
-from tests.ros_helpers import ForeignNode, isolated_ros_env
-from tests.test_ros_stack import STEPS, _assert_same_as_engine
+from tests.ros.helpers import ForeignNode, isolated_ros_env
+from tests.ros.test_stack import STEPS, _assert_same_as_engine
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(420)]
 

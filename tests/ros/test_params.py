@@ -181,8 +181,8 @@ def _wait_all(procs: dict[str, subprocess.Popen[bytes]], timeout: float = 300.0
 def test_nodes_started_with_only_a_params_file_give_the_engines_numbers(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from auv_formation.compile import ensure_compiled
-    from tests.ros_helpers import isolated_ros_env
-    from tests.test_ros_stack import _assert_same_as_engine
+    from tests.ros.helpers import isolated_ros_env
+    from tests.ros.test_stack import _assert_same_as_engine
 
     ensure_compiled("plant", "follower")
     bag = tmp_path / "bag"
@@ -209,7 +209,7 @@ def test_a_bad_value_in_the_params_file_is_one_line_and_exit_2(tmp_path: Path,
     for section in doc.values():
         section["ros__parameters"]["set"] = ["trigger.s1=-1"]
     params.write_text(yaml.safe_dump(doc))
-    from tests.ros_helpers import isolated_ros_env
+    from tests.ros.helpers import isolated_ros_env
 
     extra = ["-r", "__ns:=/auv1"] if role == "controller" else []
     with isolated_ros_env():
@@ -226,7 +226,7 @@ def test_a_bad_value_in_the_params_file_is_one_line_and_exit_2(tmp_path: Path,
 def test_params_file_problems_are_one_line_naming_the_parameter(tmp_path: Path) -> None:
     """A typo'd name, a mirror value set by hand, a follower that disagrees with the
     namespace, a missing follower: each one line naming it, exit status 2."""
-    from tests.ros_helpers import isolated_ros_env
+    from tests.ros.helpers import isolated_ros_env
 
     params = tmp_path / "params.yaml"
     assert main(["params", str(PAPER), "--out", str(params)]) == 0
@@ -259,7 +259,7 @@ class ParamClient:
     def __init__(self, fqn: str) -> None:
         from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 
-        from tests.ros_helpers import ForeignNode
+        from tests.ros.helpers import ForeignNode
 
         self.foreign = ForeignNode("param_client")
         node = self.foreign.node
@@ -289,7 +289,7 @@ def test_parameter_services_show_the_values_and_refuse_every_change(tmp_path: Pa
 
     from auv_formation.ros.launch import launch
     from tests.conftest import paper_config
-    from tests.ros_helpers import StepWatch, isolated_ros_env
+    from tests.ros.helpers import StepWatch, isolated_ros_env
 
     cfg = paper_config(*SHORT, "trigger.s1=0.02")
     bag = tmp_path / "bag"
