@@ -19,7 +19,7 @@ from auv_formation.leader import LeaderReference, Reference, leader_from_config
 from auv_formation.observers import FDO, FTDO, RSDASO, KernelObserver, Observer
 from auv_formation.triggers import MESSAGE_MODES, TriggerParams
 from auv_formation.triggers.filter import filter_gain
-from auv_formation.triggers.layout import gate_rows
+from auv_formation.triggers.layout import gate_rows, option_rows
 from auv_formation.triggers.message import message_constants
 from plant_sim.disturbance import Disturbance
 from plant_sim.model import AUVParams
@@ -186,6 +186,8 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
             gains.b2, gains.c2, c.alpha, c.beta, t.sigma, t.lam, t.theta, t.eta0,
             t.dwell_steps, cfg.simulation.dt, filt, t.cap)
         extra = {"tol_u": tol_u, "tol_v": tol_v, "rule": rule, "gate": gate}
+        if t.integral_reference == "raw":  # the integral rule decides on the raw u_bar
+            extra["opts"] = option_rows(n, raw=True)
     elif filt > 0.0:
         extra = {"gate": gate_rows(n, filt=filt)}
     trig = TriggerParams(

@@ -76,6 +76,7 @@ UNITS: dict[str, str] = {
     "trigger.dwell_steps": "steps",
     "trigger.sigma": "-",
     "trigger.eta0": "-",
+    "trigger.integral_reference": "",
     "transport.mode": "",
     "transport.drop_probability": "-",
     "transport.delay_steps": "steps",

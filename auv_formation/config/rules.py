@@ -170,6 +170,10 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
              f"must be <= simulation.duration = {s.duration!r} s")
     _require(math.isfinite(t.cap) and t.cap >= 0, "trigger.cap", t.cap,
              "must be >= 0 (a multiple of the acceleration tolerance; 0 = off)")
+    _require(t.integral_reference == "filtered" or (t.mode == "integral" and t.filter > 0),
+             "trigger.integral_reference", t.integral_reference,
+             "raw needs trigger.mode: integral and trigger.filter > 0 (without the low-pass "
+             "the raw u_bar is what the rule integrates anyway)")
     theta_min = math.expm1(t.lam * s.dt) / t.lam
     _require(math.isfinite(t.theta) and t.theta >= theta_min, "trigger.theta", t.theta,
              f"must be >= (exp(lam dt) - 1)/lam = {theta_min:.4g} s (keeps the budget >= 0)")

@@ -138,7 +138,11 @@ class TriggerConfig:
     tau_f of a first-order low-pass through which every trigger sees the law's u_bar and e2
     and which it sends (beyond the paper, a remedy for pose noise; docs/choices.md); 0 = off.
     ``cap`` (-): a whole-message rule also fires when ``max_j |m_j| / tol_u,j`` reaches it,
-    which bounds the mismatch the barrier argument needs (docs/choices.md); 0 = off."""
+    which bounds the mismatch the barrier argument needs (docs/choices.md); 0 = off.
+    ``integral_reference``: what the integral rule integrates the held input's mismatch
+    against, the input it sends (``filtered``: the low-pass with ``filter``, or u_bar) or the
+    law's ``raw`` u_bar (with ``filter`` > 0: send the low-pass, decide on the raw law, whose
+    noise averages out in the integral; docs/choices.md)."""
 
     mode: TriggerMode = DEFAULT_MODE  # auv_formation/triggers/registry.py
     delta: PerChannel = 0.1
@@ -154,6 +158,9 @@ class TriggerConfig:
     eta0: float = 0.0
     filter: float = 0.0  # s
     cap: float = 0.0  # - (0 = off)
+    #: what the integral rule integrates the held input's mismatch against: the input it sends
+    #: (``filtered``), or the law's ``raw`` u_bar while it sends the low-pass (needs filter > 0)
+    integral_reference: Literal["filtered", "raw"] = "filtered"
 
 
 @dataclass(frozen=True)

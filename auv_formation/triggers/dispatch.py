@@ -17,7 +17,7 @@ import numpy as np
 from auv_formation.controller import L_E2, L_UBAR
 from auv_formation.triggers.channel import decide_row
 from auv_formation.triggers.filter import filter_row
-from auv_formation.triggers.layout import TRIGGER_STATE
+from auv_formation.triggers.layout import TC_OPT, TO_RAW, TRIGGER_STATE
 from auv_formation.triggers.message import (
     cap_rule,
     dynamic_after,
@@ -53,7 +53,10 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
     ``held`` is the input applied now, ``lout`` the law's outputs
     (:func:`~auv_formation.controller.law_row`), ``u_bar`` the input the rule compares with
     and sends (the law's ``u_bar``, or its low-pass with ``trigger.filter``), ``dt`` the step
-    h (s). Every rule also fires at the cap (:func:`~auv_formation.triggers.message.cap_rule`).
+    h (s). With ``tc[TC_OPT, TO_RAW] = 1`` (``trigger.integral_reference: raw``) the integral
+    rule integrates the mismatch against the law's raw ``u_bar`` (row ``L_UBAR`` of ``lout``)
+    while the event still sends ``u_bar`` (the low-pass). Every rule also fires at the cap
+    (:func:`~auv_formation.triggers.message.cap_rule`, on the mismatch with ``u_bar``).
     On an event all five channels take ``u_bar``; ``first`` forces one and resets the
     state (I = 0, eta = eta0); an unknown code never fires after the first step."""
     allow = message_start(tc, tstate, first)
@@ -61,7 +64,10 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
     if mode == MODE_VECTOR:
         rule = vector_rule(norm)
     elif mode == MODE_INTEGRAL:
-        rule = integral_rule(tc, tstate, held, u_bar, dt)
+        if tc[TC_OPT, TO_RAW] > 0.0:
+            rule = integral_rule(tc, tstate, held, lout[L_UBAR], dt)
+        else:
+            rule = integral_rule(tc, tstate, held, u_bar, dt)
     elif mode == MODE_DYNAMIC:
         rule = dynamic_rule(tc, tstate, norm)
     elif mode == MODE_LYAPUNOV:

@@ -17,6 +17,9 @@ of ``plant_sim.jit.KERNEL_MODULES``.
                                              rule's exact step; TG_FILT (-): the filter's gain;
                                              TG_CAP (-): trigger.cap, a whole-message rule
                                              also fires at ||m||_S >= TG_CAP (0: off)
+    TC_OPT                                   TO_RAW (-): 1 = the integral rule integrates the
+                                             mismatch against the law's raw u_bar, not its
+                                             low-pass (trigger.integral_reference: raw)
 
 ``tstate``, the memory, (:data:`TRIGGER_STATE`,) per follower::
 
@@ -32,18 +35,21 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["TC_CHI", "TC_DELTA", "TC_ELL", "TC_GATE", "TC_RULE", "TC_S1", "TC_S2", "TC_TOL_U",
-           "TC_TOL_V", "TG_A", "TG_B", "TG_CAP", "TG_DWELL", "TG_FILT", "TRIGGER_CONSTANTS",
-           "TRIGGER_STATE", "TR_EPS_V", "TR_ETA0", "TR_LAM", "TR_SIGMA", "TR_THETA", "TS_AGE",
-           "TS_EF", "TS_ETA", "TS_INT", "TS_UF", "gate_rows"]
+__all__ = ["TC_CHI", "TC_DELTA", "TC_ELL", "TC_GATE", "TC_OPT", "TC_RULE", "TC_S1", "TC_S2",
+           "TC_TOL_U", "TC_TOL_V", "TG_A", "TG_B", "TG_CAP", "TG_DWELL", "TG_FILT",
+           "TO_RAW", "TRIGGER_CONSTANTS", "TRIGGER_STATE", "TR_EPS_V", "TR_ETA0", "TR_LAM",
+           "TR_SIGMA", "TR_THETA", "TS_AGE", "TS_EF", "TS_ETA", "TS_INT", "TS_UF", "gate_rows",
+           "option_rows"]
 
 #: Rows of the constant array.
-TC_DELTA, TC_ELL, TC_S1, TC_S2, TC_CHI, TC_TOL_U, TC_TOL_V, TC_RULE, TC_GATE = range(9)
-TRIGGER_CONSTANTS = 9
+TC_DELTA, TC_ELL, TC_S1, TC_S2, TC_CHI, TC_TOL_U, TC_TOL_V, TC_RULE, TC_GATE, TC_OPT = range(10)
+TRIGGER_CONSTANTS = 10
 #: Entries of row TC_RULE.
 TR_SIGMA, TR_LAM, TR_THETA, TR_ETA0, TR_EPS_V = range(5)
 #: Entries of row TC_GATE.
 TG_DWELL, TG_A, TG_B, TG_FILT, TG_CAP = range(5)
+#: Entries of row TC_OPT.
+TO_RAW = 0
 #: Slots of the state.
 TS_INT, TS_ETA, TS_AGE, TS_UF, TS_EF = 0, 5, 6, 8, 13
 TRIGGER_STATE = 18
@@ -58,3 +64,12 @@ def gate_rows(n: int, dwell_steps: float = 0.0, a: float = 0.0, b: float = 0.0,
     gate[:, TG_DWELL], gate[:, TG_A], gate[:, TG_B], gate[:, TG_FILT] = dwell_steps, a, b, filt
     gate[:, TG_CAP] = cap
     return gate
+
+
+def option_rows(n: int, raw: bool = False) -> np.ndarray:
+    """(n, 5) row :data:`TC_OPT` of every follower: ``TO_RAW`` = 1 when the integral rule
+    integrates the mismatch against the law's raw ``u_bar`` (``trigger.integral_reference:
+    raw``), 0 (the default) against the input it sends."""
+    opts = np.zeros((n, 5))
+    opts[:, TO_RAW] = 1.0 if raw else 0.0
+    return opts

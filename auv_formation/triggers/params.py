@@ -41,10 +41,13 @@ class TriggerParams:
     tol_v: np.ndarray | None = None
     rule: np.ndarray | None = None
     gate: np.ndarray | None = None
+    #: options (row TC_OPT, (N, 5)): TO_RAW, the integral rule's reference; None = zeros
+    opts: np.ndarray | None = None
 
     #: fields with one row per follower (sliced and concatenated with the rows), in the row
-    #: order of the constant array (TC_DELTA ... TC_GATE)
-    ROW_FIELDS = ("delta", "ell", "s1", "s2", "chi", "tol_u", "tol_v", "rule", "gate")
+    #: order of the constant array (TC_DELTA ... TC_OPT)
+    ROW_FIELDS = ("delta", "ell", "s1", "s2", "chi", "tol_u", "tol_v", "rule", "gate",
+                  "opts")
 
     @cached_property
     def stacked(self) -> np.ndarray:
@@ -52,7 +55,7 @@ class TriggerParams:
         parts = np.broadcast_arrays(self.delta, self.ell, self.s1, self.s2, self.chi)
         rows = [np.asarray(p, float).reshape(-1, 5) for p in parts]
         n = rows[0].shape[0]
-        for extra in (self.tol_u, self.tol_v, self.rule, self.gate):
+        for extra in (self.tol_u, self.tol_v, self.rule, self.gate, self.opts):
             rows.append(np.zeros((n, 5)) if extra is None else
                         np.broadcast_to(np.asarray(extra, float), (n, 5)))
         return np.ascontiguousarray(np.stack(rows, axis=1))
