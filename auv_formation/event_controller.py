@@ -36,8 +36,9 @@ from auv_formation.controller import (
     law_row,
 )
 from auv_formation.governor import governed_reference
-from auv_formation.triggers.dispatch import trigger_row
-from auv_formation.triggers.layout import TRIGGER_STATE
+from auv_formation.triggers.dispatch import rule_row, trigger_row
+from auv_formation.triggers.filter import filter_row
+from auv_formation.triggers.layout import TC_GATE, TG_FILT, TRIGGER_STATE
 from auv_formation.triggers.params import TriggerDecision
 from plant_sim.jit import kernel
 from plant_sim.model import attitude, kinematics, kinematics_inverse, rotate, rotate_inverse
@@ -73,6 +74,24 @@ WORK_ROWS = 6
 
 
 @kernel
+def allocated_input(act: np.ndarray, mass: np.ndarray, ct: float, st: float, cp: float,
+                    sp: float, u: np.ndarray) -> None:
+    """``u`` (earth-frame input, m/s^2, rad/s^2) replaced in place by what the thrusters can
+    give for it: its wrench ``M R(x)^-1 u`` allocated within the limits
+    (:func:`~plant_sim.thrusters.achieved`), rotated back (scratch rows ``A_SCRATCH + 10``,
+    ``+ 11`` of ``act``)."""
+    tw = act[A_SCRATCH + 10]
+    fw = act[A_SCRATCH + 11]
+    rotate_inverse(ct, st, cp, sp, u, tw)
+    for j in range(5):
+        tw[j] = mass[j] * tw[j]
+    achieved(act, tw, fw, tw)
+    for j in range(5):
+        tw[j] = tw[j] / mass[j]
+    rotate(ct, st, cp, sp, tw, u)
+
+
+@kernel
 def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
                 offset: np.ndarray, vh: np.ndarray, drift: np.ndarray, gains: np.ndarray,
                 lopts: np.ndarray, mode: int, tc: np.ndarray, tstate: np.ndarray,
@@ -101,7 +120,11 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     ``flags`` rows: fired, relative branch. The trigger is
     :func:`~auv_formation.triggers.dispatch.trigger_row` (mode ``mode``, constants ``tc``):
     it sees ``u_bar`` and ``e2`` through the filter (unchanged unless ``trigger.filter > 0``);
-    the law's own outputs in ``lout`` are never filtered.
+    the law's own outputs in ``lout`` are never filtered. With thrusters *and* the filter the
+    order is filter, then allocate: the rule sees (and an event sends) the allocated low-pass
+    of the law's own ``u_bar``, which stays unallocated in ``lout`` (the reference of
+    ``trigger.integral_reference: raw``); allocating a noisy ``u_bar`` at every step and
+    filtering that would bias the mean input (the clipped noise).
     """
     thr = act.shape[0] > 0
     g = gains
@@ -123,16 +146,14 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
         law_row(x, x0, x0d, x0dd, offset, vh, drift, gains, lopts, hold[H_VDPREV], step > 0,
                 dt, lout, bad)
     ct, st, cp, sp = attitude(x)
-    if thr and wrench:  # the trigger decides on what the thrusters can give
-        tw = act[A_SCRATCH + 10]
-        fw = act[A_SCRATCH + 11]
-        rotate_inverse(ct, st, cp, sp, lout[L_UBAR], tw)
-        for j in range(5):
-            tw[j] = mass[j] * tw[j]
-        achieved(act, tw, fw, tw)
-        for j in range(5):
-            tw[j] = tw[j] / mass[j]
-        rotate(ct, st, cp, sp, tw, lout[L_UBAR])
+    # with trigger.filter and thrusters the law is filtered first and the low-pass allocated
+    # (clipping a noisy u_bar and then filtering it would bias the mean the vehicle gets)
+    prefilter = thr and wrench and tc[TC_GATE, TG_FILT] > 0.0
+    if prefilter:
+        filter_row(tc, tstate, step == 0, lout[L_UBAR], lout[L_E2], work[WK_UF], work[WK_EF])
+        allocated_input(act, mass, ct, st, cp, sp, work[WK_UF])
+    elif thr and wrench:  # the trigger decides on what the thrusters can give
+        allocated_input(act, mass, ct, st, cp, sp, lout[L_UBAR])
     held = work[WK_HELD]
     if wrench:  # R(x) M^-1 tau: what the held wrench gives at this attitude
         for j in range(5):
@@ -141,8 +162,12 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     else:
         for j in range(5):
             held[j] = hold[H_UEQ, j]
-    trigger_row(mode, tc, tstate, step == 0, held, lout, g, lopts, dt, work[WK_UF],
-                work[WK_EF], work[WK_NEW], flags[0], work[WK_VARPI], flags[1])
+    if prefilter:
+        rule_row(mode, tc, tstate, step == 0, held, lout, g, lopts, dt, work[WK_UF],
+                 work[WK_EF], work[WK_NEW], flags[0], work[WK_VARPI], flags[1])
+    else:
+        trigger_row(mode, tc, tstate, step == 0, held, lout, g, lopts, dt, work[WK_UF],
+                    work[WK_EF], work[WK_NEW], flags[0], work[WK_VARPI], flags[1])
     send = False
     for j in range(5):
         send = send or flags[0, j]

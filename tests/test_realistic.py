@@ -107,3 +107,74 @@ def test_bad_integral_reference_on_the_command_line_is_one_line_exit_2(
     assert rc == 2 and out.out == "" and len(lines) == 1 and "Traceback" not in out.err
     assert lines[0].startswith("config error: trigger.integral_reference = 'raw'"), lines[0]
     assert "trigger.filter > 0" in lines[0]
+
+
+# --- config/realistic.yaml, pinned -------------------------------------------------------------
+
+REALISTIC = ROOT / "config" / "realistic.yaml"
+#: ``config/realistic.yaml``, its first 60 s (compiled core; as tests/test_engine.py's pins of
+#: the efficient presets, the pins of this build: re-measure where the build differs). A
+#: change of the preset or of the thruster/filter order moves them (the previous order,
+#: allocate then filter, sent other wrenches at twice the true error).
+REALISTIC_PINS = {
+    "auv1": dict(wrench_messages=573,
+                 tail_rms_e1_true=[0.02027426467, 0.02908042512, 0.02062363303, 0.01684524023,
+                                   0.02550984125],
+                 min_margin_e1=[1.376647453, 1.442947408, 1.557006058, 1.896313244,
+                                1.847388402],
+                 min_margin_e2=[1.551750457, 1.5378222, 1.588428222, 1.770883479,
+                                1.707693969]),
+    "auv2": dict(wrench_messages=585,
+                 tail_rms_e1_true=[0.02024010018, 0.02268694358, 0.01667903134, 0.01081034006,
+                                   0.01843108936],
+                 min_margin_e1=[0.470214862, 0.6397451725, 0.6711928516, 0.9470287008,
+                                0.9369816659],
+                 min_margin_e2=[0.5572424073, 0.6067065231, 0.6538065448, 0.7836108175,
+                                0.7161161473]),
+}
+
+
+def test_realistic_preset_is_what_its_file_says() -> None:
+    c = load_config(REALISTIC)
+    assert c.thrusters.enabled and c.thrusters.layout == "hover6"
+    assert c.sensors.pose_noise_std == (0.02, 0.02, 0.02, math.radians(0.1), math.radians(0.1))
+    assert (c.transport.drop_probability, c.transport.delay_steps,
+            c.controller.link_delay_steps) == (0.1, 5, 5)
+    assert (c.trigger.mode, c.trigger.filter, c.trigger.integral_reference) == (
+        "integral", 0.2, "raw")
+
+
+def test_realistic_preset_short_run_is_pinned() -> None:
+    from auv_formation.engine import simulate_metrics
+
+    cfg = load_config(REALISTIC, ["simulation.duration=60.0"])
+    bm = simulate_metrics([cfg], progress=False)
+    assert bm.steps_done == [6000] and bm.stop_reasons == [None]
+    for name, fm in zip(cfg_names(cfg), bm.followers[0], strict=True):
+        pin = REALISTIC_PINS[name]
+        assert fm.constraint_violations == 0
+        assert int(fm.wrench_messages) == pin["wrench_messages"], name
+        for key in ("tail_rms_e1_true", "min_margin_e1", "min_margin_e2"):
+            np.testing.assert_allclose(getattr(fm, key), pin[key], rtol=1e-8, err_msg=key)
+
+
+def cfg_names(cfg) -> list[str]:
+    return [f.name for f in cfg.followers]
+
+
+def test_with_thrusters_the_law_is_filtered_before_it_is_allocated() -> None:
+    """With ``trigger.filter`` and thrusters the rule sees the allocated low-pass of the law's
+    own u_bar (event_controller.control_row): the recorded u_bar is the unallocated law,
+    whose 2 cm noise asks for far more than hover6 gives (the box allows about 1.1 m/s^2 in
+    surge, 0.7 in sway), while every wrench sent is within the limits. Allocating the noisy
+    law first (the previous order) would record a u_bar inside the box."""
+    cfg = load_config(REALISTIC, ["simulation.duration=20.0"])
+    sc = build_scenario(cfg)
+    r = simulate(sc, progress=False, signals=("u_bar", "tau"))
+    assert r.steps_done == 2000 and not r.violations
+    planar = np.hypot(r.u_bar[..., 0], r.u_bar[..., 1])
+    assert float(planar[500:].max()) > 3.0
+    # the wrenches sent: surge and sway within what six 250 N thrusters give (500 N each)
+    tau = r.tau[r.sent]
+    assert float(np.abs(tau[:, 0]).max()) <= 500.0 + 1e-6
+    assert float(np.abs(tau[:, 1]).max()) <= 500.0 + 1e-6

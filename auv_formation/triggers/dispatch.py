@@ -41,7 +41,7 @@ from auv_formation.triggers.registry import (
 )
 from plant_sim.jit import inline_kernel, kernel
 
-__all__ = ["message_decide", "message_row", "trigger_row"]
+__all__ = ["message_decide", "message_row", "rule_row", "trigger_row"]
 
 
 @inline_kernel
@@ -93,6 +93,19 @@ def trigger_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held
     and relative-branch flags and the candidate ``varpi`` (all (5,)). ``tc`` and ``tstate``
     are the follower's constants and memory (:mod:`auv_formation.triggers.layout`)."""
     filter_row(tc, tstate, first, lout[L_UBAR], lout[L_E2], u_f, e2_f)
+    rule_row(mode, tc, tstate, first, held, lout, gains, lopts, dt, u_f, e2_f, new_held,
+             fired, varpi, relative)
+
+
+@inline_kernel
+def rule_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held: np.ndarray,
+             lout: np.ndarray, gains: np.ndarray, lopts: np.ndarray, dt: float,
+             u_f: np.ndarray, e2_f: np.ndarray, new_held: np.ndarray, fired: np.ndarray,
+             varpi: np.ndarray, relative: np.ndarray) -> None:
+    """The rule of code ``mode`` on inputs already through the filter (``u_f``, ``e2_f``;
+    :func:`trigger_row` without the filter): the controller calls it directly when it
+    filters the law before allocating it to thrusters
+    (:func:`~auv_formation.event_controller.control_row`)."""
     if WHOLE_MESSAGE_CODES[mode]:
         message_row(mode, tc, tstate, first, held, lout, u_f, gains, lopts, dt, new_held,
                     fired, varpi, relative)

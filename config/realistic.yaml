@@ -1,0 +1,88 @@
+# The paper's Section 4 scenario under realistic impairments (issue 21 item 3; docs/choices.md,
+# "Pose noise, loss and delay together"): pose noise at an acoustic-positioning level, 10 %
+# loss and 50 ms delay on the wrench link, the hover6 thrusters of config/thrusters.yaml.
+# Values that differ from config/thrusters.yaml are marked [realistic]. Judged against its
+# fair baseline: the same file with trigger.mode: time and the paper's law
+# (controller.hold: 0, hold_terms: both, coupling_rate: 0). docs/results.md has what it gives
+# and whether issue 21's target (>= 90 % fewer messages at <= 1.2x the baseline's true error,
+# 0 crossings over 200 runs) is met.
+name: realistic
+simulation:
+  dt: 0.01            # s   [choice] Table 1's TTM count 30,000 = T/dt
+  duration: 300.0     # s   [choice]
+  plant_substeps: 1   # RK4 sub-steps per dt, wrench held over the step
+disturbance:
+  kind: paper         # (paper) Section 4 psi_d(t)
+  scale: 1.0
+leader:
+  kind: helix         # [choice] x0 = [20 sin(0.02t), 20(1-cos(0.02t)), 0.05t, 0, 0.02t]
+  radius: 20.0        # m
+  omega: 0.02         # rad/s
+  climb_rate: 0.05    # m/s
+observer:
+  kind: rsdaso        # (paper) Eq. (11)
+  a_bar: 0.8          # (paper) a = (0.8, 0.6, 0.4)
+  b_bar: 1.2          # (paper) b = (1.2, 1.4, 1.6)
+  mu: [11, 26, 16]    # (paper)
+  eps: [11, 26, 16]   # (paper, printed "delta")
+  gamma: 0.2          # [realistic] m/s^3: noise-aware (the baseline's too): with 2 cm of pose
+                      # noise the sliding condition |w| <= h^3 gamma never holds and gamma sgn
+                      # makes d_hat a random walk of steps h gamma (docs/choices.md)
+  switch: implicit_zoh  # [beyond the paper] implicit step with the set-valued sgn, its prediction
+                        # exact for the input the plant holds over the step (no h/2 lag of
+                        # v_hat, no chatter at small dt; no width to tune)
+controller:
+  alpha: 0.8          # (paper)
+  beta: 1.2           # (paper)
+  b1: 1.0             # (paper) b1 = c1 = 1
+  c1: 1.0
+  b2: 1.0             # (paper)
+  c2: 2.0             # (paper)
+  vd_dot: analytic    # [choice] derivative of the virtual law
+  on_violation: stop  # a barrier crossing ends the run with a message
+  hold: 0.0           # [realistic] s: the paper's law (under noise the held law costs
+                      # accuracy: the noise, not the trigger's relay cycle, sets the rate)
+  hold_terms: alpha   # [beyond the paper] (no effect with hold 0)
+  coupling_rate: 1.0  # [beyond the paper] 1/s: rho = 1 here (kappa2/kappa1 = 1 1/s): the
+                      # paper's cross term
+  link_delay_steps: 5 # [realistic] the observer integrates what the plant holds 50 ms later
+trigger:
+  mode: integral      # [beyond the paper] fire when the velocity the held wrench has added since the
+                      # last event reaches tol_v (the correction law (19) makes at e1 = tolerance)
+  tolerance: 0.045    # [realistic] m, rad: the rule integrates the raw law's noise, so its
+                      # tolerance sits above the 2 cm noise (0.04: 89 %; 0.06: a relay cycle
+                      # starts on some seeds; docs/choices.md)
+  cap: 20.0           # [beyond the paper] also fire when |m_j| reaches 20 tol_u,j: bounds the
+                      # mismatch for the barrier argument (on |u_a - y|, y the low-pass)
+  filter: 0.2         # [realistic] s: the low-pass tau_f of u_bar the rule sends
+  integral_reference: raw  # [realistic] decide on the integral of u_a - u_bar (the raw law),
+                      # send the low-pass: the noise averages out in the integral
+transport:
+  mode: wrench        # [choice] one WrenchStamped per event with all five channels
+  drop_probability: 0.1  # [realistic] 10 % of the wrench messages lost (no resend)
+  delay_steps: 5      # [realistic] 50 ms delivery delay
+  seed: 1             # [realistic] seed of the loss
+followers:
+  - name: auv1
+    offset: [0.0, 3.0, 0.0, 0.0, 0.0]            # m, rad [choice]
+    kappa1: 2.0                                   # (paper)
+    kappa2: 2.0                                   # (paper)
+    initial_error: [0.6, -0.5, 0.4, 0.1, 0.15]   # [choice]
+  - name: auv2
+    offset: [0.0, -3.0, 0.0, 0.0, 0.0]
+    kappa1: 1.0
+    kappa2: 1.0
+    initial_error: [0.3, 0.3, -0.2, 0.05, -0.05]
+thrusters:
+  enabled: true       # [thrusters] the plant applies what the thrusters give
+  layout: hover6      # [thrusters] stern pair (surge+yaw), vertical pair (heave+pitch),
+                      # lateral pair (sway+yaw), 250 N each (docs/choices.md)
+  law: governor       # [thrusters] the paper's law on a governed reference (docs/choices.md)
+  budget: 0.5         # [thrusters] the governor's share of the guaranteed wrench box
+sensors:
+  # [realistic] 2 cm per position axis: Kongsberg HiPAP 101 product description (document
+  # 317748/F, "SSBL accuracy"): angular accuracy 0.14 deg and range accuracy 0.02 m (1 sigma,
+  # Cymbal protocol), 2.4 cm across and 2 cm along the line of sight at a 10 m slant range;
+  # 0.1 deg on pitch and yaw is an AHRS/INS assumption, not a cited figure
+  pose_noise_std: [0.02, 0.02, 0.02, 0.0017453292519943296, 0.0017453292519943296]  # m, rad
+  seed: 1
