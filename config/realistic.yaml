@@ -3,9 +3,12 @@
 # loss and 50 ms delay on the wrench link, the hover6 thrusters of config/thrusters.yaml.
 # Values that differ from config/thrusters.yaml are marked [realistic]. Judged against its
 # fair baseline: the same file with trigger.mode: time and the paper's law
-# (controller.hold: 0, hold_terms: both, coupling_rate: 0). docs/results.md has what it gives
-# and whether issue 21's target (>= 90 % fewer messages at <= 1.2x the baseline's true error,
-# 0 crossings over 200 runs) is met.
+# (controller.hold: 0, hold_terms: both, coupling_rate: 0, trigger.filter: 0). It does NOT meet
+# issue 21's target (>= 90 % fewer messages at <= 1.2x the baseline's true error, 0 crossings
+# over 200 runs): over 200 Monte Carlo runs 89.8 % at the median, x0.58 / x0.99 (median /
+# max) of the baseline's true error, and 29 runs stop on a bound (3 cross kappa; the
+# baseline: 14 and 3).
+# docs/choices.md and docs/results.md have the measurements.
 name: realistic
 simulation:
   dt: 0.01            # s   [choice] Table 1's TTM count 30,000 = T/dt

@@ -59,8 +59,11 @@ def main() -> None:
     p.add_argument("--variant", action="append", default=[], metavar="NAME=K=V,K=V")
     p.add_argument("--steps", type=int, default=0)
     p.add_argument("--out", default="")
+    p.add_argument("--no-thrusters", action="store_true",
+                   help="noise, loss and delay only (unlimited input)")
     a = p.parse_args()
     common = [s for s in a.base.split(",") if s]
+    impairments = IMPAIRMENTS[:4] if a.no_thrusters else IMPAIRMENTS
     if a.steps:
         common.append(f"simulation.duration={a.steps * 0.01}")
     variants = {}
@@ -71,13 +74,13 @@ def main() -> None:
     for sc in a.scenarios:
         for seed in a.seeds:
             seeds = [f"sensors.seed={seed}", f"transport.seed={seed}"]
-            seeds += SCENARIO_OVERRIDES[sc]
-            base = run(SCENARIOS[sc], IMPAIRMENTS + common + seeds + PAPER_LAW
+            seeds += [] if a.no_thrusters else SCENARIO_OVERRIDES[sc]
+            base = run(SCENARIOS[sc], impairments + common + seeds + PAPER_LAW
                        + ["trigger.mode=time"])
             print(f"{sc:7s} s{seed} baseline true {base['true']:.3e} viol {base['viol']}",
                   flush=True)
             for name, over in variants.items():
-                r = run(SCENARIOS[sc], IMPAIRMENTS + common + seeds + over)
+                r = run(SCENARIOS[sc], impairments + common + seeds + over)
                 ratio = r["true"] / base["true"]
                 print(f"{sc:7s} s{seed} {name:24s} {r['saving']:5.1f} % true {r['true']:.3e}"
                       f" x{ratio:.2f} viol {r['viol']} {r['reason'] or ''}", flush=True)
