@@ -178,3 +178,43 @@ def test_with_thrusters_the_law_is_filtered_before_it_is_allocated() -> None:
     tau = r.tau[r.sent]
     assert float(np.abs(tau[:, 0]).max()) <= 500.0 + 1e-6
     assert float(np.abs(tau[:, 1]).max()) <= 500.0 + 1e-6
+
+
+def test_the_node_path_sends_the_engines_wrenches_on_the_realistic_preset() -> None:
+    """The per-follower objects the ROS nodes use (observer and controller steppers, the plant
+    with thrusters, noise, loss and delay), one step at a time, against the compiled engine:
+    the same events and poses over 3 s (one copy of the filter-then-allocate path)."""
+    from auv_formation.stepper import ControllerStepper, ObserverStepper
+    from plant_sim.link import Link
+    from plant_sim.plant import Plant
+
+    cfg = load_config(REALISTIC, ["simulation.duration=3.0"])
+    sc = build_scenario(cfg)
+    tr = cfg.transport
+    plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
+                  cfg.simulation.plant_substeps, sc.transport,
+                  Link(tr.drop_probability, tr.delay_steps, tr.seed),
+                  noise_std=sc.noise_std, noise_seed=sc.noise_seed,
+                  thrusters=sc.thruster_rows())
+    ref = sc.references()
+    ostep = [ObserverStepper(sc.rows(i)) for i in range(sc.n)]
+    cstep = [ControllerStepper(sc.rows(i)) for i in range(sc.n)]
+    etas, sent = [], []
+    for k in range(sc.steps):
+        x = plant.measured().copy()
+        for i in range(sc.n):
+            ostep[i].output(x[i])
+            cstep[i].step(k, x[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], ostep[i].v_hat,
+                          ostep[i].drift)
+        for i in range(sc.n):
+            ostep[i].advance(cstep[i].applied)
+            if cstep[i].fired.any():
+                plant.offer_wrench(i, cstep[i].tau)
+        sent.append([bool(c.fired.any()) for c in cstep])
+        plant.step()
+        etas.append(plant.eta.copy())
+    eng = simulate(sc, progress=False, signals=("u_eq",))
+    assert eng.steps_done == sc.steps and 0 < int(eng.sent.sum()) < sc.steps * sc.n
+    np.testing.assert_array_equal(eng.sent, np.array(sent))
+    np.testing.assert_allclose(eng.eta[1:], np.array(etas), rtol=0, atol=1e-9)
+    assert plant.dropped > 0  # the 10 % loss is in it
