@@ -17,7 +17,7 @@ import numpy as np
 from auv_formation.controller import L_E2, L_UBAR
 from auv_formation.triggers.channel import decide_row
 from auv_formation.triggers.filter import filter_row
-from auv_formation.triggers.layout import TRIGGER_STATE
+from auv_formation.triggers.layout import TC_OPT, TO_RAW, TRIGGER_STATE
 from auv_formation.triggers.message import (
     cap_rule,
     dynamic_after,
@@ -41,7 +41,7 @@ from auv_formation.triggers.registry import (
 )
 from plant_sim.jit import inline_kernel, kernel
 
-__all__ = ["message_decide", "message_row", "trigger_row"]
+__all__ = ["message_decide", "message_row", "rule_row", "trigger_row"]
 
 
 @inline_kernel
@@ -53,7 +53,10 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
     ``held`` is the input applied now, ``lout`` the law's outputs
     (:func:`~auv_formation.controller.law_row`), ``u_bar`` the input the rule compares with
     and sends (the law's ``u_bar``, or its low-pass with ``trigger.filter``), ``dt`` the step
-    h (s). Every rule also fires at the cap (:func:`~auv_formation.triggers.message.cap_rule`).
+    h (s). With ``tc[TC_OPT, TO_RAW] = 1`` (``trigger.integral_reference: raw``) the integral
+    rule integrates the mismatch against the law's raw ``u_bar`` (row ``L_UBAR`` of ``lout``)
+    while the event still sends ``u_bar`` (the low-pass). Every rule also fires at the cap
+    (:func:`~auv_formation.triggers.message.cap_rule`, on the mismatch with ``u_bar``).
     On an event all five channels take ``u_bar``; ``first`` forces one and resets the
     state (I = 0, eta = eta0); an unknown code never fires after the first step."""
     allow = message_start(tc, tstate, first)
@@ -61,7 +64,10 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
     if mode == MODE_VECTOR:
         rule = vector_rule(norm)
     elif mode == MODE_INTEGRAL:
-        rule = integral_rule(tc, tstate, held, u_bar, dt)
+        if tc[TC_OPT, TO_RAW] > 0.0:
+            rule = integral_rule(tc, tstate, held, lout[L_UBAR], dt)
+        else:
+            rule = integral_rule(tc, tstate, held, u_bar, dt)
     elif mode == MODE_DYNAMIC:
         rule = dynamic_rule(tc, tstate, norm)
     elif mode == MODE_LYAPUNOV:
@@ -87,6 +93,19 @@ def trigger_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held
     and relative-branch flags and the candidate ``varpi`` (all (5,)). ``tc`` and ``tstate``
     are the follower's constants and memory (:mod:`auv_formation.triggers.layout`)."""
     filter_row(tc, tstate, first, lout[L_UBAR], lout[L_E2], u_f, e2_f)
+    rule_row(mode, tc, tstate, first, held, lout, gains, lopts, dt, u_f, e2_f, new_held,
+             fired, varpi, relative)
+
+
+@inline_kernel
+def rule_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held: np.ndarray,
+             lout: np.ndarray, gains: np.ndarray, lopts: np.ndarray, dt: float,
+             u_f: np.ndarray, e2_f: np.ndarray, new_held: np.ndarray, fired: np.ndarray,
+             varpi: np.ndarray, relative: np.ndarray) -> None:
+    """The rule of code ``mode`` on inputs already through the filter (``u_f``, ``e2_f``;
+    :func:`trigger_row` without the filter): the controller calls it directly when it
+    filters the law before allocating it to thrusters
+    (:func:`~auv_formation.event_controller.control_row`)."""
     if WHOLE_MESSAGE_CODES[mode]:
         message_row(mode, tc, tstate, first, held, lout, u_f, gains, lopts, dt, new_held,
                     fired, varpi, relative)
