@@ -103,7 +103,7 @@ def _follower() -> None:
     for k in range(2):
         o.output(x)
         c.step(k, x, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], o.v_hat, o.drift)
-        o.advance(c.applied)
+        o.advance(c.applied, sc.dt)
 
 
 def _replay() -> None:

@@ -31,13 +31,13 @@ __all__ = ["ControllerStepper", "ObserverStepper"]
 
 class ObserverStepper:
     """The observer of follower ``row`` of ``sc``: :meth:`output` at step k, then
-    :meth:`advance` with the input applied from t_k."""
+    :meth:`advance` with the input applied from t_k over the step length the caller gives."""
 
     def __init__(self, sc: Scenario) -> None:
         obs = sc.observer
         # a copy: an implicit observer's step h is the length of its last advance (free-running
         # nodes advance over a gap of several steps)
-        self.kind, self.params, self.dt = int(obs.kind), obs.vector.copy(), float(sc.dt)
+        self.kind, self.params = int(obs.kind), obs.vector.copy()
         self.x_hat, self.v_hat, self.d_hat = np.zeros(5), np.zeros(5), np.zeros(5)
         self.x = np.zeros(5)
         self.x_tilde, self.x_hat_dot = np.zeros(5), np.zeros(5)
@@ -54,13 +54,14 @@ class ObserverStepper:
         observer_output(self.kind, self.params, self.x_hat, self.v_hat, self.d_hat, self.x,
                         self.x_tilde, self.x_hat_dot, self.drift, self.d_hat_dot)
 
-    def advance(self, u_eq: np.ndarray) -> None:
-        """Step to k+1 with the applied input ``u_eq`` (m/s^2, rad/s^2)."""
+    def advance(self, u_eq: np.ndarray, h: float) -> None:
+        """One Euler step of length ``h`` (s; dt, or g dt over a gap of g steps) with the
+        applied input ``u_eq`` (m/s^2, rad/s^2), Eq. (11)."""
         if self.kind == OBS_RSDASO_IMPLICIT:
-            self.params[P_STEP] = self.dt
+            self.params[P_STEP] = h
         observer_advance(self.kind, self.params, self.x_hat, self.v_hat, self.d_hat, self.x,
                          self.x_tilde, self.x_hat_dot, self.drift, self.d_hat_dot,
-                         np.ascontiguousarray(u_eq, dtype=float), self.dt)
+                         np.ascontiguousarray(u_eq, dtype=float), h)
 
 
 class ControllerStepper:

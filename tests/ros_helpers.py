@@ -158,7 +158,7 @@ class Injector:
 
 
 class InjectingLeader:
-    """The graph's leader run by the test (a real :class:`LeaderNode` in its own context, on a
+    """The graph's leader run by the test (a real :class:`LockstepLeader` in its own context, on a
     thread) with an :class:`Injector` beside it: before the leader answers the tick of a step
     in ``steps``, the injector publishes that step's bad messages. The lockstep cannot pass
     step k before the leader has answered it, so what is injected, and on which steps, does
@@ -186,7 +186,7 @@ class InjectingLeader:
 
         from rclpy.executors import SingleThreadedExecutor
 
-        from auv_formation.ros.leader_node import LeaderNode
+        from auv_formation.ros.leader_node import LockstepLeader
         from auv_formation.ros.topics import graph
         from msgs_adapters import ns_to_step, stamp_ns
 
@@ -205,7 +205,7 @@ class InjectingLeader:
             time.sleep(0.05)
         outer = self
 
-        class Leader(LeaderNode):
+        class Leader(LockstepLeader):
             def on_tick(self, msg: object) -> None:
                 k = ns_to_step(stamp_ns(msg.clock), self.dt_ns, "tick")
                 if k == self.step and k in outer.steps and k not in outer.injected:

@@ -67,7 +67,7 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
             break
         if steppers:
             for i in range(sc.n):
-                ostep[i].advance(cstep[i].applied)
+                ostep[i].advance(cstep[i].applied, sc.dt)
         else:
             state, hold = obs.advance(out, cs.applied, sc.dt), cs.state
         for i in range(sc.n):

@@ -66,7 +66,7 @@ def _node_path(cfg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             cstep[i].step(k, x[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], ostep[i].v_hat,
                           ostep[i].drift)
         for i in range(sc.n):
-            ostep[i].advance(cstep[i].applied)
+            ostep[i].advance(cstep[i].applied, sc.dt)
             if cstep[i].fired.any():
                 plant.offer_wrench(i, cstep[i].tau)
         integrated.append(np.array([c.applied for c in cstep]))

@@ -101,16 +101,16 @@ class GraphNode(Node):
 
     #: how long after the last progress a node gives up on its own (s), beyond step_timeout
     ABANDON_EXTRA = 5.0
-    #: free-running: after this long (s) a follower or leader is ready with one peer per
-    #: endpoint instead of every peer the graph names (a real vehicle has no recorder)
-    FREE_GRACE_S = 3.0
+    #: whether an awaited step whose only message was refused may be stood in for by the last
+    #: good value (lockstep; a free-running node awaits nothing step by step)
+    HOLDS_REFUSED = True
 
     def __init__(self, spec: NodeSpec, cfg: ScenarioConfig, graph: Graph, **kwargs: Any) -> None:
         super().__init__(spec.name, namespace=spec.namespace, **kwargs)
         self.spec, self.cfg, self.graph = spec, cfg, graph
-        self.dt_ns = cfg.simulation.dt_ns
-        #: free-running (``ros.clock: wall``): no node waits for another's acknowledgement
-        self.free = cfg.ros.clock == "wall"
+        #: the step (s, and the same in integer ns: stamps are k * dt_ns): the one copy every
+        #: role reads
+        self.dt, self.dt_ns = cfg.simulation.dt, cfg.simulation.dt_ns
         self.published: Counter[str] = Counter()
         self.received: Counter[str] = Counter()
         self.rejected: Counter[tuple[str, str]] = Counter()
@@ -190,8 +190,7 @@ class GraphNode(Node):
 
     def _missing_peers(self) -> list[str]:
         out = []
-        relaxed = (self.free and self.spec.role in ("leader", "observer", "controller")
-                   and time.monotonic() - self._created > self.FREE_GRACE_S)
+        relaxed = self.peers_relaxed(time.monotonic() - self._created)
         for ep, kind, peers in self._expected:
             if relaxed:
                 peers = min(peers, 1)
@@ -225,6 +224,12 @@ class GraphNode(Node):
                         f"{self.cfg.ros.discovery_timeout:g} s; not matched: "
                         + ", ".join(missing) + hint)
 
+    def peers_relaxed(self, age_s: float) -> bool:
+        """Whether, ``age_s`` seconds after its creation, this node is ready with one peer
+        per endpoint instead of every peer the graph names (override: free-running nodes
+        after a grace, see :class:`~auv_formation.ros.timing.FreeRunning`)."""
+        return False
+
     def on_ready(self) -> None:
         """Called once this node's topics are all matched (override)."""
 
@@ -257,7 +262,7 @@ class GraphNode(Node):
 
     def _substitute_refused(self) -> None:
         """Hold the last good value for an awaited step whose only message was refused."""
-        if self.free:  # nothing is awaited step by step
+        if not self.HOLDS_REFUSED:  # nothing is awaited step by step
             return
         now, grace = time.monotonic(), 0.2 * self.cfg.ros.step_timeout
         changed = False

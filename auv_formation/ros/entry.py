@@ -344,37 +344,11 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
 
 def build_node(role: str, cfg: ScenarioConfig, follower: str | None = None,
                bag: str | None = None, floor: bool = False, **kwargs: Any) -> Any:
-    """Create one node of the graph by role (``floor``: the no-computation variant)."""
-    from auv_formation.ros.topics import graph
+    """Create one node of the graph by role, of the class the timing policy picks
+    (:func:`auv_formation.ros.roles.build_node`; ``floor``: the no-computation variant)."""
+    from auv_formation.ros.roles import build_node as build
 
-    g = graph(cfg)
-    if floor and role != "recorder":
-        from auv_formation.ros import floor as fl
-
-        cls = {"plant": fl.FloorPlant, "leader": fl.FloorLeader,
-               "observer": fl.FloorObserver, "controller": fl.FloorController}[role]
-        return cls(cfg, g, follower, **kwargs) if follower else cls(cfg, g, **kwargs)
-    if role == "plant":
-        from auv_formation.ros.plant_node import PlantNode
-
-        return PlantNode(cfg, g, **kwargs)
-    if role == "leader":
-        from auv_formation.ros.leader_node import LeaderNode
-
-        return LeaderNode(cfg, g, **kwargs)
-    if role == "observer":
-        from auv_formation.ros.observer_node import ObserverNode
-
-        return ObserverNode(cfg, g, follower, **kwargs)
-    if role == "controller":
-        from auv_formation.ros.controller_node import ControllerNode
-
-        return ControllerNode(cfg, g, follower, **kwargs)
-    if role == "recorder":
-        from auv_formation.ros.recorder_node import RecorderNode
-
-        return RecorderNode(cfg, g, bag, **kwargs)
-    raise ValueError(role)
+    return build(role, cfg, follower=follower, bag=bag, floor=floor, **kwargs)
 
 
 def _quiet_main(role: str) -> int:

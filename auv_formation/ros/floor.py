@@ -1,8 +1,9 @@
-"""The bare-DDS floor of the graph, for the benchmark: the same nodes, topics, message types,
-QoS and lockstep pattern, but callbacks that do no computation. Each node restamps prebuilt
-payloads with the same raw writers the stack uses; inputs (raw bytes, as in the stack) are read
-for their stamp only. The controller "fires" on 7 steps out of 10
-(the paper scenario sends a wrench on 66-71 % of the steps), so the traffic is comparable.
+"""The bare-DDS floor of the graph, for the benchmark: the same nodes, topics, message types, QoS
+and lockstep pattern (lockstep only: each subclasses its role's lockstep class), but callbacks
+that do no computation. Each node restamps prebuilt payloads with the same raw writers the stack
+uses; inputs (raw bytes, as in the stack) are read for their stamp only. The controller "fires"
+on 7 steps out of 10 (the paper scenario sends a wrench on 66-71 % of the steps), so the traffic
+is comparable.
 """
 
 from __future__ import annotations
@@ -13,10 +14,10 @@ from typing import Any
 import numpy as np
 from geometry_msgs.msg import WrenchStamped
 
-from auv_formation.ros.controller_node import ControllerNode
-from auv_formation.ros.leader_node import LeaderNode
-from auv_formation.ros.observer_node import ObserverNode
-from auv_formation.ros.plant_node import PlantNode
+from auv_formation.ros.controller_node import LockstepController
+from auv_formation.ros.leader_node import LockstepLeader
+from auv_formation.ros.observer_node import LockstepObserver
+from auv_formation.ros.plant_lockstep import LockstepPlant
 from msgs_adapters import Ack, ns_to_step, stamp_ns
 from msgs_adapters.ack import ack_to_bytes
 from msgs_adapters.columns import layout
@@ -55,7 +56,7 @@ def _ack_fields(data: bytes) -> tuple[float, float, float]:
     return s.unpack_from(data, off)
 
 
-class FloorLeader(LeaderNode):
+class FloorLeader(LockstepLeader):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
         multidof_to_bytes(0, self.dt_ns, _V, _V, _V, self._w)
@@ -64,7 +65,7 @@ class FloorLeader(LeaderNode):
         return self._w.pack(k * self.dt_ns)
 
 
-class FloorObserver(ObserverNode):
+class FloorObserver(LockstepObserver):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
         multidof_to_bytes(0, self.dt_ns, _V, _V, _V, self._est_w)
@@ -78,13 +79,13 @@ class FloorObserver(ObserverNode):
         self.acks.put(int(_ack_fields(msg)[0]), _ZERO)
         self._advance()
 
-    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None, gap: int = 1
+    def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None, h: float
                 ) -> list[tuple[Any, Any]]:
         ns = k * self.dt_ns
         return [(self.pub, self._est_w.pack(ns)), (self.dist_pub, self._dist_w.pack(ns))]
 
 
-class FloorController(ControllerNode):
+class FloorController(LockstepController):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
         wrench_to_bytes(0, self.dt_ns, _V, self._wrench_w)
@@ -114,7 +115,7 @@ class FloorController(ControllerNode):
         return out
 
 
-class FloorPlant(PlantNode):
+class FloorPlant(LockstepPlant):
     def __init__(self, *a: Any, **kw: Any) -> None:
         super().__init__(*a, **kw)
         for w in self._pose_w:

@@ -16,10 +16,19 @@ __all__ = [
     "CONTROL_TOPICS",
     "NodeSpec",
     "TopicSpec",
+    "ack_topic",
     "channel_topic",
     "controller_fqn",
+    "disturbance_topic",
+    "estimate_topic",
     "graph",
+    "input_topics",
     "observer_fqn",
+    "path_topic",
+    "pose_topic",
+    "thrusters_topic",
+    "truth_topic",
+    "wrench_topic",
 ]
 
 PLANT, LEADER, RECORDER = "/plant", "/leader", "/recorder"
@@ -66,6 +75,54 @@ def tf_static_topic(follower: str) -> str:
 def channel_topic(follower: str, channel: int) -> str:
     """Per-channel input topic of a follower (channels transport)."""
     return f"/{follower}/u_eq/{DOF_NAMES[channel]}"
+
+
+def pose_topic(follower: str) -> str:
+    """The measured pose of a follower (``nav_msgs/Odometry``, plant -> observer, controller)."""
+    return f"/{follower}/pose"
+
+
+def truth_topic(follower: str) -> str:
+    """The true state of a follower (``nav_msgs/Odometry``, evaluation only)."""
+    return f"/{follower}/truth"
+
+
+def path_topic(follower: str) -> str:
+    """The true path of a follower so far (``nav_msgs/Path``, viewers)."""
+    return f"/{follower}/path"
+
+
+def estimate_topic(follower: str) -> str:
+    """The observer's estimate (``trajectory_msgs/MultiDOFJointTrajectory``)."""
+    return f"/{follower}/estimate"
+
+
+def disturbance_topic(follower: str) -> str:
+    """The observer's lumped disturbance estimate (``geometry_msgs/AccelStamped``)."""
+    return f"/{follower}/disturbance"
+
+
+def wrench_topic(follower: str) -> str:
+    """The body wrench a follower's controller sends (``geometry_msgs/WrenchStamped``)."""
+    return f"/{follower}/wrench"
+
+
+def thrusters_topic(follower: str) -> str:
+    """The allocated thruster commands (``std_msgs/Float64MultiArray``, N)."""
+    return f"/{follower}/thrusters"
+
+
+def ack_topic(follower: str) -> str:
+    """The controller's per-step acknowledgement (``std_msgs/Float64MultiArray``)."""
+    return f"/{follower}/ack"
+
+
+def input_topics(follower: str, transport: str) -> list[str]:
+    """The topics on which a follower's controller commands the plant: the wrench topic
+    (``transport.mode: wrench``) or the five channel topics (``channels``)."""
+    if transport == "wrench":
+        return [wrench_topic(follower)]
+    return [channel_topic(follower, j) for j in range(5)]
 
 
 @dataclass(frozen=True)
@@ -157,31 +214,31 @@ def graph(cfg: ScenarioConfig) -> Graph:
     enu = cfg.ros.frames == "enu"  # REP-103 pose, truth and wrench (msgs_adapters.frames)
     for n, o, c in zip(names, obs, ctl, strict=True):
         odom_frames = f"world -> {n}/base_link" if enu else f"world_ned -> {n}/base_link_frd"
-        topics.append(TopicSpec(f"/{n}/pose", odom, "lockstep", (PLANT,), (o, c, RECORDER),
+        topics.append(TopicSpec(pose_topic(n), odom, "lockstep", (PLANT,), (o, c, RECORDER),
                                 "every step", odom_frames,
                                 "pose eta (m; quaternion, roll 0); twist unmeasured "
                                 "(covariance diagonal -1), exact theta, psi in "
                                 "twist.covariance[4], [5] (rad)", n))
         if cfg.ros.publish_truth:
-            topics.append(TopicSpec(f"/{n}/truth", odom, "lockstep", (PLANT,), (RECORDER,),
+            topics.append(TopicSpec(truth_topic(n), odom, "lockstep", (PLANT,), (RECORDER,),
                                     "every step (evaluation only; no controller reads it)",
                                     odom_frames,
                                     "pose eta (m; quaternion), twist: body velocity sigma = "
                                     "(u, v, w; p = 0, q, r) (m/s, rad/s)", n))
-        topics.append(TopicSpec(f"/{n}/estimate", multidof, "lockstep", (o,), (c, RECORDER),
+        topics.append(TopicSpec(estimate_topic(n), multidof, "lockstep", (o,), (c, RECORDER),
                                 "every step, once the pose (and the previous ack) is in",
                                 "world_ned",
                                 f"joint {n}/base_link_frd: transform x_hat (m; quaternion), "
                                 "velocity v_hat (m/s, rad/s), acceleration drift "
                                 "v_hat_dot - u_eq (m/s^2, rad/s^2); joint "
                                 f"{n}/attitude_rpy: exact (0, theta, psi) of x_hat", n))
-        topics.append(TopicSpec(f"/{n}/disturbance", "geometry_msgs/msg/AccelStamped",
+        topics.append(TopicSpec(disturbance_topic(n), "geometry_msgs/msg/AccelStamped",
                                 "lockstep", (o,), (RECORDER,), "every step, with the estimate",
                                 "world_ned", "d_hat, the lumped disturbance estimate "
                                 "(m/s^2, rad/s^2): linear x, y, z; angular.y theta, "
                                 "angular.z psi", n))
         if cfg.transport.mode == "wrench":
-            topics.append(TopicSpec(f"/{n}/wrench", "geometry_msgs/msg/WrenchStamped",
+            topics.append(TopicSpec(wrench_topic(n), "geometry_msgs/msg/WrenchStamped",
                                     "lockstep", (c,), (PLANT, RECORDER),
                                     "only at steps where a trigger fired (any channel)",
                                     f"{n}/base_link" if enu else f"{n}/base_link_frd",
@@ -195,13 +252,13 @@ def graph(cfg: ScenarioConfig) -> Graph:
                                         "world_ned", "u_eq,j (m/s^2 or rad/s^2) in its slot",
                                         n))
         if cfg.transport.mode == "wrench" and cfg.thrusters.enabled:
-            topics.append(TopicSpec(f"/{n}/thrusters", "std_msgs/msg/Float64MultiArray",
+            topics.append(TopicSpec(thrusters_topic(n), "std_msgs/msg/Float64MultiArray",
                                     "lockstep", (c,), (RECORDER,),
                                     "with every wrench, after it (thrusters enabled)", "-",
                                     "the allocated thrust of each thruster (N), in the "
                                     "layout's order (layout.dim[0].label names them), for a "
                                     "simulator's thrusters", n))
-        topics.append(TopicSpec(f"/{n}/ack", "std_msgs/msg/Float64MultiArray", "lockstep",
+        topics.append(TopicSpec(ack_topic(n), "std_msgs/msg/Float64MultiArray", "lockstep",
                                 (c,), (PLANT, o, RECORDER),
                                 "every step, after the wrench (if any)", "-",
                                 "step, fired mask, wrench seq, flags, then u_eq, u_bar, e1, "
@@ -228,7 +285,7 @@ def graph(cfg: ScenarioConfig) -> Graph:
     ]
     for n in names:
         topics += [
-            TopicSpec(f"/{n}/path", "nav_msgs/msg/Path", "viewer", (PLANT,), (RECORDER,),
+            TopicSpec(path_topic(n), "nav_msgs/msg/Path", "viewer", (PLANT,), (RECORDER,),
                       f"every {PATH_EVERY_S:g} s of simulated time (viewers only)",
                       "world_ned", f"the true path so far, a pose every {PATH_SAMPLE_S:g} s",
                       n),
