@@ -141,8 +141,7 @@ def test_a_stepper_advancing_over_a_gap_corrects_with_that_gap() -> None:
     st = ObserverStepper(sc)
     x = np.array([0.1, 0.2, 0.3, 0.01, 0.02])
     st.output(x)
-    st.dt = 3 * H
-    st.advance(np.full(5, 0.01))
+    st.advance(np.full(5, 0.01), 3 * H)
     st.output(x + 0.004)
     wide = KernelObserver(RSDASO(switch="implicit", dt=3 * H))
     out = wide.output(wide.initial_state(x[None]), x[None])

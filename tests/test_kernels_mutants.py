@@ -685,7 +685,7 @@ def test_steppers_hold_one_followers_vectors_equal_to_the_array_path() -> None:
             got = getattr(cst, name)
             assert got.shape == (5,), name
             np.testing.assert_array_equal(got, want[0], err_msg=name)
-        ost.advance(cst.applied)
+        ost.advance(cst.applied, sc.dt)
         state = obs.advance(out, cs.applied, sc.dt)
         hold = cs.state
         x = x + 0.001
