@@ -116,3 +116,14 @@ def test_no_node_changes_its_observers_step_length() -> None:
 @pytest.mark.parametrize("name", NODE_FILES)
 def test_node_modules_hold_one_job_each(name: str) -> None:
     assert len((ROS / name).read_text().splitlines()) <= 400
+
+
+def test_the_chooser_and_the_guard_import_without_rclpy() -> None:
+    """They are plain data and rules: a tool (or a test) can use them with no ROS install."""
+    import subprocess
+    import sys
+
+    code = ("import sys; import auv_formation.ros.guard, auv_formation.ros.roles, "
+            "auv_formation.ros.timing; assert 'rclpy' not in sys.modules, 'rclpy imported'")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120,
+                   cwd=Path(__file__).resolve().parents[1])

@@ -26,6 +26,7 @@ from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.timing import FreeRunning
 from auv_formation.ros.topics import (
     LEADER,
+    PLANT,
     REFERENCE,
     NodeSpec,
     ack_topic,
@@ -217,10 +218,11 @@ class LockstepController(ControllerNode):
 
     def waiting_for(self) -> str:
         k = self.step
-        need = [name for name, box in (("pose from /plant", self.poses),
+        need = [name for name, box in ((f"pose from {PLANT}", self.poses),
                                        (f"estimate from {observer_fqn(self.follower)}",
                                         self.estimates),
-                                       ("reference from /leader", self.refs)) if not box.has(k)]
+                                       (f"reference from {LEADER}", self.refs))
+                if not box.has(k)]
         return f"step {k}: " + (", ".join(need) or "nothing")
 
 

@@ -21,6 +21,7 @@ from auv_formation.ros.topics import (
     LEADER,
     LEADER_PATH,
     PATH_SAMPLE_S,
+    PLANT,
     REFERENCE,
     TICK,
     NodeSpec,
@@ -75,7 +76,7 @@ class LeaderNode(GraphNode):
         return multidof_to_bytes(k, self.dt_ns, r.x0[k], r.x0_dot[k], r.x0_ddot[k], self._w)
 
     def waiting_for(self) -> str:
-        return f"{self.CLOCK_NAME} {self.step} from /plant"
+        return f"{self.CLOCK_NAME} {self.step} from {PLANT}"
 
 
 class LockstepLeader(LeaderNode):

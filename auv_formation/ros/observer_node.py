@@ -22,6 +22,7 @@ from auv_formation.ros.base import GraphNode
 from auv_formation.ros.inbox import StepInbox
 from auv_formation.ros.timing import FreeRunning
 from auv_formation.ros.topics import (
+    PLANT,
     NodeSpec,
     ack_topic,
     controller_fqn,
@@ -135,7 +136,7 @@ class LockstepObserver(ObserverNode):
 
     def waiting_for(self) -> str:
         k = self.step
-        need = [] if self.poses.has(k) else [f"pose {k} from /plant"]
+        need = [] if self.poses.has(k) else [f"pose {k} from {PLANT}"]
         if k > 0 and not self.acks.has(k - 1):
             need.append(f"ack {k - 1} from {controller_fqn(self.follower)}")
         return ", ".join(need) or "nothing"
