@@ -76,7 +76,9 @@ def test_node_processes_and_the_composed_launch_pick_classes_in_roles_only(
     assert n.args[2] == "auv2" and n.args[0] is cfg
     entry.build_node("recorder", cfg, bag="/nowhere")
     entry.build_node("plant", cfg)
-    assert picked[1:] == [("recorder", free, False), ("plant", free, False)]
+    entry.build_node("leader", cfg, floor=True)
+    assert picked[1:] == [("recorder", free, False), ("plant", free, False),
+                          ("leader", free, True)]
     # the composed launch builds its nodes with the same call
     assert "from auv_formation.ros.entry import build_node" in (ROS / "launch.py").read_text()
 
