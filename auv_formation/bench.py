@@ -21,7 +21,7 @@ import numpy as np
 
 from auv_formation.config import ScenarioConfig, load_config
 
-__all__ = ["BenchRunError", "formation_config", "run_bench"]
+__all__ = ["BenchRunError", "formation_config", "rss_per_role", "run_bench"]
 
 PAPER = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
 
@@ -154,6 +154,8 @@ def cold_start_per_command(log: Callable[[str], None], ros: bool = True) -> dict
             rss = {n: int(v["peak_rss_kb"]) / 1024 for n, v in summary["final_counters"].items()}
             rss["/recorder"] = int(summary.get("recorder_peak_rss_kb", 0)) / 1024
             out["node_peak_rss_mb"] = rss
+            out["node_peak_rss_mb_per_role"] = rss_per_role({k: v * 1024
+                                                             for k, v in rss.items()})
             log("memory per node process (peak RSS, MB): " + ", ".join(
                 f"{n} {v:.0f}" for n, v in sorted(rss.items())))
     finally:
@@ -272,6 +274,16 @@ def _ros_run(cfg: ScenarioConfig, composed: bool, floor: bool,
         shutil.rmtree(tmp, ignore_errors=True)
 
 
+def rss_per_role(peak_rss_kb: dict[str, int]) -> dict[str, float]:
+    """Peak RSS per node role (MB; the largest of the role's processes): ``/leader``,
+    ``/plant``, ``/recorder``, ``/<f>/observer``, ``/<f>/controller`` -> their last name."""
+    out: dict[str, float] = {}
+    for name, kb in peak_rss_kb.items():
+        role = name.rstrip("/").rsplit("/", 1)[-1]
+        out[role] = max(out.get(role, 0.0), int(kb) / 1024)
+    return dict(sorted(out.items()))
+
+
 def _attempt(cfg: ScenarioConfig, composed: bool, floor: bool, what: str,
              log: Callable[[str], None], failures: list[str],
              launcher: Callable[..., Any] | None = None) -> dict[str, Any] | None:
@@ -329,7 +341,9 @@ def bench_ros(repeats: int, quick: bool, log: Callable[[str], None],
                 "steps_per_s_stats": _stats(s), "floor_steps_per_s_stats": _stats(f),
                 "steps": steps, "latency_us": best["latency_us"],
                 "floor_latency_us": floor[int(np.argmax(f))]["latency_us"],
-                "peak_rss_kb": best["peak_rss_kb"], "messages": best["messages"],
+                "peak_rss_kb": best["peak_rss_kb"],
+                "peak_rss_mb_per_role": rss_per_role(best["peak_rss_kb"]),
+                "messages": best["messages"],
                 # process start -> all topics matched; composed nodes share the launcher's process
                 "startup_s": best["startup_s"] if mode == "processes" else None,
                 "failed_runs": failures,
@@ -338,6 +352,9 @@ def bench_ros(repeats: int, quick: bool, log: Callable[[str], None],
             log(f"ros {mode:9s} N = {n}: {r['steps_per_s']:6.0f} steps/s, floor "
                 f"{r['floor_steps_per_s']:6.0f}, stack/floor time {r['stack_over_floor']:.2f}, "
                 f"p50/p99 latency {r['latency_us']['p50']:.0f}/{r['latency_us']['p99']:.0f} us")
+            if mode == "processes":  # composed nodes share one process: one figure
+                log(f"ros {mode:9s} N = {n}: peak RSS per role (MB): " + ", ".join(
+                    f"{k} {v:.0f}" for k, v in r["peak_rss_mb_per_role"].items()))
     return out
 
 

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from plant_sim.thrusters import (
+from plant_sim.thruster_layout import (
     A_GOV_D0,
     A_GOV_K,
     A_GOV_T,
@@ -42,8 +42,6 @@ from plant_sim.thrusters import (
     LAW_CLIP,
     LAW_GOVERNOR,
     Layout,
-    inscribed_box,
-    pack,
 )
 
 __all__ = ["GOVERNOR_ROOM", "InfeasibleError", "admissible_thrust", "channel_budget",
@@ -153,6 +151,8 @@ def channel_budget(layout: Layout, mass: np.ndarray, share: float) -> np.ndarray
     every body component of a demand of norm A is at most A: A = share min_j c_j / m_j over
     surge, sway, heave), and the pitch and yaw accelerations (|M| = m_q |a_theta|,
     |N| = m_r cos(theta) |a_psi| <= m_r |a_psi|)."""
+    from plant_sim.thrusters import inscribed_box  # the allocation's kernels, on first use
+
     c = inscribed_box(layout)
     a_lin = share * min(c[0] / mass[0], c[1] / mass[1], c[2] / mass[2])
     return np.array([a_lin, share * c[3] / mass[3], share * c[4] / mass[4]])
@@ -326,6 +326,8 @@ def follower_arrays(cfg: Any, layouts: list[Layout],
     tc = cfg.thrusters
     if not tc.enabled:
         return None
+    from plant_sim.thrusters import pack  # the allocation's kernels, on first use
+
     e1, v0 = _initial(cfg)
     if eta_errors is not None:
         e1 = np.asarray(eta_errors, dtype=float)

@@ -13,7 +13,7 @@ from typing import Any, Protocol
 import numpy as np
 
 __all__ = ["Circle", "Helix", "LeaderReference", "Reference", "Serpentine", "StraightLine",
-           "leader_from_config", "make_leader"]
+           "leader_from_config", "leader_references", "make_leader", "time_grid"]
 
 
 @dataclass(frozen=True)
@@ -146,3 +146,16 @@ def leader_from_config(L: Any) -> LeaderReference:
     if L.kind == "circle":
         return make_leader("circle", radius=L.radius, omega=L.omega)
     return make_leader("helix", radius=L.radius, omega=L.omega, climb_rate=L.climb_rate)
+
+
+def time_grid(simulation: Any) -> np.ndarray:
+    """``t_k = k dt`` for k = 0..K (s) of a ``simulation`` config section: the grid on which
+    every path (engine, ROS nodes, report) evaluates the leader's reference."""
+    return np.arange(simulation.steps + 1) * simulation.dt
+
+
+def leader_references(cfg: Any) -> Reference:
+    """The leader's reference of a ``ScenarioConfig`` on :func:`time_grid`, each ``(K + 1, 5)``
+    (what :meth:`auv_formation.scenario.Scenario.references` gives, without building the
+    scenario's kernels: the leader node needs no compiler)."""
+    return leader_from_config(cfg.leader)(time_grid(cfg.simulation))

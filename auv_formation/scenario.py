@@ -15,7 +15,7 @@ from auv_formation.config import ScenarioConfig, validate
 from auv_formation.config.thrusters import follower_layouts
 from auv_formation.controller import BarrierGains
 from auv_formation.governor_plan import follower_arrays
-from auv_formation.leader import LeaderReference, Reference, leader_from_config
+from auv_formation.leader import LeaderReference, Reference, leader_from_config, time_grid
 from auv_formation.observers import FDO, FTDO, RSDASO, KernelObserver, Observer
 from auv_formation.triggers import MESSAGE_MODES, TriggerParams
 from auv_formation.triggers.filter import filter_gain
@@ -128,8 +128,9 @@ class Scenario:
         return self.groups if self.groups is not None else (self.n,)
 
     def time_grid(self) -> np.ndarray:
-        """``t_k = k dt`` for k = 0..K (s); every path evaluates references on this grid."""
-        return np.arange(self.steps + 1) * self.dt
+        """``t_k = k dt`` for k = 0..K (s); every path evaluates references on this grid
+        (:func:`auv_formation.leader.time_grid`)."""
+        return time_grid(self.config.simulation)
 
     def references(self) -> Reference:
         """Leader reference on :meth:`time_grid`, each ``(K + 1, 5)``."""

@@ -51,12 +51,14 @@ _ROOT = Path(__file__).resolve().parents[1]
 #: ``tests/test_layering.py`` that no kernel module takes a constant from elsewhere.
 KERNEL_MODULES: tuple[str, ...] = (
     "plant_sim/jit.py",
+    "plant_sim/params.py",
     "plant_sim/model.py",
     "plant_sim/disturbance.py",
     "plant_sim/integrate.py",
     "plant_sim/counter_rng.py",
     "plant_sim/link.py",
     "plant_sim/noise.py",
+    "plant_sim/thruster_layout.py",
     "plant_sim/thrusters.py",
     "plant_sim/plant.py",
     "auv_formation/sig.py",

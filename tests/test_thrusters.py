@@ -22,6 +22,7 @@ from plant_sim.thrusters import (
     Layout,
     allocate,
     builtin_layout,
+    dof_max,
     inscribed_box,
     pack,
     plant_state,
@@ -51,10 +52,10 @@ def test_default_layout_couples_dof_and_actuates_all_five() -> None:
     assert all(np.count_nonzero(np.abs(B[:, i]) > 1e-12) == 2 for i in range(6))
     assert LAYOUTS["hover6_stern_failed"].rank() == 5
     F = DEFAULT_LIMIT_N  # pairs: 2F; pitch 2F 0.8 m; yaw 2F 0.35 m + 2F 0.7 m
-    np.testing.assert_allclose(LAYOUTS["hover6"].dof_max(),
+    np.testing.assert_allclose(dof_max(LAYOUTS["hover6"]),
                                [2 * F, 2 * F, 2 * F, 1.6 * F, 2.1 * F], rtol=1e-6)
     # the failed stern thruster halves surge
-    assert LAYOUTS["hover6_stern_failed"].dof_max()[0] == pytest.approx(F, rel=1e-6)
+    assert dof_max(LAYOUTS["hover6_stern_failed"])[0] == pytest.approx(F, rel=1e-6)
 
 
 @settings(max_examples=300, deadline=None)
@@ -121,7 +122,7 @@ def test_optimal_against_scipy_bounded_least_squares() -> None:
         A = np.vstack([W[:, None] * B, np.sqrt(eps) * np.eye(n)])
         lo, hi = act[A_LO, :n], act[A_HI, :n]
         for _ in range(300):
-            tau = rng.normal(size=5) * lay.dof_max() * rng.uniform(0.2, 4.0)
+            tau = rng.normal(size=5) * dof_max(lay) * rng.uniform(0.2, 4.0)
             b = np.concatenate([W * tau, np.zeros(n)])
             ref = lsq_linear(A, b, bounds=(lo, np.where(hi > lo, hi, lo + 1e-12)),
                              method="bvls", tol=1e-14)

@@ -24,12 +24,13 @@ from auv_formation.config.schema import (
 __all__ = ["load_config", "parse_config", "read_yaml", "steps_override", "with_changes"]
 
 
-def parse_config(data: Any, source: str = "config") -> ScenarioConfig:
-    """Mapping (parsed YAML) -> validated :class:`ScenarioConfig`."""
+def parse_config(data: Any, source: str = "config", kernels: bool = True) -> ScenarioConfig:
+    """Mapping (parsed YAML) -> validated :class:`ScenarioConfig` (``kernels``: see
+    :func:`auv_formation.config.rules.validate`)."""
     if not isinstance(data, dict):
         raise ConfigError(source, type(data).__name__, "the top level must be a mapping")
     cfg = load_dataclass(ScenarioConfig, data)
-    return validate(cfg)
+    return validate(cfg, kernels)
 
 
 
@@ -44,10 +45,13 @@ def read_yaml(path: str | Path) -> dict[str, Any]:
     return data
 
 
-def load_config(path: str | Path, overrides: list[str] | None = None) -> ScenarioConfig:
-    """Load, override and validate a scenario YAML file."""
+def load_config(path: str | Path, overrides: list[str] | None = None,
+                kernels: bool = True) -> ScenarioConfig:
+    """Load, override and validate a scenario YAML file. ``kernels=False``: without the rules
+    that run the compiled core (:func:`auv_formation.config.rules.validate`), for a process
+    that computes nothing."""
     data = apply_overrides(read_yaml(path), overrides or [])
-    return parse_config(data, str(path))
+    return parse_config(data, str(path), kernels)
 
 
 def steps_override(path: str | Path, overrides: list[str], steps: int) -> str:

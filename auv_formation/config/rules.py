@@ -39,7 +39,7 @@ from auv_formation.config.schema import (
 )
 from auv_formation.config.thrusters import validate_thrusters
 from auv_formation.triggers.registry import MESSAGE_MODES
-from plant_sim.model import THETA_LIMIT
+from plant_sim.params import THETA_LIMIT
 
 __all__ = ["validate"]
 
@@ -70,9 +70,14 @@ def _is_hurwitz(g: tuple[float, float, float]) -> bool:
     return g1 > 0 and g2 > 0 and g3 > 0 and g1 * g2 > g3
 
 
-def validate(cfg: ScenarioConfig) -> ScenarioConfig:
+def validate(cfg: ScenarioConfig, kernels: bool = True) -> ScenarioConfig:
     """Check every rule of docs/equations.md §§1-7 that a value must satisfy; return ``cfg``
-    unchanged."""
+    unchanged.
+
+    ``kernels=False`` leaves out the two rules that evaluate the compiled core (the initial
+    state against the laws (19)/(24) and the thrusters' feasibility): a node process that
+    computes nothing (leader, recorder) then loads no compiler, ~65 MB less; the launcher and
+    every computing node check them."""
     s = cfg.simulation
     _require(s.dt > 0, "simulation.dt", s.dt, "must be > 0 (s)")
     _require(s.dt >= 1e-9, "simulation.dt", s.dt,
@@ -110,7 +115,7 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
                  "must be > 0 (m/s) for a serpentine: its yaw follows the horizontal tangent")
 
     o = cfg.observer
-    from auv_formation.observers.rsdaso import exponents
+    from auv_formation.observers.exponents import exponents
 
     a, b = exponents(o.a_bar, o.b_bar)
     for i, ai in enumerate(a, 1):
@@ -232,8 +237,9 @@ def validate(cfg: ScenarioConfig) -> ScenarioConfig:
                      f"must be within +-{MAX_SPEED:g} (m/s, rad/s): {MAX_SPEED * s.dt:g} m per "
                      "step, far beyond any vehicle")
     _check_positions(cfg)
-    _check_initial_state(cfg)
-    validate_thrusters(cfg)  # the thrusters section and feasibility (config/thrusters.py)
+    if kernels:
+        _check_initial_state(cfg)
+    validate_thrusters(cfg, kernels)  # the thrusters section and feasibility (config/thrusters.py)
     return cfg
 
 

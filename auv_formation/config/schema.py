@@ -9,7 +9,7 @@ from typing import Literal
 
 from auv_formation.config.thrusters import ThrustersConfig
 from auv_formation.triggers.registry import DEFAULT_MODE, TriggerMode
-from plant_sim.model import AUVParams
+from plant_sim.params import AUVParams
 
 __all__ = [
     "ControllerConfig", "DisturbanceConfig", "FollowerConfig", "LeaderConfig", "MetricsConfig",

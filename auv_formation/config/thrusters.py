@@ -16,7 +16,7 @@ import numpy as np
 
 from auv_formation.config.parsing import ConfigError
 from auv_formation.governor_plan import InfeasibleError, check_feasible
-from plant_sim.thrusters import BUILTIN_LAYOUTS, Layout, builtin_layout
+from plant_sim.thruster_layout import BUILTIN_LAYOUTS, Layout, builtin_layout
 
 __all__ = ["LayoutConfig", "ThrusterConfig", "ThrustersConfig",
            "follower_layouts", "layout_from_config", "validate_thrusters"]
@@ -89,9 +89,10 @@ def _require(cond: bool, key: str, value: object, rule: str) -> None:
         raise ConfigError(key, value, rule)
 
 
-def validate_thrusters(cfg: Any) -> None:
-    """Every rule of the ``thrusters`` section, then the feasibility of each follower's
-    initial state (:func:`auv_formation.governor_plan.check_feasible`)."""
+def validate_thrusters(cfg: Any, kernels: bool = True) -> None:
+    """Every rule of the ``thrusters`` section, then (with ``kernels``: it runs the
+    allocation's kernels) the feasibility of each follower's initial state
+    (:func:`auv_formation.governor_plan.check_feasible`)."""
     tc: ThrustersConfig = cfg.thrusters
     if not tc.enabled:
         return
@@ -125,6 +126,8 @@ def validate_thrusters(cfg: Any) -> None:
              "the disturbance, drag and feedback")
     _require(cfg.transport.mode == "wrench", "transport.mode", cfg.transport.mode,
              "thrusters need the wrench transport (the plant allocates the wrench it holds)")
+    if not kernels:
+        return
     for i, lay in enumerate(follower_layouts(cfg)):
         _require(lay.rank() == 5, "thrusters.per_follower" if tc.per_follower
                  else "thrusters.layout", lay.name,

@@ -36,6 +36,7 @@ from functools import cached_property
 
 import numpy as np
 
+from auv_formation.observers.exponents import exponents
 from auv_formation.observers.kinds import (
     OBS_RSDASO_IMPLICIT,
     OBS_RSDASO_SGN,
@@ -66,13 +67,6 @@ P_ZOH = 15
 #: 1/2; backward Euler 1) and of ``h^2 (phi3 + gamma s)`` in the corrected velocity (3/2 makes
 #: the sliding set dead-beat for the held-input plant; backward Euler 1), both (-).
 ZOH_INPUT, ZOH_SWITCH = 0.5, 1.5
-
-
-def exponents(a_bar: float, b_bar: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """``a_i = i a_bar - (i-1)``, ``b_i = i b_bar - (i-1)`` for i = 1, 2, 3 (Eq. (11))."""
-    a = tuple(i * a_bar - (i - 1) for i in (1, 2, 3))
-    b = tuple(i * b_bar - (i - 1) for i in (1, 2, 3))
-    return a, b
 
 
 def hurwitz_matrix(g1: float, g2: float, g3: float) -> np.ndarray:

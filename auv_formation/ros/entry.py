@@ -285,7 +285,7 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
         if not config:
             raise ConfigError("--config", NO_VALUE, "required (or -p config:=PATH)")
         cfg: ScenarioConfig = load_config(config, [f"ros.clock={args.clock}"] if args.clock
-                                          else [])
+                                          else [], kernels=role not in ("leader", "recorder"))
         if role == "recorder":
             check_new_dir("--bag", args.bag)
     except ConfigError as exc:

@@ -10,6 +10,7 @@ from nav_msgs.msg import Path
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from auv_formation.leader import leader_references
 from auv_formation.ros.base import GraphNode
 from auv_formation.ros.topics import (
     CLOCK,
@@ -21,7 +22,6 @@ from auv_formation.ros.topics import (
     NodeSpec,
     every,
 )
-from auv_formation.scenario import build_scenario
 from msgs_adapters import BadMessageError, ns_to_step, stamp_ns
 from msgs_adapters.multidof import multidof_to_bytes, multidof_writer
 from msgs_adapters.viz import path_to_msg
@@ -34,7 +34,7 @@ class LeaderNode(GraphNode):
 
     def __init__(self, cfg: Any, graph: Any, **kwargs: Any) -> None:
         super().__init__(NodeSpec(LEADER, "leader"), cfg, graph, **kwargs)
-        self.ref = build_scenario(cfg, validate_config=False).references()
+        self.ref = leader_references(cfg)  # no kernels: this process loads no compiler
         self.pub = self.lockstep_publisher(MultiDOFJointTrajectory, REFERENCE)
         self._w = multidof_writer("leader")  # serialised into a template payload
         self.path_pub = self.lockstep_publisher(Path, LEADER_PATH)

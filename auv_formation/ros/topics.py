@@ -10,7 +10,7 @@ import os
 from dataclasses import dataclass
 
 from auv_formation.config import ScenarioConfig
-from plant_sim.model import DOF_NAMES
+from plant_sim.params import DOF_NAMES
 
 __all__ = [
     "CONTROL_TOPICS",
