@@ -28,8 +28,7 @@ FIGURES = ("fig01_trajectories.png", "fig02-06_e1.png", "fig07-11_velocity.png",
 
 
 #: what ``report`` draws without ``--all`` (auv_formation.report.DEFAULT_FIGURES)
-DEFAULT = ("fig01_trajectories.png", "fig02-06_e1.png", "fig12-16_inputs.png",
-           "fig25-29_intervals.png", "fig30_updates.png")
+DEFAULT = ("fig01_trajectories.png", "fig02-06_e1.png", "fig30_updates.png")
 
 
 @pytest.fixture(scope="module")

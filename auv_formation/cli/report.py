@@ -31,6 +31,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--all", action="store_true", dest="all_figures",
                    help="draw every figure (velocities, wrench, observer figures, Figs. 31-33, "
                         "the GIF); by default only the headline ones")
+    p.add_argument("--gif", action="store_true",
+                   help="also draw formation.gif, the formation moving (from the bag)")
     p.set_defaults(func=run)
 
 
@@ -48,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         from auv_formation.recording import read_run
 
-        run = read_run(args.bag, signals=False)
+        run = read_run(args.bag)  # with its signals: the report's own reading is this one
         done = (run.run or {}).get("steps_done", run.steps)
         if run.steps == 0 or done == 0:
             print(f"report: {args.bag} holds no completed step (the run stopped at step 0: "
@@ -58,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
         # the report runs the engine (Figs. 31-33) and the observer replay
         ensure_compiled("engine", "replay", "kinematics")
         out = build_report(args.bag, args.out, args.baseline, args.observer_runs,
-                           jobs=args.jobs, all_figures=args.all_figures)
+                           jobs=args.jobs, all_figures=args.all_figures, gif=args.gif)
     except BagError as exc:
         print(f"report: {exc}", file=sys.stderr)
         return 2

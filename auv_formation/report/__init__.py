@@ -22,7 +22,6 @@ from pathlib import Path
 from auv_formation.config.parsing import ConfigError
 from auv_formation.counting import count_bag
 from auv_formation.outputs import write_json
-from auv_formation.report.animation import formation_gif
 from auv_formation.report.data import (
     OBSERVERS,
     ObserverTrace,
@@ -51,14 +50,20 @@ from auv_formation.report.markdown import report_markdown
 from auv_formation.report.numbers import compute_numbers
 from auv_formation.report.replay import replay_observers
 
-__all__ = ["DEFAULT_FIGURES", "ReportOutput", "build_report", "default_out"]
+__all__ = ["DEFAULT_FIGURES", "GIF_TITLE", "ReportOutput", "build_report", "default_out"]
 
 #: The figures drawn by default (by their title up to a colon); ``report --all`` draws every
-#: figure. Chosen for the time a report takes (issue 23: <= 10 s at load 4): each figure costs
-#: about a second of matplotlib per core, the GIF several.
+#: figure. Chosen for the time a report takes (issue 23: <= 10 s at load 4): matplotlib costs
+#: about 0.1 CPU-s per axes, so the default is the trajectories (3 axes), the pose errors
+#: against their bounds (10) and the updates per channel (2), and the thruster commands of a
+#: run with thrusters; the held inputs (Figs. 12-16, 20 axes: 2.0 CPU-s on the paper bag) and
+#: the inter-event intervals (Figs. 25-29, 10 log axes: 1.4 CPU-s) are drawn with ``--all``
+#: (report.md gives their numbers either way).
 DEFAULT_FIGURES: frozenset[str] = frozenset({
-    "Fig. 1", "Figs. 2-6", "Figs. 12-16", "Figs. 25-29", "Fig. 30",
-    "Thruster commands against their limits (N)"})
+    "Fig. 1", "Figs. 2-6", "Fig. 30", "Thruster commands against their limits (N)"})
+
+#: The animation's title in report.md (drawn with ``--all`` or ``--gif``).
+GIF_TITLE = "The formation moving (leader reference and true positions, GIF)"
 
 #: the figure jobs of the running report, inherited by forked workers (no pickling of data)
 _JOBS: dict[int, list[Callable[[], Path]]] = {}
@@ -106,6 +111,13 @@ class ReportOutput:
     wall_s: float
 
 
+def _formation_gif(view, path: Path) -> Path:
+    """The GIF (Pillow and the 3-D axes are imported only when it is drawn: ``--all``)."""
+    from auv_formation.report.animation import formation_gif
+
+    return formation_gif(view, path, frames=30)
+
+
 def default_out(bag: str | Path) -> Path:
     """``<bag>_report`` beside the bag directory (or beside an ``.mcap`` file's stem)."""
     p = Path(bag)
@@ -141,8 +153,8 @@ def _observer_traces(view, observer_runs: list[str] | None, jobs: int,
 
 def build_report(bag: str | Path, out: str | Path | None = None,
                  baseline: str | Path | None = None, observer_runs: list[str] | None = None,
-                 jobs: int = 2, quiet: bool = False, all_figures: bool = False
-                 ) -> ReportOutput:
+                 jobs: int = 2, quiet: bool = False, all_figures: bool = False,
+                 gif: bool = False) -> ReportOutput:
     """Read ``bag``, draw its figures and write ``report.md`` and ``report.json``.
 
     By default the paper's headline figures (:data:`DEFAULT_FIGURES`: trajectories, pose
@@ -161,6 +173,8 @@ def build_report(bag: str | Path, out: str | Path | None = None,
         engine runs).
     jobs : processes for drawing the figures (the engine runs stay in this process).
     all_figures : draw every figure, not only :data:`DEFAULT_FIGURES`.
+    gif : draw the animation of the formation (``formation.gif``, :data:`GIF_TITLE`) beside the
+        default figures (``all_figures`` draws it too).
     """
     t0 = time.perf_counter()
     out_dir = Path(out) if out else default_out(bag)
@@ -192,15 +206,15 @@ def build_report(bag: str | Path, out: str | Path | None = None,
          lambda: fig_velocity_estimate(view, o / "fig22-24_velocity_estimate.png")),
         ("Figs. 25-29: inter-event intervals",
          lambda: fig_intervals(view, o / "fig25-29_intervals.png")),
-        ("The formation moving (leader reference and true positions, GIF)",
-         lambda: formation_gif(view, o / "formation.gif", frames=30)),
+        (GIF_TITLE, lambda: _formation_gif(view, o / "formation.gif")),
     ]
     tracks = thruster_tracks(view)  # None: the run had no thrusters
     if tracks:
         from_bag.insert(5, ("Thruster commands against their limits (N)",
                             lambda: fig_thrusters(view, tracks, o / "thrusters.png")))
     if not all_figures:
-        from_bag = [f for f in from_bag if f[0].split(":")[0] in DEFAULT_FIGURES]
+        from_bag = [f for f in from_bag if f[0].split(":")[0] in DEFAULT_FIGURES
+                    or (gif and f[0] == GIF_TITLE)]
     drawing = Drawing([fn for _, fn in from_bag], jobs)
     traces, source = _observer_traces(view, observer_runs, jobs, quiet)
     replay = replay_observers(view)
