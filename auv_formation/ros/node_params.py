@@ -171,7 +171,10 @@ def load_startup(params: StartupParams, extra: list[str] | None = None) -> Scena
     """The validated scenario of ``params`` (``extra``: overrides of other flags, e.g.
     ``--clock``); a follower not in it is refused."""
     try:
-        cfg = load_config(params.config, [*params.overrides, *(extra or [])])
+        # the leader and recorder run no compiled code: the two rules that do (initial
+        # state, thruster feasibility) are checked by the launcher and every computing node
+        cfg = load_config(params.config, [*params.overrides, *(extra or [])],
+                          kernels=params.role not in ("leader", "recorder"))
     except ConfigError as exc:
         if exc.key.startswith("--set "):  # a node has no --set flag: it is the parameter
             raise ConfigError("set " + exc.key[len("--set "):], NO_VALUE, exc.rule) from None
