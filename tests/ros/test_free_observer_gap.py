@@ -17,7 +17,7 @@ from msgs_adapters import Ack
 from msgs_adapters.ack import ack_to_bytes, ack_writer
 from msgs_adapters.odometry import pose_to_bytes, pose_writer
 from tests.conftest import paper_config
-from tests.ros_helpers import isolated_ros_env
+from tests.ros.helpers import isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(120)]
 
