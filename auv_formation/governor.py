@@ -3,17 +3,11 @@
 check) is computed once per scenario in plain Python, :mod:`auv_formation.governor_plan`;
 this module holds only what runs at every step, so changing the plan recompiles nothing.
 
-The paper's law (19), (23) asks for an input proportional to how far the initial state is
-from the formation, whatever the vehicle can give (kilonewtons at t = 0). The governor lets
-the law track the shifted reference ``x_r = x_0 - P + d(t)`` instead, with, per channel j,
-the quintic ::
-
-    d(t) = d0 p0(s) + v0 T p1(s),   s = t / T in [0, 1],   d = 0 for t >= T
-    p0(s) = 1 - 10 s^3 + 15 s^4 - 6 s^5,   p1(s) = s - 6 s^3 + 8 s^4 - 3 s^5
-
-with ``d0 = e1(0)`` and ``v0 = v_hat(0) - x0_dot(0) = -x0_dot(0)`` (v_hat(0) = 0), so the
-law's own errors start at ``e1'(0) = 0`` and ``e2'(0) = 0``. ``d0``, ``v0`` and ``T`` per
-channel are in the packed thruster array (rows ``A_GOV_D0``, ``A_GOV_V0``, ``A_GOV_T`` of
+The governed reference is ``x_r = x_0 - P + d(t)`` with, per channel, the quintic d(t) of
+duration T that starts at the law's initial error and rate and ends at rest; its equations,
+the duration and the law's bound ``kappa1 - D`` are written once, in
+:mod:`auv_formation.governor_plan`. ``d0``, ``v0`` and ``T`` per channel are in the packed
+thruster array (rows ``A_GOV_D0``, ``A_GOV_V0``, ``A_GOV_T`` of
 :func:`plant_sim.thrusters.pack`).
 """
 

@@ -40,8 +40,8 @@ from typing import Any, TypeVar
 
 import numba
 
-__all__ = ["KERNEL_MODULES", "cache_dir", "inline_kernel", "jit_enabled", "kernel",
-           "parallel_kernel", "prange", "serial_twin"]
+__all__ = ["KERNEL_MODULES", "inline_kernel", "jit_enabled", "kernel", "parallel_kernel",
+           "prange", "serial_twin"]
 
 _ROOT = Path(__file__).resolve().parents[1]
 
@@ -86,11 +86,6 @@ def _digest() -> str:
         h.update(rel.encode())
         h.update(p.read_bytes() if p.exists() else b"-")
     return h.hexdigest()[:16]
-
-
-def cache_dir() -> Path:
-    """Where compiled kernels are cached (``NUMBA_CACHE_DIR`` if set)."""
-    return Path(numba.config.CACHE_DIR)
 
 
 #: Cache directories of other sources (older versions, other checkouts) unused for this long

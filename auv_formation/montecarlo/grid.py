@@ -67,8 +67,8 @@ def grid(config: str | Path, out: str | Path, runs: int, seed: int = 0,
          filter_tolerance: float = 0.01) -> list[dict[str, object]]:
     """Run every (mode, setting) cell; write ``grid.csv`` and ``grid.md``; return the rows."""
     from auv_formation.config import load_config
-    from auv_formation.montecarlo import montecarlo
     from auv_formation.montecarlo.remedy import noise_aware_thresholds
+    from auv_formation.montecarlo.run import montecarlo
     from auv_formation.triggers import TRIGGER_MODES
 
     out_dir = Path(out)
