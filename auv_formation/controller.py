@@ -14,17 +14,17 @@ The kernel :func:`law_row` evaluates one follower. Its gains are a (6, 5) array 
 :data:`G_KAPPA1` ... :data:`G_C2`, one column per channel) and its options the vector
 :data:`LAW_SIZE` long (``alpha``, ``beta``, ``margin``, the ``v_d_dot`` choice); its outputs a
 (6, 5) array (rows :data:`L_E1` ... :data:`L_UBAR`) and (2, 5) violation flags. The barrier
-terms themselves are :mod:`auv_formation.barrier`'s, shared with the trigger rules.
+terms themselves are :mod:`auv_formation.barrier`'s, shared with the trigger rules; the gains
+and the outputs as arrays (:class:`BarrierGains`, :class:`ControlOutput`) are
+:mod:`auv_formation.law_gains`'s, handed on here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import cached_property
-
 import numpy as np
 
 from auv_formation.barrier import inside, pair_sum, pair_terms
+from auv_formation.law_gains import BarrierGains, ControlOutput
 from auv_formation.sig import sgn
 from plant_sim.jit import inline_kernel, kernel
 
@@ -262,65 +262,6 @@ def law_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
         out[L_UBAR, j] = u_bar
         bad[0, j] = bad1
         bad[1, j] = bad2
-
-
-@dataclass(frozen=True)
-class BarrierGains:
-    """Controller gains; arrays broadcast to ``(N, 5)`` (one row per follower).
-
-    kappa1: bound on |e1| (m, rad); kappa2: bound on |e2| (m/s, rad/s); b1, c1: gains of
-    (19) (1/s); b2, c2: gains of (23) (1/s); 0 < alpha < 1 < beta (exponents).
-    ``margin`` sets where a violated error is saturated: (1 - margin) kappa.
-    """
-
-    kappa1: np.ndarray
-    kappa2: np.ndarray
-    b1: np.ndarray
-    c1: np.ndarray
-    b2: np.ndarray
-    c2: np.ndarray
-    alpha: float = 0.8
-    beta: float = 1.2
-    margin: float = 1e-3
-    hold: float = 0.0  # s: implicit evaluation of the barrier terms (0 = the paper's law)
-    #: 1/s: cap w_c on the rate of the cross term e_bar (coupling_weight); 0 = the paper's
-    coupling_rate: float = 0.0
-    hold_alpha_only: bool = False  # hold only the sig^alpha term (the sig^beta one explicit)
-
-    @cached_property
-    def kappa1_sq(self) -> np.ndarray:
-        return self.kappa1 * self.kappa1
-
-    @cached_property
-    def kappa2_sq(self) -> np.ndarray:
-        return self.kappa2 * self.kappa2
-
-    @cached_property
-    def stacked(self) -> np.ndarray:
-        """(N, 6, 5): the kernel's gain array of every follower."""
-        parts = np.broadcast_arrays(self.kappa1, self.kappa2, self.b1, self.c1, self.b2,
-                                    self.c2)
-        return np.ascontiguousarray(np.stack([np.asarray(p, float).reshape(-1, 5)
-                                              for p in parts], axis=1))
-
-    def options(self, backward: bool = False) -> np.ndarray:
-        """The kernel's option vector."""
-        return np.array([self.alpha, self.beta, self.margin, 1.0 if backward else 0.0,
-                         self.hold, self.coupling_rate, 1.0 if self.hold_alpha_only else 0.0])
-
-
-@dataclass(frozen=True)
-class ControlOutput:
-    """Signals of one control evaluation, each ``(N, 5)``."""
-
-    e1: np.ndarray  # m, rad
-    e2: np.ndarray  # m/s, rad/s
-    v_d: np.ndarray  # m/s, rad/s
-    v_d_dot: np.ndarray  # m/s^2, rad/s^2
-    e_bar: np.ndarray  # coupling term of (23)
-    u_bar: np.ndarray  # nominal law (23), earth-frame acceleration (m/s^2, rad/s^2)
-    violated1: np.ndarray  # bool: |e1| >= kappa1
-    violated2: np.ndarray  # bool: |e2| >= kappa2
 
 
 # ----------------------------------------------------------------------------- arrays

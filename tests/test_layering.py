@@ -33,6 +33,7 @@ FLOORS: dict[str, int] = {
     "auv_formation.sig": CORE,
     "auv_formation.barrier": CORE,
     "auv_formation.controller": CORE,
+    "auv_formation.law_gains": CORE,
     "auv_formation.observers": CORE,
     "auv_formation.triggers": CORE,
     "auv_formation.event_controller": CORE,

@@ -1,19 +1,21 @@
 """Read MCAP bags: rosbag2 bag directories (with or without ``metadata.yaml``) or bare files.
 
 Built on the ``mcap`` library's reader; reads bags written by :class:`BagWriter` and by
-rosbag2. Payloads stay CDR bytes; :func:`decode` turns one into an rclpy message (rclpy is
-imported only there).
+rosbag2: which files make a bag (:func:`open_bag`), its messages in log-time order
+(:func:`iter_messages`) and metadata records, every finished file opened through
+:func:`finished_reader` (one-line errors naming the damage and the salvage command). Payloads
+stay CDR bytes: the columnar fast path and per-topic counts are
+:mod:`auv_formation.bag.payloads`, and :func:`auv_formation.bag.decode.decode` turns one
+payload into an rclpy message (rclpy is imported only there).
 """
 
 from __future__ import annotations
 
 import heapq
-import importlib
 import os
 import struct
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +24,7 @@ from mcap.exceptions import McapError
 from mcap.reader import SeekingReader
 from mcap.summary import Summary
 
-from .chunks import MAGIC, chunk_records, verified_plain
+from .chunks import MAGIC
 from .scan import damage_line
 from .summary import summary_problem
 
@@ -34,15 +36,13 @@ except ImportError:  # pragma: no cover - zstandard comes with mcap
 __all__ = [
     "Bag",
     "BagError",
+    "BagLike",
     "BagMessage",
-    "TopicStats",
-    "decode",
+    "finished_reader",
     "iter_messages",
-    "message_class",
     "open_bag",
+    "read_errors",
     "read_metadata_records",
-    "read_payloads",
-    "topic_stats",
 ]
 
 
@@ -76,25 +76,6 @@ class BagMessage:
     publish_time_ns: int
     data: bytes
     sequence: int = 0
-
-
-@dataclass(frozen=True, slots=True)
-class TopicStats:
-    """Per-topic totals.
-
-    Attributes
-    ----------
-    type : str
-        ``pkg/msg/Type``.
-    count : int
-        Number of messages.
-    bytes : int
-        Total payload size.
-    """
-
-    type: str
-    count: int
-    bytes: int
 
 
 @dataclass(frozen=True)
@@ -180,7 +161,7 @@ def _recover_hint(path: Path) -> str:
     return f"salvage it with: auv-formation recover {bag}"
 
 
-def _reader(fh: Any, path: Path) -> tuple[SeekingReader, Summary]:
+def finished_reader(fh: Any, path: Path) -> tuple[SeekingReader, Summary]:
     """A seeking reader and the summary of an open MCAP file, or :class:`BagError` saying
     in one line why not (not MCAP at all, or an MCAP file its writer never finished)."""
     head = fh.read(8)
@@ -213,7 +194,7 @@ def _damaged(path: Path, problem: object, fallback: str | None = None) -> BagErr
     return BagError(f"{line}; {_recover_hint(path)}")
 
 
-def _read_errors(path: Path) -> Any:
+def read_errors(path: Path) -> Any:
     """Turn a failure while reading records of a finished file into :class:`BagError`."""
     import contextlib
 
@@ -231,8 +212,8 @@ def _read_errors(path: Path) -> Any:
 
 
 def _file_messages(path: Path, topics: list[str] | None) -> Iterator[BagMessage]:
-    with open(path, "rb") as fh, _read_errors(path):
-        reader, _ = _reader(fh, path)
+    with open(path, "rb") as fh, read_errors(path):
+        reader, _ = finished_reader(fh, path)
         for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=True):
             yield BagMessage(
                 channel.topic,
@@ -273,127 +254,6 @@ def iter_messages(path: BagLike, topics: Iterable[str] | None = None) -> Iterato
         yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
 
 
-_MESSAGE_OPCODE = 0x05
-_U16 = struct.Struct("<H")
-#: channel_id, sequence, log_time, publish_time before a message record's data
-_MESSAGE_HEAD = 22
-
-
-def _chunk_records(fh: Any, index: Any) -> bytes:
-    """The verified uncompressed records of one chunk (located by its chunk index):
-    :class:`ValueError` if they do not decompress to the size its header gives or fail its
-    CRC."""
-    from mcap.data_stream import ReadDataStream
-    from mcap.records import Chunk
-
-    fh.seek(index.chunk_start_offset)
-    opcode = fh.read(1)
-    if opcode != b"\x06":
-        raise ValueError(f"no chunk at byte {index.chunk_start_offset} (the chunk index "
-                         "points elsewhere)")
-    fh.seek(8, os.SEEK_CUR)  # the record length
-    chunk = Chunk.read(ReadDataStream(fh))
-    return verified_plain(chunk.compression, chunk.data, chunk.uncompressed_size,
-                          chunk.uncompressed_crc)
-
-
-def _scan(path: Path, wanted: set[str]) -> tuple[dict[str, TopicStats],
-                                                 dict[str, tuple[str, list[bytes]]]]:
-    """One pass over a finished file's chunks: stats of every topic, payloads of ``wanted``
-    (file order). Record framing only; nothing is decoded."""
-    with open(path, "rb") as fh, _read_errors(path):
-        _, summary = _reader(fh, path)
-        topic_of = {cid: ch.topic for cid, ch in summary.channels.items()}
-        type_of = {cid: (summary.schemas[ch.schema_id].name
-                         if ch.schema_id in summary.schemas else "")
-                   for cid, ch in summary.channels.items()}
-        counts = dict.fromkeys(topic_of, 0)
-        sizes = dict.fromkeys(topic_of, 0)
-        keep: dict[int, list[bytes]] = {cid: [] for cid, t in topic_of.items() if t in wanted}
-        for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-            data = _chunk_records(fh, index)
-            for opcode, a, b in chunk_records(data):
-                if opcode == _MESSAGE_OPCODE:
-                    cid = _U16.unpack_from(data, a)[0]
-                    counts[cid] += 1  # KeyError: a channel the summary does not know
-                    sizes[cid] += b - a - _MESSAGE_HEAD
-                    box = keep.get(cid)
-                    if box is not None:
-                        box.append(data[a + _MESSAGE_HEAD:b])
-    stats: dict[str, TopicStats] = {}
-    for cid, topic in topic_of.items():
-        old = stats.get(topic)
-        stats[topic] = TopicStats(type_of[cid], counts[cid] + (old.count if old else 0),
-                                  sizes[cid] + (old.bytes if old else 0))
-    payloads: dict[str, tuple[str, list[bytes]]] = {}
-    for cid, box in keep.items():
-        t = topic_of[cid]
-        if t in payloads:
-            payloads[t][1].extend(box)
-        else:
-            payloads[t] = (type_of[cid], box)
-    return stats, payloads
-
-
-def read_payloads(path: BagLike, topics: Iterable[str]) -> dict[str, tuple[str, list[bytes]]]:
-    """Every payload of each of ``topics``, in file order: ``topic -> (type, [bytes, ...])``
-    (one pass over the chunks, no per-message objects beyond the bytes; for columnar
-    decoding). Topics without messages are left out.
-
-    Parameters
-    ----------
-    path : str, os.PathLike or Bag
-        See :func:`open_bag`.
-    topics : iterable of str
-        Topics to read.
-    """
-    wanted = set(topics)
-    out: dict[str, tuple[str, list[bytes]]] = {}
-    for f in open_bag(path).files:
-        stats, payloads = _scan(f, wanted)
-        _STATS_CACHE[_file_key(f)] = stats
-        for t, (typ, box) in payloads.items():
-            if t in out:
-                out[t][1].extend(box)
-            elif box:
-                out[t] = (typ, box)
-    return out
-
-
-_STATS_CACHE: dict[tuple[str, int, int], dict[str, TopicStats]] = {}
-
-
-def _file_key(f: Path) -> tuple[str, int, int]:
-    st = f.stat()
-    return (str(f.resolve()), st.st_size, st.st_mtime_ns)
-
-
-def topic_stats(path: BagLike) -> dict[str, TopicStats]:
-    """Message count and payload bytes per topic, including topics without messages.
-
-    Parameters
-    ----------
-    path : str, os.PathLike or Bag
-        See :func:`open_bag`.
-
-    Returns
-    -------
-    dict of str to TopicStats
-        Keyed by topic, in channel order (cached per file size and modification time).
-    """
-    total: dict[str, TopicStats] = {}
-    for f in open_bag(path).files:
-        key = _file_key(f)
-        stats = _STATS_CACHE.get(key)
-        if stats is None:
-            stats = _STATS_CACHE[key] = _scan(f, set())[0]
-        for t, st in stats.items():
-            old = total.get(t)
-            total[t] = st if old is None else TopicStats(st.type, old.count + st.count,
-                                                         old.bytes + st.bytes)
-    return total
-
-
 def read_metadata_records(path: BagLike) -> dict[str, dict[str, str]]:
     """The MCAP metadata records of a bag, by name.
 
@@ -410,54 +270,8 @@ def read_metadata_records(path: BagLike) -> dict[str, dict[str, str]]:
     """
     out: dict[str, dict[str, str]] = {}
     for f in open_bag(path).files:
-        with open(f, "rb") as fh, _read_errors(f):
-            reader, _ = _reader(fh, f)
+        with open(f, "rb") as fh, read_errors(f):
+            reader, _ = finished_reader(fh, f)
             for record in reader.iter_metadata():
                 out[record.name] = dict(record.metadata)
     return out
-
-
-@lru_cache(maxsize=128)
-def message_class(type_name: str) -> type:
-    """The rclpy message class of ``pkg/msg/Type`` (imports the package lazily).
-
-    Parameters
-    ----------
-    type_name : str
-        E.g. ``"geometry_msgs/msg/WrenchStamped"``.
-
-    Returns
-    -------
-    type
-        E.g. ``geometry_msgs.msg.WrenchStamped``.
-    """
-    parts = type_name.split("/")
-    if len(parts) == 2:
-        parts.insert(1, "msg")
-    if len(parts) != 3 or not all(parts):
-        raise ValueError(f"not a ROS 2 type name: {type_name!r}")
-    package, namespace, name = parts
-    try:
-        return getattr(importlib.import_module(f"{package}.{namespace}"), name)
-    except (ImportError, AttributeError) as exc:
-        raise LookupError(f"message type {type_name} is not installed: {exc}") from exc
-
-
-def decode(type_name: str, data: bytes) -> Any:
-    """Deserialise a CDR payload with rclpy.
-
-    Parameters
-    ----------
-    type_name : str
-        ``pkg/msg/Type``.
-    data : bytes
-        The CDR payload.
-
-    Returns
-    -------
-    object
-        The rclpy message.
-    """
-    from rclpy.serialization import deserialize_message
-
-    return deserialize_message(bytes(data), message_class(type_name))

@@ -10,13 +10,15 @@ intact on disk, and each record of a chunk ends a compressed block
 (:mod:`auv_formation.bag.mcap_writer`), so a file cut inside a chunk (a full disk, a
 truncated copy) keeps every record before the cut: :func:`auv_formation.bag.recover.recover`
 salvages them. A write that fails (a full disk) raises :class:`BagWriteError` saying which
-file to recover, and the writer writes nothing more.
+file to recover, and the writer writes nothing more (both in :mod:`auv_formation.bag.sink`).
+
+One file: it holds one class, :class:`BagWriter` (and the counts of a topic it keeps), whose
+methods share one open MCAP stream, its topic table and the age of the chunk in progress;
+about half of its lines are the numpydoc documentation of that public class.
 """
 
 from __future__ import annotations
 
-import errno
-import io
 import os
 import time
 from collections.abc import Mapping
@@ -32,6 +34,7 @@ from .mcap_writer import McapWriter
 from .metadata import FileEntry, TopicEntry, bag_metadata_yaml
 from .qos import to_v9_profile
 from .schema import message_definition, normalize_type_name, type_hash
+from .sink import BagWriteError, UnbufferedSink
 
 __all__ = ["LIBRARY", "BagWriteError", "BagWriter", "TopicInfo"]
 
@@ -54,20 +57,6 @@ def _library() -> str:
 LIBRARY = _library()
 
 _COMPRESSION = {"zstd": "zstd", "lz4": "lz4", "none": "", "": ""}
-
-
-class BagWriteError(OSError):
-    """Writing the bag's file failed (a full disk, an I/O error). The file keeps what was
-    written before (every chunk, and every record of the chunk being written that reached
-    the disk); nothing more is written. :attr:`path` is the file, :attr:`cause` the error."""
-
-    def __init__(self, path: Path, cause: OSError) -> None:
-        self.path, self.cause = path, cause
-        what = "the disk is full" if cause.errno in (errno.ENOSPC, errno.EDQUOT) else \
-            "the file size limit was reached" if cause.errno == errno.EFBIG else \
-            f"writing failed ({cause.strerror or cause})"
-        super().__init__(cause.errno, f"{what}: cannot write {path}")
-        self.what = what
 
 
 @dataclass(slots=True)
@@ -99,44 +88,6 @@ class TopicInfo:
     message_count: int = 0
     byte_count: int = 0
     next_sequence: int = 1
-
-
-class _UnbufferedSink:
-    """Write-through file stream: every record the MCAP writer emits reaches the OS at once."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-        self._raw = io.FileIO(path, "xb")
-        self._pos = 0
-        self.failed: BagWriteError | None = None
-
-    def write(self, data: bytes | bytearray | memoryview) -> int:
-        if self.failed is not None:
-            raise self.failed
-        view = memoryview(data)
-        size = view.nbytes
-        done = 0
-        try:
-            while done < size:
-                done += self._raw.write(view[done:]) or 0
-        except OSError as exc:  # what reached the file stays there: recover salvages it
-            self._pos += done
-            self.failed = BagWriteError(self.path, exc)
-            raise self.failed from exc
-        self._pos += size
-        return size
-
-    def tell(self) -> int:
-        return self._pos
-
-    def flush(self) -> None:
-        """Nothing is buffered here."""
-
-    def fsync(self) -> None:
-        os.fsync(self._raw.fileno())
-
-    def close(self) -> None:
-        self._raw.close()
 
 
 class BagWriter:
@@ -194,7 +145,7 @@ class BagWriter:
         self.path = self.directory / (file_name or f"{self.directory.name}_0.mcap")
         self.metadata_path = self.directory / "metadata.yaml"
         self.custom_data: dict[str, str] = dict(custom_data or {})
-        self._sink = _UnbufferedSink(self.path)
+        self._sink = UnbufferedSink(self.path)
         self._writer = McapWriter(self._sink, chunk_size, _COMPRESSION[compression])
         self._writer.start(profile="ros2", library=LIBRARY)
         self._add_message = self._writer.add_message

@@ -1,5 +1,11 @@
 """``report.md``: every number computed (see :mod:`auv_formation.report.numbers`), the
-paper's beside ours, never in place of ours."""
+paper's beside ours, never in place of ours.
+
+One file: it renders one document, a small function per section in the order the sections
+appear (Table 1, tracking, inputs, margins, intervals, observer, comparison, verdicts), all
+over the same :class:`~auv_formation.report.numbers.ReportNumbers` and table helpers; the
+numbers themselves are computed elsewhere.
+"""
 
 from __future__ import annotations
 
