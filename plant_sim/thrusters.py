@@ -1,6 +1,10 @@
 """Thrusters: the layout, the allocation of a body wrench to thruster commands, and what the
 thrusters give the plant (docs/choices.md, "Thrusters").
 
+One file: the allocation kernels (``allocate``, ``_solve_spd``, ``_polish``, ``achieved``,
+``thrusters_step``) call one another and are compiled as one kernel module; the numba-free
+layout lives in :mod:`plant_sim.thruster_layout`.
+
 A layout is a list of thrusters, each with a position ``r`` (m) and a unit direction ``d`` in
 the body frame, a thrust limit ``f_max`` (N, symmetric: ``-f_max <= f <= f_max``) and a
 first-order time constant (s, 0 = none). Thrust ``f`` gives the body wrench of the 5-DOF

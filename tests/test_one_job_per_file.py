@@ -22,11 +22,9 @@ from tests.conftest import ROOT
 LIMIT = 420
 #: The marker of that reason, in the module's docstring.
 REASON = "One file:"
-#: Files being split in other work of issue 20 (the nodes by timing policy, item 3; the
-#: thrusters' numba-free layout apart from their kernels): their split, not a reason, is what
-#: they get.
-SPLIT_ELSEWHERE = frozenset({"auv_formation/ros/plant_node.py", "auv_formation/ros/entry.py",
-                             "plant_sim/thrusters.py"})
+#: Files being split in other work (none left: the nodes were split by timing policy, the
+#: thrusters' numba-free layout went to plant_sim/thruster_layout.py).
+SPLIT_ELSEWHERE: frozenset[str] = frozenset()
 #: Package ``__init__`` files that are facades: a docstring, imports, ``__all__``; no code.
 FACADES = ("auv_formation/montecarlo/__init__.py", "auv_formation/sweep/__init__.py")
 
