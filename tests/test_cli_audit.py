@@ -123,6 +123,7 @@ for v, rule in (("-1", "[1, 256]"), ("0", "[1, 256]"), ("1000", "[1, 256]"),
     _case(["montecarlo", "CFG", "--out", "OUT", "--jobs", v], "--jobs", rule)
 _case(["report", "DIR", "--baseline", "MISSING"], "", "")
 _case(["report", "DIR", "--all=1"], "--all", "takes no value")
+_case(["report", "DIR", "--gif=1"], "--gif", "takes no value")
 
 # -- discovery-server
 for v, rule in (("-1", "[1, 65535]"), ("0", "[1, 65535]"), ("70000", "[1, 65535]"),

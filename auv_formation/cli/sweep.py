@@ -140,6 +140,7 @@ def run(args: argparse.Namespace) -> int:
         summary_text,
         sweep,
     )
+    from auv_formation.sweep.grid import check_grid
 
     check_output_dir("--out", args.out, inputs={"CONFIG": args.config},
                      writes=("sweep.csv", "sweep.png", "sweep.md"))
@@ -154,6 +155,7 @@ def run(args: argparse.Namespace) -> int:
     design = DEFAULT_MESSAGE_DESIGN if args.message_design is None else \
         _message_design(args.message_design)
     _sweep_sets(args.overrides)
+    check_grid(scale, factors, tol_factors)  # before anything compiles
     cfg = load_config(args.config, [*args.overrides, steps_override(
         args.config, list(args.overrides), args.steps)])
     check_memory(cfg, engine_bytes(cfg, signals=2), "each sweep run's record",

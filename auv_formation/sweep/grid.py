@@ -13,7 +13,7 @@ from auv_formation.triggers.registry import ALL_MODES
 
 __all__ = ["DEFAULT_FACTORS", "DEFAULT_MESSAGE_DESIGN", "DEFAULT_MODES", "DEFAULT_STEPS",
            "DEFAULT_TOLERANCE_FACTORS", "PAPER_LAW", "SCALABLE", "SweepPoint", "build_points",
-           "fmt_threshold"]
+           "check_grid", "fmt_threshold"]
 
 DEFAULT_MODES: tuple[str, ...] = ALL_MODES
 DEFAULT_FACTORS: tuple[float, ...] = (0.25, 1.0, 4.0, 16.0, 64.0)
@@ -57,6 +57,23 @@ def _scaled_value(value: float | tuple[float, ...], factor: float) -> str:
     return repr(float(value) * factor)
 
 
+def check_grid(scale: Sequence[str], factors: Sequence[float],
+               tolerance_factors: Sequence[float]) -> None:
+    """Refuse a bad grid (:class:`ConfigError` naming the flag): called by :func:`build_points`
+    and by the command before it compiles anything, so a typo costs no compilation."""
+    for key in scale:
+        if key not in SCALABLE:
+            raise ConfigError("--scale", key, f"must be one of {', '.join(SCALABLE)}")
+    if not factors:
+        raise ConfigError("--grid", "", "at least one factor is required")
+    for f in factors:
+        if not f > 0:
+            raise ConfigError("--grid", f, "factors must be > 0")
+    for f in tolerance_factors:
+        if not f > 0:
+            raise ConfigError("--tolerance-grid", f, "factors must be > 0")
+
+
 def build_points(config: str | Path, overrides: Sequence[str] = (),
                  modes: Sequence[str] = DEFAULT_MODES,
                  factors: Sequence[float] = DEFAULT_FACTORS,
@@ -73,17 +90,7 @@ def build_points(config: str | Path, overrides: Sequence[str] = (),
     config runs the paper's law."""
     from auv_formation.triggers import MESSAGE_MODES
 
-    for key in scale:
-        if key not in SCALABLE:
-            raise ConfigError("--scale", key, f"must be one of {', '.join(SCALABLE)}")
-    if not factors:
-        raise ConfigError("--grid", "", "at least one factor is required")
-    for f in factors:
-        if not f > 0:
-            raise ConfigError("--grid", f, "factors must be > 0")
-    for f in tolerance_factors:
-        if not f > 0:
-            raise ConfigError("--tolerance-grid", f, "factors must be > 0")
+    check_grid(scale, factors, tolerance_factors)
     base_over = list(overrides)
     if steps is not None:  # before the config is validated: the rules see the swept horizon
         if steps < 1:
