@@ -9,14 +9,44 @@ from typing import ClassVar
 
 from domain_coordinator import domain_id
 
+#: the domain ids :func:`domain_coordinator.domain_id` hands out (it tries at most 100)
+DOMAIN_IDS = range(1, 101)
+
+
+class WorkerDomains:
+    """The order in which one test process tries domain ids: pytest-xdist worker ``gw<i>`` of
+    ``n`` starts in its own block of :data:`DOMAIN_IDS` (``i * 100 // n + 1`` on), and each
+    call goes on from where the last one stopped, so consecutive tests of a worker never reuse
+    the domain just released (a node process of the last test still shutting down cannot
+    meet the next test's nodes). Exclusivity itself comes from ``domain_coordinator``, which
+    holds a bound port per domain id for as long as the id is used: two processes of this
+    machine (two workers, or another suite run beside this one) never hold the same id."""
+
+    def __init__(self, worker: str | None, count: str | None) -> None:
+        i = int(worker[2:]) if worker and worker.startswith("gw") and worker[2:].isdigit() \
+            else 0
+        n = max(int(count), 1) if count and count.isdigit() else 1
+        self.next = (i % n) * len(DOMAIN_IDS) // n
+
+    def __call__(self) -> int:
+        did = DOMAIN_IDS[self.next % len(DOMAIN_IDS)]
+        self.next += 1
+        return did
+
+
+#: this process's order (from the worker pytest-xdist says this process is)
+_DOMAINS = WorkerDomains(os.environ.get("PYTEST_XDIST_WORKER"),
+                         os.environ.get("PYTEST_XDIST_WORKER_COUNT"))
+
 
 @contextlib.contextmanager
 def isolated_ros_env() -> Iterator[int]:
-    """A free ROS_DOMAIN_ID (held for the duration) and localhost-only discovery, set in
-    this process's environment (inherited by every node process it starts)."""
+    """A free ROS_DOMAIN_ID (held for the duration, never one another process of this machine
+    holds: see :class:`WorkerDomains`) and localhost-only discovery, set in this process's
+    environment (inherited by every node process it starts)."""
     saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                            "ROS_LOCALHOST_ONLY")}
-    with domain_id() as did:
+    with domain_id(_DOMAINS) as did:
         os.environ["ROS_DOMAIN_ID"] = str(did)
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         os.environ.pop("ROS_LOCALHOST_ONLY", None)
