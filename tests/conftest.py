@@ -6,6 +6,7 @@ from functools import cache
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from auv_formation.config import ScenarioConfig, load_config
 
@@ -13,6 +14,12 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER = ROOT / "config" / "paper.yaml"
 #: reason prefix of the multi-host tests' skip (counted and reported loudly at the end)
 SKIP_PREFIX = "multi-host test skipped, no network namespaces:"
+
+#: no property test has a wall-clock deadline (hypothesis's default is 200 ms per example): on
+#: a loaded machine, or beside a second worker, a first example that imports rclpy took 648 ms
+#: and failed as DeadlineExceeded. Examples are bounded by count, the test by pytest-timeout.
+settings.register_profile("auv-formation", deadline=None)
+settings.load_profile("auv-formation")
 
 
 @cache
