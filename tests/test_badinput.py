@@ -408,7 +408,7 @@ def test_a_run_that_stops_at_step_0_says_why_and_exits_1(
     summary = tmp_path / "s.json"
     proc = subprocess.run([str(EXE), "simulate", str(PAPER), "--set", override,
                            "--summary-json", str(summary), "--no-progress"],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=540)  # it may compile first
     assert proc.returncode == 1, proc.stderr
     line = _one_line(proc.stderr)
     assert line.startswith("run stopped at step 0: ") and len(line) > 30

@@ -29,6 +29,10 @@ from tests.ros.helpers import isolated_ros_env, run_split
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
 
 FAST = ("ros.step_timeout=2", "ros.discovery_timeout=30")
+#: a discovery timeout no run of this file reaches (pytest's timeout, 300 s, comes first): a
+#: launcher that waited for it instead of stopping the others fails on any machine, and one that
+#: did not passes however slow the machine is (these asserted a wall time under 60 s)
+NEVER_DISCOVERED = ("ros.discovery_timeout=3600",)
 
 
 @pytest.fixture(scope="module")
@@ -157,14 +161,14 @@ def _failing(role: str):
 def test_a_node_that_fails_before_the_start_stops_the_others_and_says_why(
         role: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(launch_mod, "_script", _failing(role))
-    cfg = paper_config("simulation.duration=3.0", "ros.discovery_timeout=120")
+    cfg = paper_config("simulation.duration=3.0", *NEVER_DISCOVERED)
     with isolated_ros_env():
         res = launch(cfg, str(tmp_path / "bag"), quiet=True)
     assert res.code == 1
     assert res.returncodes[role] == 3
     assert f"{role} failed before the run started" in res.message
     assert res.stderr_tail == {role: ["RuntimeError: the sonar driver is missing"]}
-    assert res.wall_s < 60  # not the 120 s discovery timeout
+    assert res.wall_s < 3600  # not the discovery timeout (pytest's 300 s comes first)
     assert all(rc is not None for rc in res.returncodes.values())  # nothing left running
 
 
@@ -186,7 +190,7 @@ def test_cli_shows_the_failing_nodes_last_lines(tmp_path: Path) -> None:
     with isolated_ros_env():
         proc = subprocess.run([sys.executable, "-c", _CLI_WITH_FAILING_PLANT, str(paper),
                                str(tmp_path / "b")], capture_output=True, text=True,
-                              timeout=120, env=dict(os.environ))
+                              timeout=280, env=dict(os.environ))
     assert proc.returncode == 1, proc.stderr
     assert "launch: failed: " in proc.stderr and "plant (1)" in proc.stderr
     assert "launch: last lines plant wrote to stderr:" in proc.stderr
@@ -196,7 +200,7 @@ def test_cli_shows_the_failing_nodes_last_lines(tmp_path: Path) -> None:
 
 def test_a_node_killed_during_discovery_does_not_leave_the_others_waiting(
         tmp_path: Path) -> None:
-    cfg = paper_config("simulation.duration=3.0", "ros.discovery_timeout=120")
+    cfg = paper_config("simulation.duration=3.0", *NEVER_DISCOVERED)
 
     def kill_leader(procs: dict) -> None:
         time.sleep(0.3)
@@ -207,7 +211,7 @@ def test_a_node_killed_during_discovery_does_not_leave_the_others_waiting(
     assert res.code == 1 and res.returncodes["leader"] == -signal.SIGKILL
     assert "leader failed before the run started" in res.message
     assert "leader (killed by SIGKILL)" in res.message
-    assert res.wall_s < 60
+    assert res.wall_s < 3600  # not the discovery timeout (pytest's 300 s comes first)
 
 
 #: gains inside the config's ranges whose first wrench is not finite for both followers: with
