@@ -566,14 +566,16 @@ def test_a_well_formed_discovery_server_is_accepted(value: str) -> None:
     check_discovery_server(value)
 
 
-def test_no_count_with_a_count_json_is_refused(tmp_path: Path,
+def test_no_count_with_a_count_json_is_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                                capsys: pytest.CaptureFixture[str]) -> None:
-    """It used to write nothing, silently."""
-    rc = main(["launch", str(PAPER), "--steps", "5", "--composed", "--bag",
-               str(tmp_path / "b"), "--no-count", "--count-json", str(tmp_path / "c.json")])
+    """It used to write nothing, silently. (Relative paths: a value over 80 characters is
+    shortened with "..." in the message, and a worker's tmp_path can be that long.)"""
+    monkeypatch.chdir(tmp_path)
+    rc = main(["launch", str(PAPER), "--steps", "5", "--composed", "--bag", "b",
+               "--no-count", "--count-json", "c.json"])
     assert rc == 2
     err = capsys.readouterr().err
-    assert _one_line(err) == (f"config error: --count-json = '{tmp_path / 'c.json'}': cannot "
+    assert _one_line(err) == ("config error: --count-json = 'c.json': cannot "
                               "be written with --no-count (it is the count's report); drop "
                               "one of the two")
     assert not (tmp_path / "b").exists() and not (tmp_path / "c.json").exists()
