@@ -207,7 +207,7 @@ def test_the_node_path_sends_the_engines_wrenches_on_the_realistic_preset() -> N
             cstep[i].step(k, x[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], ostep[i].v_hat,
                           ostep[i].drift)
         for i in range(sc.n):
-            ostep[i].advance(cstep[i].applied)
+            ostep[i].advance(cstep[i].applied, sc.dt)
             if cstep[i].fired.any():
                 plant.offer_wrench(i, cstep[i].tau)
         sent.append([bool(c.fired.any()) for c in cstep])

@@ -282,26 +282,45 @@ class ParamClient:
 
 @pytest.mark.ros
 @pytest.mark.timeout(420)
-def test_parameter_services_show_the_values_and_refuse_every_change(tmp_path: Path) -> None:
+def test_parameter_services_show_the_values_and_refuse_every_change(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The run is held at a tick (the leader's tick goes through a gate of the test) until the
+    calls are done: a short run can no longer end before the client found the services."""
+    import time
+
     from rcl_interfaces.msg import Parameter as ParamMsg
     from rcl_interfaces.msg import ParameterType, ParameterValue
     from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
 
-    from auv_formation.ros.launch import launch
+    from auv_formation.ros.launch import _script, launch
+    from auv_formation.ros.topics import TICK
     from tests.conftest import paper_config
-    from tests.ros.helpers import StepWatch, isolated_ros_env
+    from tests.ros.helpers import isolated_ros_env
+    from tests.ros.test_diagnostics_lockstep import GATE_TICK, HOLDS, TickGate
 
-    cfg = paper_config(*SHORT, "trigger.s1=0.02")
+    cfg = paper_config(*SHORT, "trigger.s1=0.02", "ros.step_timeout=120")
     bag = tmp_path / "bag"
+    cfg_file = tmp_path / "config.yaml"
+    cfg_file.write_text(config_to_yaml(cfg))
+    monkeypatch.setenv(RUN_ID_ENV, uuid.uuid4().hex[:16])  # one run: leader here, rest there
+    only = ["plant", *[f"follower:{f.name}" for f in cfg.followers], "recorder"]
+    done = threading.Event()
     out: dict[str, object] = {}
     with isolated_ros_env():
-        watch = StepWatch(cfg.simulation.dt_ns)
+        gate = TickGate(cfg.simulation.dt_ns, lambda k: [] if done.is_set() else ["calls"])
         client = ParamClient("/auv1/controller")
+        leader = subprocess.Popen([*_script("leader"), "--config", str(cfg_file), "--ros-args",
+                                   "-r", f"{TICK}:={GATE_TICK}"], stderr=subprocess.PIPE,
+                                  stdout=subprocess.DEVNULL, start_new_session=True)
         try:
-            t = threading.Thread(target=lambda: out.update(r=launch(cfg, str(bag), quiet=True)),
-                                 daemon=True)
+            t = threading.Thread(target=lambda: out.update(r=launch(cfg, str(bag), only=only,
+                                                                    quiet=True)), daemon=True)
             t.start()
-            watch.wait_for(1, timeout=240)  # the run is under way: the node exists
+            deadline = time.monotonic() + 240  # the run is under way and held: the node exists
+            while HOLDS[0] not in gate.held_since and time.monotonic() < deadline and \
+                    t.is_alive():
+                time.sleep(0.05)
+            assert HOLDS[0] in gate.held_since, "the run did not reach the held tick in 240 s"
             names = ["config", "set", "follower", "scenario.trigger.s1",
                      "scenario.followers[0].kappa1", "scenario.trigger.ell"]
             got = client.call(client.get, GetParameters.Request(names=names)).values
@@ -314,10 +333,17 @@ def test_parameter_services_show_the_values_and_refuse_every_change(tmp_path: Pa
             refused = client.call(client.set, req).results
             again = client.call(client.get, GetParameters.Request(
                 names=["scenario.trigger.s1"])).values
+            done.set()
             t.join(300)
+            leader.communicate(timeout=60)
         finally:
+            done.set()
+            if leader.poll() is None:
+                leader.kill()
+                leader.wait()
             client.close()
-            watch.close()
+            gate.close()
+    assert gate.timed_out == {}, "a hold timed out before the calls were done"
     assert not t.is_alive(), "the run did not end"
     assert out["r"].code == 0, out["r"]
     config, sets, follower, s1, kappa1, ell = got
