@@ -14,7 +14,7 @@ import numpy as np
 
 from auv_formation.bag import topic_stats
 from auv_formation.recording import RecordedRun, read_run
-from auv_formation.ros.topics import channel_topic, controller_fqn
+from auv_formation.ros.topics import channel_topic, controller_fqn, wrench_topic
 from plant_sim.model import DOF_NAMES
 
 __all__ = ["CountReport", "FollowerCount", "check_baseline", "complete_steps", "count_bag",
@@ -205,7 +205,7 @@ def count_bag(path: str | Path, baseline: str | Path | None = None) -> CountRepo
         else:
             b = [steps] * 5
         if mode == "wrench":
-            topic = f"/{f.name}/wrench"
+            topic = wrench_topic(f.name)
             names = [topic]
         else:
             topic = f"/{f.name}/u_eq/*"

@@ -17,6 +17,13 @@ import yaml
 
 from auv_formation.bag import decode, read_metadata_records, read_payloads, topic_stats
 from auv_formation.config import ScenarioConfig, parse_config
+from auv_formation.ros.topics import (
+    ack_topic,
+    disturbance_topic,
+    estimate_topic,
+    truth_topic,
+    wrench_topic,
+)
 from msgs_adapters import YawUnwrapper
 from plant_sim.model import kinematics
 
@@ -115,10 +122,10 @@ def _read_run(path: Path, signals: bool) -> RecordedRun:
         names = sorted(t.split("/")[1] for t in topic_stats(path) if t.endswith("/ack"))
     dt_ns = dt_ns or 10_000_000
     K_max = cfg.simulation.steps if cfg else 0
-    wanted = {f"/{n}/ack" for n in names} | {f"/{n}/wrench" for n in names} | {"/diagnostics"}
+    wanted = {ack_topic(n) for n in names} | {wrench_topic(n) for n in names} | {"/diagnostics"}
     if signals:
-        wanted |= {f"/{n}/truth" for n in names} | {f"/{n}/estimate" for n in names}
-        wanted |= {f"/{n}/disturbance" for n in names} | {"/leader/reference"}
+        wanted |= {truth_topic(n) for n in names} | {estimate_topic(n) for n in names}
+        wanted |= {disturbance_topic(n) for n in names} | {"/leader/reference"}
     payloads = read_payloads(path, wanted)
     stats = topic_stats(path)  # counted by the same pass
     refused: dict[str, int] = {}
@@ -232,7 +239,7 @@ def _assemble(path: Path, cfg: ScenarioConfig | None, dt_ns: int, K_max: int,
               names: list[str], cols: dict[str, dict[str, np.ndarray]],
               final: dict[str, dict[str, str]], stats: dict[str, Any],
               meta: dict[str, dict[str, str]], refused: dict[str, int]) -> RecordedRun:
-    acks = {n: cols.get(f"/{n}/ack", {"step": np.zeros(0, np.int64), "ack": np.zeros((0, 34))})
+    acks = {n: cols.get(ack_topic(n), {"step": np.zeros(0, np.int64), "ack": np.zeros((0, 34))})
             for n in names}
     K = max([int(a["step"].max()) + 1 if a["step"].size else 0 for a in acks.values()] + [0])
     if K_max:
@@ -256,7 +263,7 @@ def _assemble(path: Path, cfg: ScenarioConfig | None, dt_ns: int, K_max: int,
             u_eq=v[:, 0].copy(), u_bar=v[:, 1].copy(), e1=v[:, 2].copy(), e2=v[:, 3].copy(),
             v_d=v[:, 4].copy(), varpi=v[:, 5].copy(),
             flags=np.where(acked, ack[:, 3], 0).astype(np.int64), acked=acked)
-        t = cols.get(f"/{n}/truth")
+        t = cols.get(truth_topic(n))
         if t is not None and t["step"].size:
             rec.eta = placed(t["step"], t["eta"])
             sigma = placed(t["step"], t["sigma"])
@@ -264,15 +271,15 @@ def _assemble(path: Path, cfg: ScenarioConfig | None, dt_ns: int, K_max: int,
             rec.eta_dot = np.full((K, 5), np.nan)
             if fin.any():
                 rec.eta_dot[fin] = kinematics(rec.eta[fin], sigma[fin])
-        e = cols.get(f"/{n}/estimate")
+        e = cols.get(estimate_topic(n))
         if e is not None and e["step"].size:
             rec.x_hat = placed(e["step"], e["eta"])
             rec.v_hat = placed(e["step"], e["rate"])
             rec.drift = placed(e["step"], e["acc"])
-            d = cols.get(f"/{n}/disturbance")
+            d = cols.get(disturbance_topic(n))
             rec.d_hat = (placed(d["step"], d["vec"]) if d is not None
                          else np.full((K, 5), np.nan))
-        w = cols.get(f"/{n}/wrench")
+        w = cols.get(wrench_topic(n))
         if w is not None:
             rec.wrench_steps = w["step"].astype(np.int64)
             if w["step"].size:

@@ -58,10 +58,10 @@ _COMMANDS = {
                           "assert main(['simulate', 'config/thrusters.yaml', '--steps', '2',"
                           " '--no-progress']) == 0",
     # the node processes of `launch` after the launcher's ensure_compiled: the plant node's
-    # Plant and each follower's steppers, as tests/test_lockstep.py runs them, both transports
+    # Plant and each follower's steppers, as tests/oracles.py runs them, both transports
     "nodes": "from auv_formation.compile import ensure_compiled\n"
              "from tests.conftest import paper_config\n"
-             "from tests.test_lockstep import node_path\n"
+             "from tests.oracles import node_path\n"
              "ensure_compiled('plant', 'follower')\n"
              "node_path(paper_config('simulation.duration=0.03'), steppers=True)\n"
              "node_path(paper_config('simulation.duration=0.03', 'transport.mode=channels',"

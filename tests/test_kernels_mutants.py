@@ -788,7 +788,7 @@ def test_the_result_does_not_depend_on_the_chunk_size(monkeypatch) -> None:
 def test_a_delayed_lossless_link_delays_in_the_engine() -> None:
     """transport.delay_steps with no loss: the engine equals the plant-and-steppers path,
     and differs from the ideal link."""
-    from tests.test_lockstep import node_path
+    from tests.oracles import node_path
 
     cfg = paper_config("simulation.duration=0.5", "transport.delay_steps=2")
     r = simulate(cfg, progress=False)

@@ -15,76 +15,10 @@ import pytest
 
 from auv_formation.accumulators import Accumulators
 from auv_formation.engine import simulate, simulate_metrics
-from auv_formation.event_controller import control_step, initial_hold
 from auv_formation.metrics import run_metrics
-from auv_formation.scenario import build_scenario
-from auv_formation.stepper import ControllerStepper, ObserverStepper
 from plant_sim.jit import KERNEL_MODULES
-from plant_sim.link import Link
-from plant_sim.model import SingularAttitudeError
-from plant_sim.plant import Plant
 from tests.conftest import ROOT, paper_config
-
-
-def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
-    """The run as the graph computes it: per follower an observer and a controller called once
-    per step, then the plant, with no compiled loop. ``steppers``: the per-follower objects
-    the nodes use (auv_formation.stepper); otherwise the array wrappers (all rows at once)."""
-    sc = build_scenario(cfg)
-    tr = cfg.transport
-    plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
-                  cfg.simulation.plant_substeps, sc.transport,
-                  Link(tr.drop_probability, tr.delay_steps, tr.seed),
-                  noise_std=sc.noise_std, noise_seed=sc.noise_seed)
-    obs, hold, ref = sc.observer, initial_hold(sc.n), sc.references()
-    state = obs.initial_state(plant.measured())
-    ostep = [ObserverStepper(sc.rows(i)) for i in range(sc.n)]
-    cstep = [ControllerStepper(sc.rows(i)) for i in range(sc.n)]
-    etas, fired, u_eq = [plant.eta.copy()], [], []
-    for k in range(sc.steps):
-        x = plant.measured().copy()
-        if steppers:
-            for i in range(sc.n):
-                ostep[i].output(x[i])
-                pose = ostep[i].x_hat if cfg.controller.pose == "estimate" else x[i]
-                cstep[i].step(k, pose, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
-                              ostep[i].v_hat, ostep[i].drift)
-            f = np.array([c.fired for c in cstep])
-            applied = np.array([c.applied for c in cstep])
-            tau = np.array([c.tau for c in cstep])
-            send = f.any(axis=1)
-            violated = any(c.violated for c in cstep)
-        else:
-            out = obs.output(state, x)
-            pose = out.state.x_hat if cfg.controller.pose == "estimate" else x
-            cs = control_step(sc, hold, pose, ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k],
-                              out.state.v_hat, out.drift)
-            f, applied, tau, send = cs.decision.fired, cs.applied, cs.tau, cs.send
-            violated = bool(cs.control.violated1.any() or cs.control.violated2.any())
-        fired.append(f.copy())
-        u_eq.append(applied.copy())
-        if violated and cfg.controller.on_violation == "stop":
-            break
-        if steppers:
-            for i in range(sc.n):
-                ostep[i].advance(cstep[i].applied, sc.dt)
-        else:
-            state, hold = obs.advance(out, cs.applied, sc.dt), cs.state
-        for i in range(sc.n):
-            if sc.transport == "wrench":
-                if send[i]:
-                    plant.offer_wrench(i, tau[i])
-            else:
-                for j in np.flatnonzero(f[i]):
-                    plant.offer_channel(i, int(j), float(applied[i, j]))
-        try:
-            plant.step()
-        except SingularAttitudeError:
-            break
-        etas.append(plant.eta.copy())
-    return {"eta": np.array(etas), "fired": np.array(fired), "u_eq": np.array(u_eq),
-            "delivered": plant.delivered, "dropped": plant.dropped}
-
+from tests.oracles import node_path
 
 CASES = [
     ("simulation.duration=3.0",),

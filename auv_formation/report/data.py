@@ -166,13 +166,14 @@ def thruster_tracks(view: RunView) -> list[ThrusterTrack] | None:
     """
     from auv_formation.bag import read_payloads
     from auv_formation.config.thrusters import follower_layouts
+    from auv_formation.ros.topics import thrusters_topic
     from msgs_adapters.columns import decode_columns
 
     cfg = view.config
     if not (cfg.thrusters.enabled and cfg.transport.mode == "wrench"):
         return None
     lays = follower_layouts(cfg)
-    topics = [f"/{f.name}/thrusters" for f in view.followers]
+    topics = [thrusters_topic(f.name) for f in view.followers]
     payloads = read_payloads(view.run.path, topics)
     out = []
     for f, lay, topic in zip(view.followers, lays, topics, strict=True):

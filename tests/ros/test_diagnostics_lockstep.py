@@ -30,8 +30,9 @@ from auv_formation.config.dump import config_to_yaml
 from auv_formation.ros.launch import _script, launch
 from auv_formation.ros.topics import RUN_ID_ENV, TICK, graph
 from tests.conftest import paper_config
+from tests.oracles import assert_same_as_engine
 from tests.ros.helpers import ForeignNode, isolated_ros_env
-from tests.ros.test_stack import STEPS, _assert_same_as_engine
+from tests.ros.test_stack import STEPS
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(420)]
 
@@ -165,4 +166,4 @@ def test_every_node_reports_twice_with_a_growing_step_in_a_lockstep_run(
     assert [s for s in statuses if "periodic" in s] == []
     assert sorted(s["name"] for s in statuses) == sorted(nodes - {"/recorder"})
     assert all(s.get("final") == "true" for s in statuses)
-    _assert_same_as_engine(bag, cfg)
+    assert_same_as_engine(bag, cfg, STEPS)

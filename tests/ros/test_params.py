@@ -181,8 +181,8 @@ def _wait_all(procs: dict[str, subprocess.Popen[bytes]], timeout: float = 300.0
 def test_nodes_started_with_only_a_params_file_give_the_engines_numbers(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from auv_formation.compile import ensure_compiled
+    from tests.oracles import assert_same_as_engine
     from tests.ros.helpers import isolated_ros_env
-    from tests.ros.test_stack import _assert_same_as_engine
 
     ensure_compiled("plant", "follower")
     bag = tmp_path / "bag"
@@ -194,7 +194,7 @@ def test_nodes_started_with_only_a_params_file_give_the_engines_numbers(
     with isolated_ros_env():
         results = _wait_all(_start_graph(cfg, params))
     assert {k: rc for k, (rc, _) in results.items()} == dict.fromkeys(results, 0), results
-    _assert_same_as_engine(bag, cfg)
+    assert_same_as_engine(bag, cfg, STEPS)
 
 
 @pytest.mark.ros

@@ -20,6 +20,7 @@ from auv_formation.engine import simulate
 from auv_formation.recording import read_run
 from auv_formation.ros.launch import launch
 from tests.conftest import paper_config
+from tests.oracles import assert_same_as_engine
 from tests.ros.helpers import isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(240)]
@@ -38,21 +39,6 @@ def _run(tmp: Path, composed: bool, *overrides: str) -> tuple[Path, object]:
     return bag, cfg
 
 
-def _assert_same_as_engine(bag: Path, cfg: object) -> None:
-    rr = read_run(bag)
-    eng = simulate(cfg, progress=False)
-    assert rr.steps == eng.steps_done == STEPS
-    for i, f in enumerate(rr.followers):
-        np.testing.assert_array_equal(f.fired, eng.fired[:, i])
-        assert f.acked.all()
-        np.testing.assert_allclose(f.eta, eng.eta[:STEPS, i], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(f.u_eq, eng.signals["u_eq"][:, i], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(f.v_hat, eng.signals["v_hat"][:, i], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(f.e1, eng.signals["e1"][:, i], rtol=0, atol=1e-9)
-        if cfg.transport.mode == "wrench":
-            np.testing.assert_array_equal(f.wrench_steps, np.flatnonzero(eng.sent[:, i]))
-
-
 @pytest.fixture(scope="module")
 def process_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object]:
     return _run(tmp_path_factory.mktemp("ros"), composed=False)
@@ -64,11 +50,11 @@ def composed_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object
 
 
 def test_processes_fire_on_the_same_steps_as_the_engine(process_run) -> None:
-    _assert_same_as_engine(*process_run)
+    assert_same_as_engine(*process_run, STEPS)
 
 
 def test_composed_fires_on_the_same_steps_as_the_engine(composed_run) -> None:
-    _assert_same_as_engine(*composed_run)
+    assert_same_as_engine(*composed_run, STEPS)
 
 
 def test_three_independent_counts_agree(process_run, composed_run) -> None:
@@ -186,7 +172,7 @@ def test_a_leader_turning_several_full_circles_equals_the_engine(tmp_path: Path)
 
 def test_channels_transport_publishes_one_message_per_fired_channel(tmp_path: Path) -> None:
     bag, cfg = _run(tmp_path, True, "transport.mode=channels")
-    _assert_same_as_engine(bag, cfg)
+    assert_same_as_engine(bag, cfg, STEPS)
     rep = count_bag(bag)
     assert rep.problems == []
     eng = simulate(cfg, progress=False)
