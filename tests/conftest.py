@@ -52,3 +52,16 @@ def pytest_terminal_summary(terminalreporter) -> None:
         terminalreporter.write_line(reason)
         terminalreporter.write_line("set AUV_REQUIRE_MULTIHOST=1 to make this a failure "
                                     "(CI does); they need root and iproute2")
+
+
+#: Test files whose runs are free-running (on the wall clock) or race two graphs: their
+#: outcome depends on getting the CPU, so `scripts/test` runs them after the two-worker pass,
+#: alone (marked ``alone``), as the whole suite ran before it had workers.
+ALONE = frozenset({"test_freerun.py", "test_freerun_faults.py", "test_twin_runs.py",
+                   "test_security.py", "test_heartbeat.py"})
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    for item in items:
+        if item.path.name in ALONE and item.path.parent.name == "ros":
+            item.add_marker(pytest.mark.alone)
