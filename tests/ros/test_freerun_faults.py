@@ -45,7 +45,10 @@ def _launch_and(cfg, bag: Path, at_step: int, act) -> LaunchResult:
     return res
 
 
-@pytest.mark.xfail(strict=False, reason="known regression (2026-12-17, after the node split by timing policy and the parameters start-up): the run crosses a barrier 2-3 s after the stall in 2 of 2 fresh-clone CI runs; open in issue 20")
+@pytest.mark.xfail(strict=False, reason=(
+    "known regression (2026-12-17, after the node split by timing policy and the parameters "
+    "start-up): the run crosses a barrier 2-3 s after the stall in 2 of 2 fresh-clone CI runs; "
+    "open in issue 20"))
 def test_a_stalled_plant_drops_its_missed_ticks_and_blames_no_controller(tmp_path: Path) -> None:
     """SIGSTOP the plant for 3 s at step 150, then SIGCONT. Before: both live controllers
     were cut by the watchdog ("no acknowledgement ... input zeroed") and the plant then
