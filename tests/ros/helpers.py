@@ -325,3 +325,45 @@ def launch_and_act(cfg, bag: str, at_step: int, act: Callable) -> tuple:
         watch.close()
     assert not t.is_alive(), "the run did not end"
     return out["r"], procs
+
+
+class StatusMonitor(ForeignNode):
+    """Every periodic ``/diagnostics`` status (VOLATILE, as diagnostic aggregators subscribe):
+    ``seen``: node name -> [(step, level, message)]; ``grown`` is set once ``/plant`` has
+    reported two different steps."""
+
+    def __init__(self) -> None:
+        import threading
+
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        super().__init__("monitor")
+        self.cond = threading.Condition()
+        self.seen: dict[str, list[tuple[int, int, str]]] = {}
+        self.grown = threading.Event()
+        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
+                         history=HistoryPolicy.KEEP_LAST, depth=100,
+                         durability=DurabilityPolicy.VOLATILE)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, qos)
+        self.start()
+
+    def _on(self, msg: object) -> None:
+        for st in msg.status:
+            values = {kv.key: kv.value for kv in st.values}
+            if values.get("periodic") != "true":
+                continue
+            level = int.from_bytes(st.level, "little") if isinstance(st.level, bytes) \
+                else int(st.level)
+            with self.cond:
+                rows = self.seen.setdefault(st.name, [])
+                rows.append((int(values["step"]), level, st.message))
+                if st.name == "/plant" and len({r[0] for r in rows}) >= 2:
+                    self.grown.set()
+                self.cond.notify_all()
+
+    def lacking(self, nodes: set[str], step: int) -> list[str]:
+        """The nodes without a status at ``step`` or later."""
+        with self.cond:
+            return sorted(n for n in nodes
+                          if not any(s >= step for s, _, _ in self.seen.get(n, [])))

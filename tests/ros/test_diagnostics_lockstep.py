@@ -31,7 +31,7 @@ from auv_formation.ros.launch import _script, launch
 from auv_formation.ros.topics import RUN_ID_ENV, TICK, graph
 from tests.conftest import paper_config
 from tests.oracles import assert_same_as_engine
-from tests.ros.helpers import ForeignNode, isolated_ros_env
+from tests.ros.helpers import ForeignNode, StatusMonitor, isolated_ros_env
 from tests.ros.test_stack import STEPS
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(420)]
@@ -45,39 +45,6 @@ HOLD_TIMEOUT_S = 45.0  # generous: well below the stall warning at ros.step_time
 #: statuses of the run; step_timeout large so that no hold ever makes a stall warning
 CFG = (f"simulation.duration={STEPS * 0.01}", "ros.step_timeout=120",
        "ros.discovery_timeout=60")
-
-
-class Monitor(ForeignNode):
-    """Every periodic status: node name -> [(step, level)]."""
-
-    def __init__(self) -> None:
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-        super().__init__("monitor")
-        self.cond = threading.Condition()
-        self.seen: dict[str, list[tuple[int, int]]] = collections.defaultdict(list)
-        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST, depth=100,
-                         durability=DurabilityPolicy.VOLATILE)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, qos)
-        self.start()
-
-    def _on(self, msg: object) -> None:
-        for st in msg.status:
-            values = {kv.key: kv.value for kv in st.values}
-            if values.get("periodic") != "true":
-                continue
-            level = int.from_bytes(st.level, "little") if isinstance(st.level, bytes) \
-                else int(st.level)
-            with self.cond:
-                self.seen[st.name].append((int(values["step"]), level))
-                self.cond.notify_all()
-
-    def lacking(self, nodes: set[str], step: int) -> list[str]:
-        """The nodes without a status at ``step`` or later."""
-        with self.cond:
-            return sorted(n for n in nodes if not any(s >= step for s, _ in self.seen[n]))
 
 
 class TickGate(ForeignNode):
@@ -127,7 +94,7 @@ def test_every_node_reports_twice_with_a_growing_step_in_a_lockstep_run(
     only = ["plant", *[f"follower:{f.name}" for f in cfg.followers], "recorder"]
     out: dict[str, object] = {}
     with isolated_ros_env():
-        mon = Monitor()
+        mon = StatusMonitor()
         gate = TickGate(cfg.simulation.dt_ns, lambda k: mon.lacking(nodes, k - SLACK))
         leader = subprocess.Popen([*_script("leader"), "--config", str(cfg_file), "--ros-args",
                                    "-r", f"{TICK}:={GATE_TICK}"], stderr=subprocess.PIPE,
@@ -150,12 +117,12 @@ def test_every_node_reports_twice_with_a_growing_step_in_a_lockstep_run(
     assert gate.timed_out == {}, f"no status at the held step from: {gate.timed_out}"
     assert set(gate.held_since) == set(HOLDS)
     for name in sorted(nodes):
-        rows = mon.seen[name]
-        steps = [s for s, _ in rows]
+        rows = mon.seen.get(name, [])
+        steps = [s for s, _, _ in rows]
         assert len(rows) >= 2, (name, rows)
         assert steps == sorted(steps) and steps[-1] > steps[0], (name, steps)
         assert any(s >= HOLDS[1] - SLACK for s in steps), (name, steps)
-        assert all(level in (0, 1) for _, level in rows), (name, rows)  # OK or WARN (held)
+        assert all(level in (0, 1) for _, level, _ in rows), (name, rows)  # OK or WARN (held)
     # the bag: the final statuses only (no periodic one, no stall warning), and the engine's
     # numbers: the statuses and the holds change nothing the run computes
     statuses = []

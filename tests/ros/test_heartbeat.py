@@ -10,7 +10,6 @@ subscribed TRANSIENT_LOCAL for the final counters, must record none of them.
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
 
 import pytest
@@ -19,39 +18,9 @@ from mcap_ros2.reader import read_ros2_messages
 from auv_formation.ros.launch import launch
 from auv_formation.ros.topics import graph
 from tests.conftest import paper_config
-from tests.ros.helpers import ForeignNode, isolated_ros_env
+from tests.ros.helpers import StatusMonitor, isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
-
-
-class Monitor(ForeignNode):
-    """Collects every periodic status: node name -> [(step, level, message)]."""
-
-    def __init__(self) -> None:
-        from diagnostic_msgs.msg import DiagnosticArray
-        from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-
-        super().__init__("monitor")
-        self.lock = threading.Lock()
-        self.seen: dict[str, list[tuple[int, int, str]]] = {}
-        self.grown = threading.Event()
-        qos = QoSProfile(reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST, depth=100,
-                         durability=DurabilityPolicy.VOLATILE)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, qos)
-        self.start()
-
-    def _on(self, msg: object) -> None:
-        for st in msg.status:
-            values = {kv.key: kv.value for kv in st.values}
-            if values.get("periodic") != "true":
-                continue
-            with self.lock:
-                rows = self.seen.setdefault(st.name, [])
-                rows.append((int(values["step"]), int.from_bytes(st.level, "little")
-                             if isinstance(st.level, bytes) else int(st.level), st.message))
-                if st.name == "/plant" and len({r[0] for r in rows}) >= 2:
-                    self.grown.set()
 
 
 def test_every_node_sends_a_growing_1_hz_status_and_the_bag_keeps_none(tmp_path: Path) -> None:
@@ -59,7 +28,7 @@ def test_every_node_sends_a_growing_1_hz_status_and_the_bag_keeps_none(tmp_path:
                        "ros.discovery_timeout=30")
     bag = tmp_path / "bag"
     with isolated_ros_env():
-        mon = Monitor()
+        mon = StatusMonitor()
         try:
             res = launch(cfg, str(bag), composed=True, quiet=True)
             assert mon.grown.wait(timeout=30), "no growing step from /plant"
