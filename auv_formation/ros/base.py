@@ -216,7 +216,7 @@ class GraphNode(Node):
             self._ready_sent = True
             self.ready_at = time.time()
             self._ready_timer.cancel()
-            self._ready_pub.publish(String(data=ready_message(self.spec.fqn, self.ready_at)))
+            self.resend_ready()
             self.on_ready()
             return
         if time.monotonic() - self._created > self.cfg.ros.discovery_timeout:
@@ -226,6 +226,10 @@ class GraphNode(Node):
             self.finish(False, f"discovery timed out after "
                         f"{self.cfg.ros.discovery_timeout:g} s; not matched: "
                         + ", ".join(missing) + hint)
+
+    def resend_ready(self) -> None:
+        """Publish this node's ready message (once ready): its name, run id and ready time."""
+        self._ready_pub.publish(String(data=ready_message(self.spec.fqn, self.ready_at)))
 
     def peers_relaxed(self, age_s: float) -> bool:
         """Whether, ``age_s`` seconds after its creation, this node is ready with one peer

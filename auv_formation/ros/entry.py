@@ -174,6 +174,9 @@ def init_rclpy(args: list[str] | None = None, quiet_errors: bool = False) -> Non
     caller says it in one line from the exception)."""
     import rclpy
 
+    from auv_formation.ros.dds_profile import use_profile
+
+    use_profile()  # before the first participant (docs/ros.md, "DDS profile")
     if not quiet_errors:
         rclpy.init(args=args, signal_handler_options=_no_signals())
         return

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Any
 
 __all__ = [
+    "START_SETTLE_S",
     "TWIN_EVIDENCE_S",
     "TWIN_SETTLE_S",
     "UNKNOWN_NODE",
@@ -53,6 +54,11 @@ TWIN_EVIDENCE_S = 10.0
 #: before its first step the plant waits up to this long (s) for that evidence when it sees a
 #: twin name, instead of starting beside a second run
 TWIN_SETTLE_S = 3.0
+#: the plant's first step comes at least this long (s) after its creation: a composed graph
+#: is all matched within its own process in milliseconds, before discovery has shown it the
+#: participants of another run in the domain (which announce themselves every 0.1 s to a
+#: newcomer at first); starting at once, it stepped on the other run's messages
+START_SETTLE_S = 1.0
 
 
 @dataclass(frozen=True)

@@ -69,8 +69,14 @@ class PlantGuard:
                 if (who, topic) in self.intruders:
                     continue
                 self.intruders[(who, topic)] = now
-                if self._stop_or_report(f"intruder: node {who} publishes on {topic}, which "
-                                        f"only {', '.join(sorted(allowed))} may command"):
+                what = (f"intruder: node {who} publishes on {topic}, which only "
+                        f"{', '.join(sorted(allowed))} may command")
+                other = self._another_run_known()
+                if other:  # most likely a node of that run, not yet named by discovery
+                    what = (f"another run shares ROS_DOMAIN_ID {_domain()}: the plant of run "
+                            f"{other} is there too, and {what}; give each run its own "
+                            "ROS_DOMAIN_ID")
+                if self._stop_or_report(what):
                     return
 
     def _twin_graph(self, topic: str, eps: list[guard.Endpoint], now: float) -> bool:
@@ -114,8 +120,24 @@ class PlantGuard:
         mine = node.ready_at if node._ready_sent else time.time()
         if (mine, run_id()) > (at, theirs):  # this run came second
             node.end_run(False, what + (f" (this run stopped at step {node.step})"
-                                        if node.started else " (stopped before the first step)"))
+                                        if node.started else " (stopped before the first step)"),
+                         wait_for_recorder=True)
         else:
             node.get_logger().warning(what + f"; that run came second and stops itself; this "
                                       f"one (at step {node.step}) goes on unless its messages "
                                       "reach it")
+            if node._ready_sent:
+                # a fresh copy of our ready message for the newcomer: its copy of the latched
+                # one comes by late-joiner replay, which has been seen to take longer than a
+                # whole composed run on a loaded machine (the second then never stopped)
+                node.resend_ready()
+
+    def _another_run_known(self) -> str:
+        """The id of another run whose plant is in this domain ('' if none): one whose ready
+        message came in, or a second node named like our plant in the ROS graph."""
+        if self.other_runs:
+            return next(iter(self.other_runs)) or "(no id)"
+        ns = self.node.get_namespace().rstrip("/") or ""
+        mine = (self.node.get_name(), ns or "/")
+        names = self.node.get_node_names_and_namespaces()
+        return "(id not yet known)" if names.count(mine) > 1 else ""

@@ -26,10 +26,12 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
 from auv_formation.ros.base import GraphNode, parse_ready
+from auv_formation.ros.guard import START_SETTLE_S
 from auv_formation.ros.heartbeat import LATCHED_ONLY
 from auv_formation.ros.plant_guard import PlantGuard
 from auv_formation.ros.plant_viewer import PlantViewer
@@ -40,6 +42,7 @@ from auv_formation.ros.topics import (
     DONE,
     PLANT,
     READY,
+    RECORDER,
     NodeSpec,
     ack_topic,
     channel_topic,
@@ -57,8 +60,11 @@ from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError
 from plant_sim.plant import Plant
 
-__all__ = ["INTRUDER_CHECK_S", "PlantNode"]
+__all__ = ["END_WAIT_S", "INTRUDER_CHECK_S", "PlantNode"]
 
+#: an end before the first step waits at most this long (s) for the recorder to be ready,
+#: so that the reason reaches the bag
+END_WAIT_S = 5.0
 #: how often the plant looks at who publishes on the topics it obeys (s)
 INTRUDER_CHECK_S = 0.25
 
@@ -111,6 +117,8 @@ class PlantNode(GraphNode):
         self.done_pub = self.create_publisher(String, DONE, LATCHED)
         self.started = False
         self.self_ready = False
+        #: an end asked for before the first step, held for the recorder: (ok, reason, when)
+        self._end_pending: tuple[bool, str | None, float] | None = None
         self.step_started = time.monotonic()
         self.created = time.monotonic()
         self.wall_start = 0.0
@@ -179,6 +187,8 @@ class PlantNode(GraphNode):
     def maybe_start(self) -> None:
         if self.started or not self.self_ready or not self.expected_ready <= self.ready:
             return
+        if time.monotonic() - self.created < START_SETTLE_S:
+            return  # the intruder timer calls again: discovery may show another run first
         self.guard.check()
         if self.outcome.done():
             return
@@ -285,10 +295,13 @@ class PlantNode(GraphNode):
 
     def _intruder_tick(self) -> None:
         self.guard.check()
-        if not self.started and self.guard.twin_seen:
-            self.maybe_start()  # a start put off by a twin name
+        if not self.started:
+            self.maybe_start()  # a start put off by a twin name or START_SETTLE_S
 
     def check_step_timeout(self) -> None:
+        if self._end_pending is not None:
+            self.end_run(*self._end_pending[:2], wait_for_recorder=True)
+            return
         if self.started:
             self.check_running()
             return
@@ -302,9 +315,22 @@ class PlantNode(GraphNode):
                          f"{self.cfg.ros.discovery_timeout:g} s: not ready: "
                          + ", ".join(missing))
 
-    def end_run(self, ok: bool, reason: str | None) -> None:
+    def end_run(self, ok: bool, reason: str | None, wait_for_recorder: bool = False) -> None:
+        """End the run: ``done`` for every node, then this node's own end.
+        ``wait_for_recorder`` (before the first step): first wait, at most END_WAIT_S, for
+        the recorder to be ready, so that the reason reaches the bag."""
         if self.outcome.done():
             return
+        if (wait_for_recorder or self._end_pending) and not self.started \
+                and self._recorder_not_ready():
+            # stopped before the first step (a second run in the domain): its reason must
+            # reach the bag, and a recorder that has not matched the latched ``done`` yet
+            # would miss it once this process has gone. Wait for its ready message (the
+            # step timer calls again), at most END_WAIT_S
+            if self._end_pending is None:
+                self._end_pending = (ok, reason, time.monotonic())
+            return
+        self._end_pending = None
         if self.bar is not None:
             self.bar.close()
         self.stop_clock()
@@ -314,7 +340,19 @@ class PlantNode(GraphNode):
         doc = {"steps_done": self.step, "ok": ok, "reason": reason, "wall_s": wall,
                "run_id": run_id()}
         self.done_pub.publish(String(data=json.dumps(doc)))
+        try:  # delivered before this process may exit (a best effort, bounded)
+            self.done_pub.wait_for_all_acked(Duration(seconds=2))
+        except Exception as exc:  # the run still ends; say why the wait failed
+            self.get_logger().debug(f"done not acknowledged: {exc}")
         self.finish(ok, reason)
+
+    def _recorder_not_ready(self) -> bool:
+        """Whether this graph has a recorder that has not said it is ready, while there is
+        still time to wait for it (END_WAIT_S since the end was asked for)."""
+        if RECORDER not in self.expected_ready or RECORDER in self.ready:
+            return False
+        pending = self._end_pending
+        return pending is None or time.monotonic() - pending[2] < END_WAIT_S
 
     def stop_clock(self) -> None:
         """Stop the policy's clock, if it has one (override)."""

@@ -44,6 +44,9 @@ def isolated_ros_env() -> Iterator[int]:
     """A free ROS_DOMAIN_ID (held for the duration, never one another process of this machine
     holds: see :class:`WorkerDomains`) and localhost-only discovery, set in this process's
     environment (inherited by every node process it starts)."""
+    from auv_formation.ros.dds_profile import use_profile
+
+    use_profile()  # the nodes' DDS profile for this process's own participants too
     saved = {k: os.environ.get(k) for k in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE",
                                            "ROS_LOCALHOST_ONLY")}
     with domain_id(_DOMAINS) as did:

@@ -45,14 +45,14 @@ def _launch_and(cfg, bag: Path, at_step: int, act) -> LaunchResult:
     return res
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "known regression (2026-12-17, after the node split by timing policy and the parameters "
-    "start-up): the run crosses a barrier 2-3 s after the stall in 2 of 2 fresh-clone CI runs; "
-    "open in issue 20"))
 def test_a_stalled_plant_drops_its_missed_ticks_and_blames_no_controller(tmp_path: Path) -> None:
     """SIGSTOP the plant for 3 s at step 150, then SIGCONT. Before: both live controllers
     were cut by the watchdog ("no acknowledgement ... input zeroed") and the plant then
-    integrated the ~300 missed steps in one burst (step 387 -> 655 in 6 ms), open loop."""
+    integrated the ~300 missed steps in one burst (step 387 -> 655 in 6 ms), open loop.
+    Later, with Fast DDS's 3 s heartbeat, about half the runs lost one sample to the stopped
+    plant and got the next 150 steps of wrenches in one burst 1.5 s late (reliable readers
+    deliver in order), ran open loop and crossed a barrier; the nodes' DDS profile
+    (auv_formation/data/fastdds.xml: 50 ms) repairs such a gap within a few steps."""
     cfg = paper_config(*FREE, "simulation.duration=6.0", "ros.step_timeout=10",
                        "ros.input_watchdog=2")
     bag = tmp_path / "bag"
@@ -76,6 +76,8 @@ def test_a_stalled_plant_drops_its_missed_ticks_and_blames_no_controller(tmp_pat
     assert float(plant["longest_late_s"]) >= stall - 0.01
     assert int(plant["dropped_ticks"]) >= round(stall / 0.01) - 1
     assert int(plant["late_ticks"]) >= 1
+    # no input held back for a heartbeat of seconds after the stall (the burst was 1.5 s)
+    assert float(plant["input_latency_p99_us"]) < 0.5e6, plant["input_latency_p99_us"]
     # every step was still published and recorded once, and the counts agree
     rep = count_bag(bag)
     assert rep.topics["/auv1/pose"]["count"] == 600 and rep.topics["/clock"]["count"] == 600
