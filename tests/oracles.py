@@ -19,25 +19,33 @@ from auv_formation.stepper import ControllerStepper, ObserverStepper
 from plant_sim.link import Link
 from plant_sim.model import SingularAttitudeError
 from plant_sim.plant import Plant
+from plant_sim.thrusters import P_APPLIED
 
 __all__ = ["assert_same_as_engine", "node_path"]
 
 
 def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
     """The run as the graph computes it: per follower an observer and a controller called once
-    per step, then the plant, with no compiled loop. ``steppers``: the per-follower objects
-    the nodes use (auv_formation.stepper); otherwise the array wrappers (all rows at once)."""
+    per step, then the plant (with its thrusters, if the scenario has them), with no compiled
+    loop. ``steppers``: the per-follower objects the nodes use (auv_formation.stepper);
+    otherwise the array wrappers (all rows at once).
+
+    Returns ``eta`` (steps + 1, N, 5), per step ``fired`` (N, 5), ``sent`` (N,: a message
+    went out), ``u_eq`` (N, 5: the input the observer integrates, m/s^2, rad/s^2) and, with
+    thrusters, ``thrust_applied`` (N, 5: the body wrench the plant applied over the step,
+    N, N m; zeros without), and the plant's ``delivered`` and ``dropped`` counters."""
     sc = build_scenario(cfg)
     tr = cfg.transport
     plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
                   cfg.simulation.plant_substeps, sc.transport,
                   Link(tr.drop_probability, tr.delay_steps, tr.seed),
-                  noise_std=sc.noise_std, noise_seed=sc.noise_seed)
+                  noise_std=sc.noise_std, noise_seed=sc.noise_seed,
+                  thrusters=sc.thruster_rows())
     obs, hold, ref = sc.observer, initial_hold(sc.n), sc.references()
     state = obs.initial_state(plant.measured())
     ostep = [ObserverStepper(sc.rows(i)) for i in range(sc.n)]
     cstep = [ControllerStepper(sc.rows(i)) for i in range(sc.n)]
-    etas, fired, u_eq = [plant.eta.copy()], [], []
+    etas, fired, u_eq, sent, thrust = [plant.eta.copy()], [], [], [], []
     for k in range(sc.steps):
         x = plant.measured().copy()
         if steppers:
@@ -60,6 +68,7 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
             violated = bool(cs.control.violated1.any() or cs.control.violated2.any())
         fired.append(f.copy())
         u_eq.append(applied.copy())
+        sent.append(np.asarray(send, dtype=bool).copy())
         if violated and cfg.controller.on_violation == "stop":
             break
         if steppers:
@@ -79,7 +88,10 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
         except SingularAttitudeError:
             break
         etas.append(plant.eta.copy())
+        thrust.append(np.zeros((sc.n, 5)) if plant.thruster_state is None
+                      else plant.thruster_state[:, P_APPLIED, :5].copy())
     return {"eta": np.array(etas), "fired": np.array(fired), "u_eq": np.array(u_eq),
+            "sent": np.array(sent), "thrust_applied": np.array(thrust),
             "delivered": plant.delivered, "dropped": plant.dropped}
 
 

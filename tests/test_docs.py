@@ -152,16 +152,48 @@ def test_the_readme_stress_table_lists_every_regime_hold_outs_last() -> None:
         assert len(cells) == 16 and cells[7].startswith("x") and cells[13].startswith("x")
 
 
+#: how far a number in the regenerated stress table may be from the committed copy: the
+#: trigger's decisions over 6000 steps differ in the last bit between CPUs. Measured
+#: 2026-12-17 on an AMD EPYC (AVX2) against the pinning machine: the efficient design's cells
+#: all equal, the previous design's up to 0.6 % in messages and 3.3 % in tail error (rounded
+#: to two digits, 6.3e-5 -> 6.1e-5). Words (yes / **no**, names) must be equal.
+STRESS_RTOL = 0.06
+
+_NUMBER = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def _same_cell(a: str, b: str) -> bool:
+    if a == b:
+        return True
+    if _NUMBER.sub("#", a) != _NUMBER.sub("#", b):
+        return False
+    pairs = zip(map(float, _NUMBER.findall(a)), map(float, _NUMBER.findall(b)), strict=True)
+    return all(abs(x - y) <= STRESS_RTOL * max(abs(x), abs(y)) for x, y in pairs)
+
+
 @pytest.mark.slow
 def test_the_readme_stress_table_is_the_engines() -> None:
     """The stress table regenerated from the engine (about 120 runs, a minute or two
-    compiled) equals the README's copy."""
+    compiled) equals the committed copy in docs/results.md, word for word and each number to
+    STRESS_RTOL."""
     from auv_formation.stress_table import BEGIN, END, stress_rows, stress_table
 
     readme = (ROOT / "docs" / "results.md").read_text()
     block = BEGIN + readme.split(BEGIN, 1)[1].split(END, 1)[0] + END
-    assert block == stress_table(stress_rows()), (
-        "docs/results.md: the stress table is stale: python -m auv_formation.headline --write")
+    fresh = stress_table(stress_rows())
+    old_rows, new_rows = block.splitlines(), fresh.splitlines()
+    stale = "docs/results.md: the stress table is stale: python -m auv_formation.headline --write"
+    assert len(old_rows) == len(new_rows), stale
+    for old_row, new_row in zip(old_rows, new_rows, strict=True):
+        cells = list(zip(old_row.split("|"), new_row.split("|"), strict=False))
+        assert old_row.count("|") == new_row.count("|") and all(
+            _same_cell(a.strip(), b.strip()) for a, b in cells), (stale, old_row, new_row)
+
+
+def test_the_stress_cell_comparison_bites() -> None:
+    assert _same_cell("1558 (94.8 %)", "1549 (94.8 %)") and _same_cell("6.3e-5", "6.1e-5")
+    assert not _same_cell("1558 (94.8 %)", "1400 (94.8 %)")
+    assert not _same_cell("yes", "**no**") and not _same_cell("x5.2", "5.2")
 
 
 def test_the_readme_is_a_front_door_and_its_links_resolve() -> None:

@@ -32,7 +32,11 @@ from plant_sim.model import kinematics_inverse
 from tests.conftest import PAPER, ROOT, paper_config, paper_run
 
 PIN_RTOL = 1e-6
-PIN_ATOL = 1e-12  # for the few pinned values near zero (final pitch)
+#: for the few pinned values near zero (final pitch, rad): the round-off floor of a 6000-step
+#: run across CPUs. On an AMD EPYC (AVX2, 2026-12-17) every survey count equalled its pin
+#: and the one deviation was 5.6e-12 rad on a 1.9e-6 rad pitch (1e-12 had been the pinning
+#: machine's own floor)
+PIN_ATOL = 1e-10
 
 #: ``auv-formation simulate config/paper.yaml`` (300 s, dt = 0.01 s), per follower
 PAPER_PINS = {

@@ -22,6 +22,7 @@ from auv_formation.config import ConfigError, load_config
 from auv_formation.engine import simulate
 from auv_formation.scenario import build_scenario
 from tests.conftest import ROOT
+from tests.oracles import node_path
 
 EFFICIENT = ROOT / "config" / "efficient.yaml"
 H = 0.01
@@ -112,10 +113,14 @@ def test_bad_integral_reference_on_the_command_line_is_one_line_exit_2(
 # --- config/realistic.yaml, pinned -------------------------------------------------------------
 
 REALISTIC = ROOT / "config" / "realistic.yaml"
-#: ``config/realistic.yaml``, its first 60 s (compiled core; as tests/test_engine.py's pins of
-#: the efficient presets, the pins of this build: re-measure where the build differs). A
+#: ``config/realistic.yaml``, its first 60 s, as measured on the machine that pinned them. A
 #: change of the preset or of the thruster/filter order moves them (the previous order,
-#: allocate then filter, sent other wrenches at twice the true error).
+#: allocate then filter, sent other wrenches at twice the true error). They are not exact on
+#: every CPU: with pose noise, loss and a trigger, one decision that differs in the last bit
+#: changes the rest of the run. On an AMD EPYC (AVX2, 2026-12-17) the same build gave 565 and
+#: 601 messages (-1.4 %, +2.7 %), tail errors up to 38 % apart, min_margin_e2 up to 6.1 %
+#: apart and min_margin_e1 (set early, before any decision differs) equal to 2e-10: hence
+#: REALISTIC_BANDS, about twice those spreads.
 REALISTIC_PINS = {
     "auv1": dict(wrench_messages=573,
                  tail_rms_e1_true=[0.02027426467, 0.02908042512, 0.02062363303, 0.01684524023,
@@ -144,7 +149,13 @@ def test_realistic_preset_is_what_its_file_says() -> None:
         "integral", 0.2, "raw")
 
 
+#: relative band of each pinned figure across CPUs (see REALISTIC_PINS)
+REALISTIC_BANDS = {"wrench_messages": 0.05, "tail_rms_e1_true": 0.8, "min_margin_e1": 1e-8,
+                   "min_margin_e2": 0.12}
+
+
 def test_realistic_preset_short_run_is_pinned() -> None:
+    """Every step run, no bound crossed, and the figures within REALISTIC_BANDS of the pins."""
     from auv_formation.engine import simulate_metrics
 
     cfg = load_config(REALISTIC, ["simulation.duration=60.0"])
@@ -153,9 +164,9 @@ def test_realistic_preset_short_run_is_pinned() -> None:
     for name, fm in zip(cfg_names(cfg), bm.followers[0], strict=True):
         pin = REALISTIC_PINS[name]
         assert fm.constraint_violations == 0
-        assert int(fm.wrench_messages) == pin["wrench_messages"], name
-        for key in ("tail_rms_e1_true", "min_margin_e1", "min_margin_e2"):
-            np.testing.assert_allclose(getattr(fm, key), pin[key], rtol=1e-8, err_msg=key)
+        for key, band in REALISTIC_BANDS.items():
+            np.testing.assert_allclose(np.asarray(getattr(fm, key), dtype=float), pin[key],
+                                       rtol=band, err_msg=f"{name} {key}")
 
 
 def cfg_names(cfg) -> list[str]:
@@ -182,39 +193,15 @@ def test_with_thrusters_the_law_is_filtered_before_it_is_allocated() -> None:
 
 def test_the_node_path_sends_the_engines_wrenches_on_the_realistic_preset() -> None:
     """The per-follower objects the ROS nodes use (observer and controller steppers, the plant
-    with thrusters, noise, loss and delay), one step at a time, against the compiled engine:
-    the same events and poses over 3 s (one copy of the filter-then-allocate path)."""
-    from auv_formation.stepper import ControllerStepper, ObserverStepper
-    from plant_sim.link import Link
-    from plant_sim.plant import Plant
-
+    with thrusters, noise, loss and delay), one step at a time (tests/oracles.node_path),
+    against the compiled engine: the same events and poses over 3 s (one copy of the
+    filter-then-allocate path)."""
     cfg = load_config(REALISTIC, ["simulation.duration=3.0"])
     sc = build_scenario(cfg)
-    tr = cfg.transport
-    plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
-                  cfg.simulation.plant_substeps, sc.transport,
-                  Link(tr.drop_probability, tr.delay_steps, tr.seed),
-                  noise_std=sc.noise_std, noise_seed=sc.noise_seed,
-                  thrusters=sc.thruster_rows())
-    ref = sc.references()
-    ostep = [ObserverStepper(sc.rows(i)) for i in range(sc.n)]
-    cstep = [ControllerStepper(sc.rows(i)) for i in range(sc.n)]
-    etas, sent = [], []
-    for k in range(sc.steps):
-        x = plant.measured().copy()
-        for i in range(sc.n):
-            ostep[i].output(x[i])
-            cstep[i].step(k, x[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], ostep[i].v_hat,
-                          ostep[i].drift)
-        for i in range(sc.n):
-            ostep[i].advance(cstep[i].applied, sc.dt)
-            if cstep[i].fired.any():
-                plant.offer_wrench(i, cstep[i].tau)
-        sent.append([bool(c.fired.any()) for c in cstep])
-        plant.step()
-        etas.append(plant.eta.copy())
+    assert cfg.thrusters.enabled and cfg.controller.pose == "measured"
+    run = node_path(cfg)
     eng = simulate(sc, progress=False, signals=("u_eq",))
     assert eng.steps_done == sc.steps and 0 < int(eng.sent.sum()) < sc.steps * sc.n
-    np.testing.assert_array_equal(eng.sent, np.array(sent))
-    np.testing.assert_allclose(eng.eta[1:], np.array(etas), rtol=0, atol=1e-9)
-    assert plant.dropped > 0  # the 10 % loss is in it
+    np.testing.assert_array_equal(eng.sent, run["sent"])
+    np.testing.assert_allclose(eng.eta[1:], run["eta"][1:], rtol=0, atol=1e-9)
+    assert run["dropped"] > 0  # the 10 % loss is in it

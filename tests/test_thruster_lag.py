@@ -18,12 +18,11 @@ from auv_formation.config import load_config, read_yaml
 from auv_formation.engine import simulate
 from auv_formation.event_controller import HOLD_ROWS
 from auv_formation.scenario import build_scenario
-from auv_formation.stepper import ControllerStepper, ObserverStepper
-from plant_sim.link import Link
+from auv_formation.stepper import ControllerStepper
 from plant_sim.model import kinematics
-from plant_sim.plant import Plant
-from plant_sim.thrusters import P_APPLIED, builtin_layout
+from plant_sim.thrusters import builtin_layout
 from tests.conftest import ROOT
+from tests.oracles import node_path
 
 THR = ROOT / "config" / "thrusters.yaml"
 
@@ -42,40 +41,19 @@ def lagged_config(tmp_path: Path, tc: float, *overrides: str):
 
 
 def _node_path(cfg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Observer and controller steppers (the nodes' objects) and the plant with thrusters,
-    one step at a time: the pose, what the observer integrated and what the plant applied
-    (both as earth-frame inputs at eta_k, m/s^2, rad/s^2)."""
+    """The nodes' objects one step at a time (tests/oracles.node_path): the poses after each
+    step, what the observer integrated and what the plant applied (both as earth-frame inputs
+    at eta_k, m/s^2, rad/s^2)."""
     sc = build_scenario(cfg)
-    tr = cfg.transport
-    plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
-                  cfg.simulation.plant_substeps, sc.transport,
-                  Link(tr.drop_probability, tr.delay_steps, tr.seed),
-                  noise_std=sc.noise_std, noise_seed=sc.noise_seed,
-                  thrusters=sc.thruster_rows())
-    ref = sc.references()
-    ostep = [ObserverStepper(sc.rows(i)) for i in range(sc.n)]
-    cstep = [ControllerStepper(sc.rows(i)) for i in range(sc.n)]
-    assert all(c.hold.shape[0] == HOLD_ROWS + cfg.controller.link_delay_steps for c in cstep)
+    assert cfg.controller.pose == "measured"
+    assert all(c.hold.shape[0] == HOLD_ROWS + cfg.controller.link_delay_steps
+               for c in (ControllerStepper(sc.rows(i)) for i in range(sc.n)))
+    run = node_path(cfg)
     mass = sc.params.mass_diag
-    etas, integrated, applied = [], [], []
-    for k in range(sc.steps):
-        x = plant.measured().copy()
-        eta_k = plant.eta.copy()
-        for i in range(sc.n):
-            ostep[i].output(x[i])
-            cstep[i].step(k, x[i], ref.x0[k], ref.x0_dot[k], ref.x0_ddot[k], ostep[i].v_hat,
-                          ostep[i].drift)
-        for i in range(sc.n):
-            ostep[i].advance(cstep[i].applied, sc.dt)
-            if cstep[i].fired.any():
-                plant.offer_wrench(i, cstep[i].tau)
-        integrated.append(np.array([c.applied for c in cstep]))
-        plant.step()
-        applied.append(np.array([kinematics(eta_k[i],
-                                            plant.thruster_state[i, P_APPLIED, :5] / mass)
-                                 for i in range(sc.n)]))
-        etas.append(plant.eta.copy())
-    return np.array(etas), np.array(integrated), np.array(applied)
+    eta, thrust = run["eta"], run["thrust_applied"]
+    applied = np.array([[kinematics(eta[k, i], thrust[k, i] / mass) for i in range(sc.n)]
+                        for k in range(len(thrust))])
+    return eta[1:], run["u_eq"], applied
 
 
 @pytest.mark.parametrize(("tc", "overrides"), [
