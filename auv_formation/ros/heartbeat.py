@@ -25,7 +25,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 
 from auv_formation.ros.qos import DIAGNOSTICS_PERIODIC
-from auv_formation.ros.topics import DIAGNOSTICS
+from auv_formation.ros.topics import DIAGNOSTICS, run_id
 
 __all__ = ["LATCHED_ONLY", "PERIOD_S", "STALL_S", "Heartbeat", "ignore_incompatible"]
 
@@ -84,7 +84,12 @@ class Heartbeat:
             level = DiagnosticStatus.WARN
             message += f"; refused {rejected - self.last_rejected} messages in the last period"
         self.last_rejected = rejected
-        values = {"periodic": "true", "step": str(k), "steps_total": str(self.steps_total),
+        # the run id, and once ready the ready time (s since the epoch): a plant that never got
+        # another run's latched ready message still learns of that run's plant from these
+        ident = {"run_id": run_id(), **({"ready_at": f"{node.ready_at:.6f}"}
+                                        if node._ready_sent else {})}
+        values = {"periodic": "true", **ident, "step": str(k),
+                  "steps_total": str(self.steps_total),
                   "sim_time_s": f"{k * node.dt_ns * 1e-9:.9g}",
                   **{f"published:{t}": str(n) for t, n in sorted(node.published.items())},
                   **{f"received:{t}": str(n) for t, n in sorted(node.received.items())},

@@ -124,7 +124,11 @@ def test_count_shows_the_refused_messages(tmp_path: Path,
     # the injector also publishes on /auv2/wrench and /auv1/ack: reported, not stopped
     # (injected on given steps as the leader answers them: the counts do not depend on
     # the machine's speed)
-    cfg = paper_config("simulation.duration=8.0", "ros.on_intruder=report", *FAST)
+    # a long step timeout: the plant stands in for a step whose only message was refused after
+    # 0.2 x ros.step_timeout; with 2 s (0.4 s) a controller slowed by a loaded machine came
+    # after that, and its own wrench was refused too (16 refusals for 15 injected, in CI)
+    cfg = paper_config("simulation.duration=8.0", "ros.on_intruder=report",
+                       "ros.step_timeout=30", "ros.discovery_timeout=30")
     bag = tmp_path / "bag"
     with isolated_ros_env():
         res, leader = run_split(cfg, str(bag), set(range(40, 601, 40)))
