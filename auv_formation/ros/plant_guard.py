@@ -7,6 +7,7 @@ DDS here has no security plugin: this is a check, not a protection; see README "
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from typing import Any
@@ -141,3 +142,24 @@ class PlantGuard:
         mine = (self.node.get_name(), ns or "/")
         names = self.node.get_node_names_and_namespaces()
         return "(id not yet known)" if names.count(mine) > 1 else ""
+
+    def on_heartbeat(self, msg: Any) -> None:
+        """Periodic ``/diagnostics`` (a DiagnosticArray read VOLATILE; docs/ros.md,
+        "Diagnostics"), read for one thing: another run's plant, heard on its heartbeat, a
+        second channel beside its latched ready
+        message (whose late-joiner delivery has been seen to fail under load, both plants
+        then stepping unaware of each other). Nothing else here reads them: results do not
+        depend on wall time."""
+        for st in msg.status:
+            if st.name != PLANT:
+                continue
+            values = {kv.key: kv.value for kv in st.values}
+            theirs = values.get("run_id", "")
+            if not theirs or theirs == run_id() or "ready_at" not in values:
+                continue
+            try:
+                at = float(values["ready_at"])
+            except ValueError:
+                at = math.nan
+            if math.isfinite(at):
+                self.another_run(theirs, at)

@@ -18,7 +18,6 @@ reports a fatal error in its final diagnostics ends the run, naming it.
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from typing import Any
@@ -115,8 +114,8 @@ class PlantNode(GraphNode):
         self.create_subscription(String, READY, self.on_ready_msg, LATCHED)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, LATCHED,
                                  event_callbacks=LATCHED_ONLY)
-        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_heartbeat,
-                                 DIAGNOSTICS_PERIODIC)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS,
+                                 lambda m: self.guard.on_heartbeat(m), DIAGNOSTICS_PERIODIC)
         self.done_pub = self.create_publisher(String, DONE, LATCHED)
         self.started = False
         self.self_ready = False
@@ -219,26 +218,6 @@ class PlantNode(GraphNode):
                     and not self.outcome.done()):
                 # a node the run needs stopped on its own: it is the one to blame
                 self.end_run(False, f"{st.name} stopped: {st.message}")
-
-    def on_heartbeat(self, msg: DiagnosticArray) -> None:
-        """The periodic statuses (VOLATILE; docs/ros.md, "Diagnostics"), read for one thing:
-        another run's plant, heard on its heartbeat, a second channel beside its latched ready
-        message (whose late-joiner delivery has been seen to fail under load, both plants
-        then stepping unaware of each other). Nothing else here reads them: results do not
-        depend on wall time."""
-        for st in msg.status:
-            if st.name != PLANT:
-                continue
-            values = {kv.key: kv.value for kv in st.values}
-            theirs = values.get("run_id", "")
-            if not theirs or theirs == run_id() or "ready_at" not in values:
-                continue
-            try:
-                at = float(values["ready_at"])
-            except ValueError:
-                at = math.nan
-            if math.isfinite(at):
-                self.guard.another_run(theirs, at)
 
     @property
     def needed(self) -> set[str]:
