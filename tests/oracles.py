@@ -95,9 +95,10 @@ def node_path(cfg, steppers: bool = True) -> dict[str, np.ndarray]:
             "delivered": plant.delivered, "dropped": plant.dropped}
 
 
-def assert_same_as_engine(bag: Path, cfg: object, steps: int) -> None:
+def assert_same_as_engine(bag: Path, cfg: object, steps: int) -> object:
     """The bag of a lockstep ROS run of ``steps`` steps holds the engine's numbers: the same
-    events, every acknowledged, eta, u_eq, v_hat and e1 to 1e-9, the same wrench steps."""
+    events, every acknowledged, eta, x_hat, u_eq, v_hat and e1 to 1e-9, the same wrench
+    steps. Returns the engine's run."""
     rr = read_run(bag)
     eng = simulate(cfg, progress=False)
     assert rr.steps == eng.steps_done == steps
@@ -105,8 +106,10 @@ def assert_same_as_engine(bag: Path, cfg: object, steps: int) -> None:
         np.testing.assert_array_equal(f.fired, eng.fired[:, i])
         assert f.acked.all()
         np.testing.assert_allclose(f.eta, eng.eta[:steps, i], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(f.x_hat, eng.signals["x_hat"][:, i], rtol=0, atol=1e-9)
         np.testing.assert_allclose(f.u_eq, eng.signals["u_eq"][:, i], rtol=0, atol=1e-9)
         np.testing.assert_allclose(f.v_hat, eng.signals["v_hat"][:, i], rtol=0, atol=1e-9)
         np.testing.assert_allclose(f.e1, eng.signals["e1"][:, i], rtol=0, atol=1e-9)
         if cfg.transport.mode == "wrench":
             np.testing.assert_array_equal(f.wrench_steps, np.flatnonzero(eng.sent[:, i]))
+    return eng

@@ -346,11 +346,15 @@ class GraphNode(Node):
         self.flush_publishers()
         self.outcome.set_result(outcome)
 
+    def flushed_publishers(self) -> list[Any]:
+        """The publishers :meth:`flush_publishers` waits for, in order (override to add)."""
+        pubs = [ep for ep, kind, _ in self._expected if kind == "pub"]
+        return [*pubs, self._diag_pub, self._ready_pub]
+
     def flush_publishers(self, timeout_s: float = 3.0) -> None:
         """Wait (bounded) until every reliable publisher's samples are acknowledged."""
         deadline = time.monotonic() + timeout_s
-        pubs = [ep for ep, kind, _ in self._expected if kind == "pub"]
-        for pub in [*pubs, self._diag_pub, self._ready_pub]:
+        for pub in self.flushed_publishers():
             left = deadline - time.monotonic()
             if left <= 0:
                 break

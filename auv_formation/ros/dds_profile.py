@@ -27,7 +27,7 @@ USER_PROFILE_ENVS = (PROFILE_ENV, "FASTDDS_DEFAULT_PROFILES_FILE")
 HEARTBEAT_PERIOD_S = 0.05
 
 
-def use_profile(environ: MutableMapping[str, str] | None = None) -> str | None:
+def use_profile(environ: MutableMapping[str, str] | None = None) -> str:
     """Make :data:`PROFILE` the default profile of this process (and of the processes it
     starts) by setting :data:`PROFILE_ENV` in ``environ`` (default ``os.environ``), unless one
     of :data:`USER_PROFILE_ENVS` is already set (non-empty). Returns the profile in use (the

@@ -138,18 +138,16 @@ class PlantGuard:
         message came in, or a second node named like our plant in the ROS graph."""
         if self.other_runs:
             return next(iter(self.other_runs)) or "(no id)"
-        ns = self.node.get_namespace().rstrip("/") or ""
-        mine = (self.node.get_name(), ns or "/")
+        mine = (self.node.get_name(), self.node.get_namespace())
         names = self.node.get_node_names_and_namespaces()
         return "(id not yet known)" if names.count(mine) > 1 else ""
 
     def on_heartbeat(self, msg: Any) -> None:
         """Periodic ``/diagnostics`` (a DiagnosticArray read VOLATILE; docs/ros.md,
         "Diagnostics"), read for one thing: another run's plant, heard on its heartbeat, a
-        second channel beside its latched ready
-        message (whose late-joiner delivery has been seen to fail under load, both plants
-        then stepping unaware of each other). Nothing else here reads them: results do not
-        depend on wall time."""
+        second channel beside its latched ready message (whose late-joiner delivery has been
+        seen to fail under load, both plants then stepping unaware of each other). Nothing
+        else here reads them: results do not depend on wall time."""
         for st in msg.status:
             if st.name != PLANT:
                 continue

@@ -26,7 +26,6 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped, WrenchStamped
 from nav_msgs.msg import Odometry
-from rclpy.duration import Duration
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
@@ -111,11 +110,13 @@ class PlantNode(GraphNode):
         self.expected_ready = {x.fqn for x in graph.nodes if x.fqn != PLANT}
         self.ready: set[str] = set()
         self.stalls: dict[str, str] = {}
+        #: who may command a vehicle, and a second run in the domain (plant_guard.py)
+        self.guard = PlantGuard(self)
         self.create_subscription(String, READY, self.on_ready_msg, LATCHED)
         self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.on_diagnostics, LATCHED,
                                  event_callbacks=LATCHED_ONLY)
-        self.create_subscription(DiagnosticArray, DIAGNOSTICS,
-                                 lambda m: self.guard.on_heartbeat(m), DIAGNOSTICS_PERIODIC)
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self.guard.on_heartbeat,
+                                 DIAGNOSTICS_PERIODIC)
         self.done_pub = self.create_publisher(String, DONE, LATCHED)
         self.started = False
         self.self_ready = False
@@ -125,8 +126,6 @@ class PlantNode(GraphNode):
         self.created = time.monotonic()
         self.wall_start = 0.0
         self.step_timer = self.create_timer(0.2, self.check_step_timeout)
-        #: who may command a vehicle, and a second run in the domain (plant_guard.py)
-        self.guard = PlantGuard(self)
         self.intruder_timer = self.create_timer(INTRUDER_CHECK_S, self._intruder_tick)
         self.bar = None
         # serialised straight into template payloads (msgs_adapters.raw): standard types on
@@ -342,11 +341,11 @@ class PlantNode(GraphNode):
         doc = {"steps_done": self.step, "ok": ok, "reason": reason, "wall_s": wall,
                "run_id": run_id()}
         self.done_pub.publish(String(data=json.dumps(doc)))
-        try:  # delivered before this process may exit (a best effort, bounded)
-            self.done_pub.wait_for_all_acked(Duration(seconds=2))
-        except Exception as exc:  # the run still ends; say why the wait failed
-            self.get_logger().debug(f"done not acknowledged: {exc}")
         self.finish(ok, reason)
+
+    def flushed_publishers(self) -> list[Any]:
+        """``done`` first: it must be delivered before this process may exit."""
+        return [self.done_pub, *super().flushed_publishers()]
 
     def _recorder_not_ready(self) -> bool:
         """Whether this graph has a recorder that has not said it is ready, while there is

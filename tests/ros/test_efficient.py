@@ -12,7 +12,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from auv_formation.config import load_config
@@ -21,6 +20,7 @@ from auv_formation.engine import simulate
 from auv_formation.recording import read_run
 from auv_formation.ros.launch import launch
 from tests.conftest import ROOT
+from tests.oracles import assert_same_as_engine
 from tests.ros.helpers import isolated_ros_env
 
 pytestmark = [pytest.mark.ros, pytest.mark.timeout(300)]
@@ -40,18 +40,7 @@ def _run(tmp: Path, composed: bool, *overrides: str):
 
 
 def _assert_same_as_engine(bag: Path, cfg) -> None:
-    rr = read_run(bag)
-    eng = simulate(cfg, progress=False)
-    assert rr.steps == eng.steps_done == STEPS
-    for i, f in enumerate(rr.followers):
-        np.testing.assert_array_equal(f.fired, eng.fired[:, i])
-        assert f.acked.all()
-        np.testing.assert_array_equal(f.wrench_steps, np.flatnonzero(eng.sent[:, i]))
-        np.testing.assert_allclose(f.eta, eng.eta[:STEPS, i], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(f.x_hat, eng.signals["x_hat"][:, i], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(f.v_hat, eng.signals["v_hat"][:, i], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(f.u_eq, eng.signals["u_eq"][:, i], rtol=0, atol=1e-9)
-        np.testing.assert_allclose(f.e1, eng.signals["e1"][:, i], rtol=0, atol=1e-9)
+    eng = assert_same_as_engine(bag, cfg, STEPS)
     rep = count_bag(bag)
     assert rep.problems == []
     for i, f in enumerate(rep.followers):
