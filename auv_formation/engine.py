@@ -23,6 +23,7 @@ import numpy as np
 
 from auv_formation.accumulators import Accumulators, metrics_from_accumulators, settling_e1
 from auv_formation.config import ScenarioConfig
+from auv_formation.crossings import crossing, governed_left
 from auv_formation.event_controller import HOLD_ROWS
 from auv_formation.lockstep import (
     SIG_INDEX,
@@ -170,9 +171,9 @@ def _stop_reason(sc: Scenario, rows: Rows, g: int) -> str | None:
     a, b = int(rows.group_start[g]), int(rows.group_end[g])
     if status == STATUS_VIOLATION:
         q, j, err, value = rows.first_violation[g]
-        kap = rows.gains[a + int(q), 0 if int(err) == 1 else 1, int(j)]
-        return Violation(sc.names[a + int(q)], int(j), int(err), k, k * sc.dt, float(value),
-                         float(kap)).describe()
+        i = a + int(q)
+        return crossing(sc.names[i], float(rows.gains[i, int(err) - 1, int(j)]), rows.act[i],
+                        int(j), int(err), k, sc.dt, float(value)).describe()
     if status == STATUS_SINGULAR:
         try:
             check_attitude(rows.eta[a:b], sc.names[a:b])
@@ -237,9 +238,9 @@ def _violations(sc: Scenario, rows: Rows, result: SimResult,
             if rows.status[g] == STATUS_VIOLATION:
                 q, j, err, value = rows.first_violation[g]
                 i = int(rows.group_start[g]) + int(q)
-                k = int(rows.stop_step[g])
-                out.append(Violation(sc.names[i], int(j), int(err), k, k * sc.dt, float(value),
-                                     float(rows.gains[i, int(err) - 1, int(j)])))
+                out.append(crossing(sc.names[i], float(rows.gains[i, int(err) - 1, int(j)]),
+                                    rows.act[i], int(j), int(err), int(rows.stop_step[g]),
+                                    sc.dt, float(value)))
         return out
     for g in range(len(sc.group_sizes)):
         a, b = int(rows.group_start[g]), int(rows.group_end[g])
@@ -251,8 +252,11 @@ def _violations(sc: Scenario, rows: Rows, result: SimResult,
             for k, q, j in zip(*np.nonzero(bad), strict=True):
                 out.append(Violation(sc.names[a + q], int(j), err, int(k), int(k) * sc.dt,
                                      float(e[k, q, j]), float(kap[a + q, j])))
+        out += governed_left(sc.names, rows.gains[:, 0], rows.act, result.signals["e1"],
+                             range(a, b), upto, sc.dt)
     out.sort(key=lambda v: (v.step, v.error))
     return out
+
 
 
 def simulate_batch(

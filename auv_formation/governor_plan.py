@@ -39,14 +39,16 @@ from plant_sim.thruster_layout import (
     A_GOV_K,
     A_GOV_T,
     A_GOV_V0,
+    A_INFO,
+    I_LAW,
     LAW_CLIP,
     LAW_GOVERNOR,
     Layout,
 )
 
 __all__ = ["GOVERNOR_ROOM", "InfeasibleError", "admissible_thrust", "channel_budget",
-           "check_feasible", "durations", "follower_arrays", "peak", "peak_acceleration",
-           "profile", "reachable_peak", "shortest_duration"]
+           "check_feasible", "durations", "follower_arrays", "governed_bound", "peak",
+           "peak_acceleration", "profile", "reachable_peak", "shortest_duration"]
 
 #: The governor must leave at least this share of kappa1 to the law's own error (-).
 GOVERNOR_ROOM = 0.05
@@ -74,6 +76,19 @@ def profile(d0: float, v0: float, T: float, t: np.ndarray | float
     dd = np.where(on, d0 * q0 / T + v0 * q1, 0.0)
     ddd = np.where(on, d0 * r0 / T**2 + v0 * r1 / T, 0.0)
     return d, dd, ddd
+
+
+def governed_bound(act: np.ndarray, j: int, t: float) -> tuple[float, float] | None:
+    """``(d(t), kappa1 - D)`` of channel j of a follower's packed thruster array at time t (s)
+    while its governor runs, else None: the law then keeps ``|e1 - d| < kappa1 - D`` (the
+    module docstring), the bound a stopped run names when that, not kappa1, was left."""
+    if act.shape[0] == 0 or act[A_INFO, I_LAW] != LAW_GOVERNOR:
+        return None
+    T = float(act[A_GOV_T, j])
+    if not t < T:
+        return None
+    d, _, _ = profile(float(act[A_GOV_D0, j]), float(act[A_GOV_V0, j]), T, t)
+    return float(d), float(act[A_GOV_K, j])
 
 
 def peak_acceleration(d0: float, v0: float, T: float) -> float:

@@ -28,11 +28,21 @@ class Violation:
     t: float
     value: float
     kappa: float
+    #: (d(t), kappa1 - D) when what was left is the law's governed bound on e1' = e1 - d
+    #: while the reference governor runs (docs/choices.md, "Thrusters"), not kappa1 itself
+    governed: tuple[float, float] | None = None
 
     def describe(self) -> str:
+        at = f"at t = {self.t:.2f} s (step {self.step})"
+        if self.governed is not None:
+            d, bound = self.governed
+            return (f"governed bound left: follower {self.follower} channel {self.channel + 1} "
+                    f"|e1 - d| = {abs(self.value - d):.4g} >= kappa1 - D = {bound:.4g}, the "
+                    f"law's bound while the governor runs (|e1| = {abs(self.value):.4g} < "
+                    f"kappa1 = {self.kappa:g}) {at}")
         return (f"barrier crossed: follower {self.follower} channel {self.channel + 1} "
                 f"|e{self.error}| = {abs(self.value):.4g} >= kappa{self.error} = {self.kappa:g} "
-                f"at t = {self.t:.2f} s (step {self.step})")
+                f"{at}")
 
 
 @dataclass

@@ -41,6 +41,7 @@ FLOORS: dict[str, int] = {
     "auv_formation.lockstep": CORE,
     "auv_formation.metrics": CORE,
     "auv_formation.result": CORE,
+    "auv_formation.crossings": CORE,
     "auv_formation.leader": CORE,
     "auv_formation.initial_state": CORE,
     "auv_formation.theory": CORE,

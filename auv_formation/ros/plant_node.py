@@ -29,6 +29,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64MultiArray, String
 
+from auv_formation.crossings import first_crossing
 from auv_formation.ros.base import GraphNode, parse_ready
 from auv_formation.ros.guard import START_SETTLE_S
 from auv_formation.ros.heartbeat import LATCHED_ONLY
@@ -282,11 +283,16 @@ class PlantNode(GraphNode):
         self.take_channel(i, j, k, value)
 
     def barrier_crossed(self, i: int, ack: Ack) -> str:
-        """The stop reason of follower i's acknowledgement that flags a crossed barrier."""
-        j = int(np.flatnonzero((np.abs(ack.e1) >= self.sc.gains.kappa1[i])
-                               | (np.abs(ack.e2) >= self.sc.gains.kappa2[i]))[0])
-        return (f"barrier crossed: follower {self.names[i]} channel {j + 1} at "
-                f"t = {ack.step * self.dt:.2f} s (step {ack.step})")
+        """The stop reason of follower i's acknowledgement that flags a crossing, in the
+        engine's words (:func:`~auv_formation.crossings.first_crossing`)."""
+        g = self.sc.gains
+        act = self.sc.act[i] if self.sc.act is not None else np.zeros((0, 5))
+        v = first_crossing(self.names[i], g.kappa1[i], g.kappa2[i], act, ack.step, self.dt,
+                           ack.e1, ack.e2)
+        if v is None:  # the controller flagged what its errors do not show (a bad message)
+            return (f"barrier crossed: follower {self.names[i]} (flagged by its controller) at "
+                    f"t = {ack.step * self.dt:.2f} s (step {ack.step})")
+        return v.describe()
 
     def reject(self, topic: str, reason: str) -> None:
         super().reject(topic, reason)

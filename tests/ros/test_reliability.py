@@ -231,6 +231,7 @@ def test_a_broken_barrier_stops_or_saturates_as_configured(tmp_path: Path) -> No
                      str(tmp_path / "sat"), composed=True, quiet=True)
     assert stop.code == 1 and "barrier crossed: follower auv2 channel 1" in stop.message
     eng = simulate(paper_config(*broken), progress=False)
+    assert eng.stop_reason is not None and eng.stop_reason in stop.message  # the same words
     run = read_run(tmp_path / "stop", signals=False)
     assert run.run["steps_done"] == eng.steps_done == eng.violations[0].step
     assert sat.code == 0
