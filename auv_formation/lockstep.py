@@ -14,6 +14,11 @@ kernels as the ROS nodes (:func:`~auv_formation.observers.dispatch.observer_outp
 numbers. State lives in the arrays of :class:`Rows`; per-step arrays are only written where the
 caller asked for them (:class:`Logs`, empty arrays otherwise); the figures of merit are always
 accumulated (:mod:`auv_formation.accumulators`).
+
+Rows reach the kernels as :func:`~plant_sim.jit.row` / :func:`~plant_sim.jit.unowned` views
+(``a[i]`` without a reference count; every array they view outlives them): with
+numba's own views the loop made 138 reference-count calls per follower-step, 51 of them atomic
+increments of a shared count, a third of its CPU (docs/performance.md).
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from auv_formation.event_controller import (
 )
 from auv_formation.observers.dispatch import observer_advance, observer_output
 from plant_sim.integrate import RK4_WORK, stage_trig
-from plant_sim.jit import parallel_kernel, prange
+from plant_sim.jit import parallel_kernel, prange, row, unowned
 from plant_sim.model import attitude, rotate
 from plant_sim.noise import measure
 from plant_sim.plant import advance_row, advance_row_thrusters, offer_row
@@ -134,7 +139,7 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
     n_freq = sh.freqs.shape[0]
     trig = np.empty((k1 - k0, sh.substeps, 3, n_freq, 2))
     for k in range(k0, k1):
-        stage_trig(sh.freqs, k * sh.dt, sh.dt, sh.substeps, trig[k - k0])
+        stage_trig(sh.freqs, k * sh.dt, sh.dt, sh.substeps, row(trig, k - k0))
     ideal = sh.drop_p == 0.0 and sh.delay == 0
     thr = r.act.shape[1] > 0 and sh.wrench
     # numba loses a direct store into an array field of a NamedTuple inside prange: every
@@ -176,18 +181,20 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
         verr = np.empty(5)
         e1t = np.empty(5)
         w = np.empty((RK4_WORK, 5))
+        op = unowned(sh.obs_params)
         for k in range(k0, k1):
             violated = False
             for q in range(m):
                 i = a + q
-                measure(r.eta[i], r.noise_std[i], r.noise_seed[i], r.row_id[i], k, x[q])
+                measure(row(r.eta, i), row(r.noise_std, i), r.noise_seed[i], r.row_id[i], k,
+                        row(x, q))
                 if k == 0:  # x_hat = x(0), v_hat = d_hat = 0
                     for j in range(5):
                         xh_all[i, j] = x[q, j]
                         vh_all[i, j] = 0.0
                         dh_all[i, j] = 0.0
-                observer_output(sh.obs_kind, sh.obs_params, r.xh[i], r.vh[i], r.dh[i], x[q],
-                                xt[q], xhd[q], drift[q], dhd[q])
+                observer_output(sh.obs_kind, op, row(r.xh, i), row(r.vh, i), row(r.dh, i),
+                                row(x, q), row(xt, q), row(xhd, q), row(drift, q), row(dhd, q))
                 if nsig > 0:
                     for j in range(5):
                         if lg.slot[_XH] >= 0:
@@ -196,23 +203,26 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                             log_sig[lg.slot[_VH], k, i, j] = r.vh[i, j]
                         if lg.slot[_DH] >= 0:
                             log_sig[lg.slot[_DH], k, i, j] = r.dh[i, j]
-                pose = r.xh[i] if sh.pose_estimate else x[q]
-                send[q] = control_row(pose, sh.x0[k], sh.x0d[k], sh.x0dd[k], r.offsets[i],
-                                      r.vh[i], drift[q], r.gains[i], sh.law_options,
-                                      r.modes[i], r.tc[i], r.tstate[i], sh.mass, sh.wrench, k,
-                                      sh.dt, r.hold[i], lout[q], bad[q], work[q], flags[q],
-                                      r.act[i])
+                pose = row(r.xh, i) if sh.pose_estimate else row(x, q)
+                send[q] = control_row(pose, row(sh.x0, k), row(sh.x0d, k), row(sh.x0dd, k),
+                                      row(r.offsets, i), row(r.vh, i), row(drift, q),
+                                      row(r.gains, i), unowned(sh.law_options), r.modes[i],
+                                      row(r.tc, i), row(r.tstate, i), unowned(sh.mass),
+                                      sh.wrench, k, sh.dt, row(r.hold, i), row(lout, q),
+                                      row(bad, q), row(work, q), row(flags, q), row(r.act, i))
                 # figures of merit against the truth (the controller never sees it)
-                ct, st, cp, sp = attitude(r.eta[i])
-                rotate(ct, st, cp, sp, r.sigma[i], vtrue)
+                ct, st, cp, sp = attitude(row(r.eta, i))
+                rotate(ct, st, cp, sp, row(r.sigma, i), unowned(vtrue))
                 for j in range(5):
                     xerr[j] = r.eta[i, j] - r.xh[i, j]
                     verr[j] = vtrue[j] - r.vh[i, j]
                     e1t[j] = r.eta[i, j] - sh.x0[k, j] + r.offsets[i, j]
-                accumulate_row(k, sh.tail_start, flags[q, 0], send[q], lout[q, L_E1],
-                               lout[q, L_E2], r.gains[i, 0], r.gains[i, 1], xerr, verr, e1t,
-                               sh.band_x, sh.band_v, r.band_e1[i], r.fa[i], r.ia[i],
-                               r.counts[i])
+                lq = row(lout, q)
+                gi = row(r.gains, i)
+                accumulate_row(k, sh.tail_start, row(row(flags, q), 0), send[q], row(lq, L_E1),
+                               row(lq, L_E2), row(gi, 0), row(gi, 1), unowned(xerr),
+                               unowned(verr), unowned(e1t), sh.band_x, sh.band_v,
+                               row(r.band_e1, i), row(r.fa, i), row(r.ia, i), row(r.counts, i))
                 if events:
                     log_sent[k, i] = send[q]
                     for j in range(5):
@@ -254,29 +264,32 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
             singular = False
             for q in range(m):
                 i = a + q
-                observer_advance(sh.obs_kind, sh.obs_params, r.xh[i], r.vh[i], r.dh[i], x[q],
-                                 xt[q], xhd[q], drift[q], dhd[q], work[q, WK_OBS], sh.dt)
+                observer_advance(sh.obs_kind, op, row(r.xh, i), row(r.vh, i), row(r.dh, i),
+                                 row(x, q), row(xt, q), row(xhd, q), row(drift, q), row(dhd, q),
+                                 row(row(work, q), WK_OBS), sh.dt)
                 if sh.wrench:
                     if send[q]:
                         delivered[i] += offer_row(
                             ideal, True, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
-                            r.hold[i, H_TAU], flags[q, 0], r.held[i], r.ring_val[i],
-                            r.ring_mask[i], r.link_counts[i])
+                            row(row(r.hold, i), H_TAU), row(row(flags, q), 0), row(r.held, i),
+                            row(r.ring_val, i), row(r.ring_mask, i), row(r.link_counts, i))
                 else:
                     delivered[i] += offer_row(
                         ideal, False, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
-                        work[q, WK_NEW], flags[q, 0], r.held[i], r.ring_val[i],
-                        r.ring_mask[i], r.link_counts[i])
+                        row(row(work, q), WK_NEW), row(row(flags, q), 0), row(r.held, i),
+                        row(r.ring_val, i), row(r.ring_mask, i), row(r.link_counts, i))
                 if thr:
                     n_applied, sing = advance_row_thrusters(
-                        ideal, sh.delay, k, r.model[i], r.eta[i], r.sigma[i], r.held[i],
-                        r.ring_val[i], r.ring_mask[i], trig[k - k0], r.d_const[i],
-                        r.d_sin[i], r.d_cos[i], sh.dt, sh.substeps, w, r.act[i], r.pst[i])
+                        ideal, sh.delay, k, row(r.model, i), row(r.eta, i), row(r.sigma, i),
+                        row(r.held, i), row(r.ring_val, i), row(r.ring_mask, i),
+                        row(trig, k - k0), row(r.d_const, i), row(r.d_sin, i), row(r.d_cos, i),
+                        sh.dt, sh.substeps, unowned(w), row(r.act, i), row(r.pst, i))
                 else:
                     n_applied, sing = advance_row(
-                        ideal, sh.wrench, sh.delay, k, r.model[i], r.eta[i], r.sigma[i],
-                        r.held[i], r.ring_val[i], r.ring_mask[i], trig[k - k0], r.d_const[i],
-                        r.d_sin[i], r.d_cos[i], sh.dt, sh.substeps, w)
+                        ideal, sh.wrench, sh.delay, k, row(r.model, i), row(r.eta, i),
+                        row(r.sigma, i), row(r.held, i), row(r.ring_val, i), row(r.ring_mask, i),
+                        row(trig, k - k0), row(r.d_const, i), row(r.d_sin, i), row(r.d_cos, i),
+                        sh.dt, sh.substeps, unowned(w))
                 delivered[i] += n_applied
                 singular = singular or sing
                 if states:

@@ -41,7 +41,7 @@ from typing import Any, TypeVar
 import numba
 
 __all__ = ["KERNEL_MODULES", "inline_kernel", "jit_enabled", "kernel", "parallel_kernel",
-           "prange", "serial_twin"]
+           "prange", "row", "serial_twin", "unowned"]
 
 _ROOT = Path(__file__).resolve().parents[1]
 
@@ -165,6 +165,77 @@ def _renamed(fn: Callable[..., Any], name: str) -> Callable[..., Any]:
 
 
 prange = numba.prange
+
+
+# ------------------------------------------------------------------ views without a reference
+
+def _row_intrinsic() -> Callable[..., Any]:
+    from numba.core import cgutils, types
+    from numba.extending import intrinsic
+    from numba.np.arrayobj import make_array, populate_array
+
+    @intrinsic
+    def row_view(typingctx: Any, a: Any, i: Any) -> Any:
+        if not (isinstance(a, types.Array) and a.ndim >= 2 and isinstance(i, types.Integer)):
+            return None
+        # the type numba gives a[i] itself, so a callee compiles for the same signature
+        out_t = a.copy(ndim=a.ndim - 1, layout="C" if a.layout == "C" else "A")
+
+        def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+            arr = make_array(sig.args[0])(context, builder, args[0])
+            idx = context.cast(builder, args[1], sig.args[1], types.intp)
+            shape = cgutils.unpack_tuple(builder, arr.shape)
+            strides = cgutils.unpack_tuple(builder, arr.strides)
+            byte = cgutils.voidptr_t
+            start = builder.gep(builder.bitcast(arr.data, byte),
+                                [builder.mul(idx, strides[0])])
+            view = make_array(sig.return_type)(context, builder)
+            populate_array(view, data=builder.bitcast(start, arr.data.type),
+                           shape=shape[1:], strides=strides[1:], itemsize=arr.itemsize,
+                           meminfo=None, parent=None)
+            return view._getvalue()
+
+        return out_t(a, i), codegen
+
+    @intrinsic
+    def unowned_view(typingctx: Any, a: Any) -> Any:
+        if not isinstance(a, types.Array):
+            return None
+
+        def codegen(context: Any, builder: Any, sig: Any, args: Any) -> Any:
+            arr = make_array(sig.args[0])(context, builder, args[0])
+            view = make_array(sig.return_type)(context, builder)
+            populate_array(view, data=arr.data, shape=arr.shape, strides=arr.strides,
+                           itemsize=arr.itemsize, meminfo=None, parent=None)
+            return view._getvalue()
+
+        return a(a), codegen
+
+    return row_view, unowned_view
+
+
+def _row_python(a: Any, i: int) -> Any:
+    return a[i]
+
+
+def _unowned_python(a: Any) -> Any:
+    return a
+
+
+#: ``row(a, i)`` is ``a[i]`` (a view of row ``i`` of an array of two or more axes) without a
+#: reference count: numba gives the view it makes for ``a[i]`` a reference to ``a``'s memory
+#: (an atomic increment, and a decrement when the view dies) and, when the view is passed to
+#: another compiled kernel, cannot prune the pair (~138 per follower-step in the batch engine,
+#: a third of its CPU: docs/performance.md). This view has no owner (a null meminfo, which
+#: numba's NRT_incref/NRT_decref skip), so it must not outlive ``a``: only for a row passed
+#: down to a kernel while ``a`` is an argument of the caller or alive across its loop, never
+#: returned, stored or handed to Python. With ``NUMBA_DISABLE_JIT=1`` it is ``a[i]``.
+#: ``unowned(a)`` is ``a`` itself (the same memory) without a reference count, under the same
+#: rule; for a whole array passed to a kernel in a hot loop.
+row: Callable[..., Any]
+unowned: Callable[..., Any]
+row, unowned = _row_intrinsic() if not numba.config.DISABLE_JIT else (_row_python,
+                                                                      _unowned_python)
 
 
 # ----------------------------------------------------------------------------- compile time

@@ -228,3 +228,50 @@ def test_a_plant_passes_one_array_type_whatever_its_noise_input() -> None:
                           noise_std=std, noise_seed=sc.noise_seed[:n])
             assert np.isfinite(plant.measured()).all()
     assert len(measure_rows.signatures) == 1, measure_rows.signatures
+
+
+def test_row_and_unowned_are_the_views_numba_makes() -> None:
+    """``row(a, i)`` reads and writes what ``a[i]`` does (also nested, and on a strided array,
+    typed as numba types ``a[i]``); ``unowned(a)`` is ``a``."""
+    import numba
+
+    from plant_sim.jit import row, unowned
+
+    @numba.njit
+    def bump(v: np.ndarray, by: float) -> float:
+        s = 0.0
+        for j in range(v.shape[0]):
+            v[j] += by
+            s += v[j]
+        return s
+
+    @numba.njit
+    def through_views(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
+        t = 0.0
+        for i in range(a.shape[0]):
+            t += bump(row(a, i), 1.0 + i)
+            t += bump(row(row(b, i), 1), 10.0)
+            t += bump(row(c, i), 0.5)
+        return t + bump(unowned(a[0]), 0.0)
+
+    a, b = np.arange(10.0).reshape(2, 5), np.zeros((2, 3, 5))
+    c = np.arange(24.0).reshape(2, 12)[:, ::3]  # not contiguous: numba's 'A' layout
+    a2, b2, c2 = a.copy(), b.copy(), c.copy()
+    for i in range(2):
+        a2[i] += 1.0 + i
+        b2[i, 1] += 10.0
+        c2[i] += 0.5
+    total = through_views(a, b, c)
+    assert np.array_equal(a, a2) and np.array_equal(b, b2) and np.array_equal(c, c2)
+    assert total == a2.sum() + b2.sum() + c2.sum() + a2[0].sum()
+    (sig,) = through_views.signatures
+    assert sig[2].layout == "A"
+
+
+def test_row_and_unowned_are_plain_python_without_the_jit() -> None:
+    code = ("import numpy as np; from plant_sim import jit; a = np.zeros((2, 5)); "
+            "v = jit.row(a, 1); v[2] = 3.0; print(a[1, 2], jit.unowned(a) is a, "
+            "jit.row is jit._row_python)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True,
+                         text=True, check=True, env={**os.environ, "NUMBA_DISABLE_JIT": "1"})
+    assert out.stdout.split() == ["3.0", "True", "True"]
