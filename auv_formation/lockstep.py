@@ -18,7 +18,7 @@ accumulated (:mod:`auv_formation.accumulators`).
 Rows reach the kernels as :func:`~plant_sim.jit.row` / :func:`~plant_sim.jit.unowned` views
 (``a[i]`` without a reference count; every array they view outlives them): with
 numba's own views the loop made 138 reference-count calls per follower-step, 51 of them atomic
-increments of a shared count, a third of its CPU (docs/performance.md).
+increments of a shared count, 23-36 % of its CPU in two profiles (docs/performance.md).
 """
 
 from __future__ import annotations

@@ -226,10 +226,10 @@ def _unowned_python(a: Any) -> Any:
 #: reference count: numba gives the view it makes for ``a[i]`` a reference to ``a``'s memory
 #: (an atomic increment, and a decrement when the view dies) and, when the view is passed to
 #: another compiled kernel, cannot prune the pair (~138 per follower-step in the batch engine,
-#: a third of its CPU: docs/performance.md). This view has no owner (a null meminfo, which
-#: numba's NRT_incref/NRT_decref skip), so it must not outlive ``a``: only for a row passed
-#: down to a kernel while ``a`` is an argument of the caller or alive across its loop, never
-#: returned, stored or handed to Python. With ``NUMBA_DISABLE_JIT=1`` it is ``a[i]``.
+#: 23-36 % of its CPU in two profiles: docs/performance.md). This view has no owner (a null
+#: meminfo, which numba's NRT_incref/NRT_decref skip), so it must not outlive ``a``: only for a
+#: row passed down to a kernel while ``a`` is an argument of the caller or alive across its
+#: loop, never returned, stored or handed to Python. With ``NUMBA_DISABLE_JIT=1`` it is ``a[i]``.
 #: ``unowned(a)`` is ``a`` itself (the same memory) without a reference count, under the same
 #: rule; for a whole array passed to a kernel in a hot loop.
 row: Callable[..., Any]
