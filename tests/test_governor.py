@@ -191,6 +191,9 @@ def test_a_governor_refusal_names_the_budget_that_would_admit_it(tmp_path: Path)
     m = re.search(r"thrusters\.budget >= ([0-9.]+) would admit it", msg)
     assert m, msg
     assert "thrusters.law: clip" in msg
+    # and why the clipped law is offered: the whole thrust, not the governor's share, admits it
+    assert msg.endswith("thrusters.law: clip runs it without the governor's guarantee (the "
+                        "whole thrust can keep it inside)"), msg
     need = float(m.group(1))
     assert 0.5 < need <= 0.9
     try:
