@@ -12,6 +12,8 @@ Usage (from the project root, with ``NUMBA_DISABLE_JIT=1``)::
                                                             # OUT_DIR/sample.txt (one name a line)
     python scripts/mutation_sample.py score OUT_DIR         # OUT_DIR/sample_score.txt and
                                                             # OUT_DIR/sample_survivors.txt
+    python scripts/mutation_sample.py byhand OUT_DIR SEED BUDGET [CAP]
+                        # run each sampled mutant by name against its module's tests (below)
 
 ``pick`` only generates the mutants (mutmut's own generation, with kernels mutable as in
 ``scripts/mutmut_kernels.py``); ``scripts/mutation`` then runs exactly the sampled names. The
@@ -19,15 +21,31 @@ score is killed / (killed + survived) among the sampled mutants that some test r
 Wilson 95 % interval; mutants without a covering test and mutants not run (a stopped run)
 are counted apart, and bounds are given with every unrun mutant counted as killed or as a
 survivor.
+
+``byhand`` is the route for a machine too loaded for mutmut's stats phase (one pass of the
+whole selection, recording which test reaches which function): in the mutants tree that
+``pick`` generated, it runs each sampled mutant by name (``MUTANT_UNDER_TEST=<name>``,
+``NUMBA_DISABLE_JIT=1``) against the selected test files of its own module only
+(:data:`MODULE_TESTS`, fast files first), stopping at the first failure, each run capped at
+CAP seconds (150 by default), in an order shuffled with SEED, until BUDGET seconds of wall
+time are spent; the mutants left are "not run". Verdicts go to ``OUT_DIR/byhand.tsv`` (a
+second call resumes: mutants with a verdict are not run again) and the score to
+``OUT_DIR/byhand_score.txt``. A mutant that survives its module's tests may still die in the
+whole selection, so its "survived" is an upper bound on the survivors.
 """
 
 from __future__ import annotations
 
 import collections
 import math
+import os
 import random
+import subprocess
 import sys
+import time
+import tomllib
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -176,14 +194,196 @@ def score(out: Path) -> list[str]:
     return lines
 
 
+#: The selected test files run against a mutant of each module, fast unit tests first and the
+#: engine's pinned runs last (``byhand``). Keys are module names or package prefixes (the
+#: longest matching key wins); a module with no key runs the whole selection.
+MODULE_TESTS: dict[str, tuple[str, ...]] = {
+    "plant_sim.model": ("test_model", "test_singular_agrees_with_check_attitude",
+                        "test_integrate", "test_kernels_mutants"),
+    "plant_sim.integrate": ("test_integrate", "test_model", "test_kernels_mutants"),
+    "plant_sim.disturbance": ("test_model", "test_integrate", "test_observers",
+                              "test_kernels_mutants"),
+    "plant_sim.link": ("test_kernels_mutants", "test_lockstep", "test_engine"),
+    "plant_sim.noise": ("test_counter_rng", "test_kernels_mutants", "test_lockstep"),
+    "plant_sim.counter_rng": ("test_counter_rng", "test_kernels_mutants"),
+    "plant_sim.plant": ("test_model", "test_integrate", "test_kernels_mutants",
+                        "test_thruster_lag"),
+    "plant_sim.thrusters": ("test_thrusters", "test_governor", "test_thruster_lag"),
+    "auv_formation.observers": ("test_observers", "test_observer_open_loop",
+                                "test_implicit_observer", "test_implicit_zoh",
+                                "test_implicit_rates", "test_kernels_mutants"),
+    "auv_formation.sig": ("test_controller", "test_observers", "test_kernels_mutants"),
+    "auv_formation.barrier": ("test_controller", "test_implicit_law", "test_held_law",
+                              "test_kernels_mutants"),
+    "auv_formation.controller": ("test_controller", "test_implicit_law",
+                                 "test_implicit_point_bracket", "test_held_law",
+                                 "test_kernels_mutants"),
+    "auv_formation.law_gains": ("test_controller", "test_implicit_law", "test_held_law",
+                                "test_kernels_mutants"),
+    "auv_formation.triggers": ("test_triggers", "test_triggers_message",
+                               "test_integral_rule_bound", "test_integral_reference_raw",
+                               "test_triggers_filter",
+                               "test_trigger_cap", "test_kernels_mutants"),
+    "auv_formation.event_controller": ("test_kernels_mutants", "test_delayed_controller_wrapper",
+                                       "test_thruster_lag", "test_engine"),
+    "auv_formation.governor": ("test_governor_reference_edges", "test_governor",
+                               "test_governor_profile"),
+    "auv_formation.governor_plan": ("test_governor", "test_governor_profile"),
+    "auv_formation.accumulators": ("test_metrics", "test_kernels_mutants", "test_lockstep"),
+    "auv_formation.lockstep": ("test_kernels_mutants", "test_signal_selection", "test_lockstep",
+                               "test_engine"),
+    "auv_formation.stepper": ("test_kernels_mutants", "test_implicit_observer",
+                              "test_thruster_lag", "test_lockstep"),
+    "auv_formation.engine": ("test_kernels_mutants", "test_batch_violations",
+                             "test_signal_selection", "test_lockstep", "test_engine"),
+    "auv_formation.theory": ("test_theory",),
+    "auv_formation.metrics": ("test_metrics", "test_engine"),
+    "auv_formation.leader": ("test_leader", "test_leader_serpentine", "test_leader_config",
+                             "test_controller"),
+    "auv_formation.initial_state": ("test_observers", "test_implicit_observer",
+                                    "test_kernels_mutants", "test_governor"),
+    "auv_formation.result": ("test_truncated_result", "test_batch_violations",
+                             "test_signal_selection", "test_engine"),
+    "auv_formation.thruster_summary": ("test_thrusters", "test_thruster_lag", "test_governor"),
+    "auv_formation.config.thrusters": ("test_thruster_layout_errors", "test_thrusters",
+                                       "test_governor", "test_thruster_lag"),
+}
+
+#: The functions every engine step calls (their mutants are the expensive ones).
+HOT_FUNCTIONS = frozenset({
+    "run_steps", "_inputs", "rk4_row", "derivatives_into", "accumulate_row", "advance_rows",
+    "_law_rows", "_pair_rows", "law_row", "control_row", "simulate",
+})
+
+
+def mutant_module(name: str) -> str:
+    """``plant_sim.plant`` of ``plant_sim.plant.xǁPlantǁ__init____mutmut_4``."""
+    head = name.rpartition("__mutmut_")[0]
+    return head.rpartition(".")[0]
+
+
+def mutant_function(name: str) -> str:
+    """The function's own name: ``__init__`` of the name above, ``rk4_row`` of
+    ``plant_sim.integrate.x_rk4_row__mutmut_3``."""
+    last = name.rpartition("__mutmut_")[0].rpartition(".")[2]
+    return last.rpartition("ǁ")[2] if "ǁ" in last else last.removeprefix("x_")
+
+
+def module_tests(module: str, selection: list[str]) -> list[str]:
+    """The selected test files for a mutant of ``module`` (:data:`MODULE_TESTS`)."""
+    keys = [k for k in MODULE_TESTS if module == k or module.startswith(k + ".")]
+    if not keys:
+        return list(selection)
+    files = [f"tests/{t}.py" for t in MODULE_TESTS[max(keys, key=len)]]
+    missing = [f for f in files if f not in selection]
+    if missing:
+        sys.exit(f"mutation_sample: {missing} are not in [tool.mutmut]'s test selection")
+    return files
+
+
+def _mutmut_config() -> dict[str, Any]:
+    """``[tool.mutmut]`` of pyproject.toml (run from the project root)."""
+    cfg: dict[str, Any] = tomllib.loads(Path("pyproject.toml").read_text())["tool"]["mutmut"]
+    return cfg
+
+
+def run_one(name: str, files: list[str], mutants: Path, cap: float) -> tuple[str, float]:
+    """Run ``name`` against ``files`` in the mutants tree: (verdict, seconds)."""
+    cfg = _mutmut_config()
+    env = dict(os.environ, MUTANT_UNDER_TEST=name, NUMBA_DISABLE_JIT="1")
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", *cfg["pytest_add_cli_args"], *files]
+    t0 = time.monotonic()
+    try:
+        run = subprocess.run(cmd, cwd=mutants, env=env, capture_output=True, text=True,
+                             timeout=cap)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.monotonic() - t0
+    rc = run.returncode
+    # pytest's 2 is "interrupted": with -x, also a test module that fails to import (a
+    # mutant called at import time, e.g. a module-level constant built by a mutated function)
+    if rc == 2 and "during collection" in run.stdout:
+        rc = 1
+    verdict = {0: "survived", 1: "killed", 5: "no tests"}.get(rc, f"error {rc}")
+    return verdict, time.monotonic() - t0
+
+
+def byhand(out: Path, seed: int, budget: float, cap: float = 150.0) -> list[str]:
+    """Run the sampled mutants by name against their modules' tests (module docstring)."""
+    cfg = _mutmut_config()
+    mutants = Path(cfg["mutants_dir"])
+    selection = list(cfg["pytest_add_cli_args_test_selection"])
+    sample = (out / "sample.txt").read_text().split()
+    order = sorted(sample)
+    random.Random(seed).shuffle(order)
+    tsv = out / "byhand.tsv"
+    done: dict[str, tuple[str, float]] = {}
+    if tsv.exists():
+        for line in tsv.read_text().splitlines():
+            n, v, sec, _ = line.split("\t")
+            done[n] = (v, float(sec))
+    # the setup check mutmut makes: with every trampoline failing, a test must fail
+    check, _ = run_one("fail", ["tests/test_model.py"], mutants, cap)
+    if check != "killed":
+        sys.exit(f"mutation_sample: MUTANT_UNDER_TEST=fail gave {check!r}: the tests do not "
+                 f"run the mutants tree {mutants}")
+    t0 = time.monotonic()
+    with tsv.open("a") as fh:
+        for name in order:
+            if name in done:
+                continue
+            if time.monotonic() - t0 >= budget:
+                break
+            files = module_tests(mutant_module(name), selection)
+            verdict, sec = run_one(name, files, mutants, cap)
+            done[name] = (verdict, sec)
+            fh.write(f"{name}\t{verdict}\t{sec:.1f}\t{' '.join(files)}\n")
+            fh.flush()
+            print(f"{verdict:>9} {sec:6.1f} s  {name}", flush=True)
+    return byhand_score(out, sample, done)
+
+
+def byhand_score(out: Path, sample: list[str],
+                 done: dict[str, tuple[str, float]]) -> list[str]:
+    """``OUT_DIR/byhand_score.txt``: counts, the score with its Wilson interval, the hot
+    functions apart, and the seconds spent."""
+    total: collections.Counter[str] = collections.Counter()
+    hot: collections.Counter[str] = collections.Counter()
+    for name in sample:
+        v = done.get(name, ("not run", 0.0))[0]
+        total[v] += 1
+        if mutant_function(name) in HOT_FUNCTIONS:
+            hot[v] += 1
+    k, s = total["killed"], total["survived"]
+    lo, hi = wilson(k, k + s)
+    secs = [sec for n, (_, sec) in done.items() if n in sample]
+    lines = [
+        f"sample: {len(sample)} mutants, {len(secs)} run by hand against their module's tests",
+        *(f"  {key}: {v}" for key, v in sorted(total.items())),
+        f"score: {k}/{k + s} = {100.0 * k / max(k + s, 1):.1f} % (killed over killed + "
+        f"survived; timeouts, errors and not run left out), Wilson 95 % interval "
+        f"{100 * lo:.1f}-{100 * hi:.1f} %",
+        f"hot step-loop functions: {hot['killed']}/{hot['killed'] + hot['survived']} "
+        f"({sum(hot.values())} sampled: " + ", ".join(f"{key} {v}" for key, v in
+                                                      sorted(hot.items())) + ")",
+        f"seconds spent on mutants: {sum(secs):.0f} ({sum(secs) / max(len(secs), 1):.1f} s "
+        "per mutant)",
+    ]
+    (out / "byhand_score.txt").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    return lines
+
+
 def main() -> None:
     cmd, out = sys.argv[1], Path(sys.argv[2])
     if cmd == "pick":
         pick(out, int(sys.argv[3]), int(sys.argv[4]))
     elif cmd == "score":
         score(out)
+    elif cmd == "byhand":
+        cap = float(sys.argv[5]) if len(sys.argv) > 5 else 150.0
+        byhand(out, int(sys.argv[3]), float(sys.argv[4]), cap)
     else:
-        sys.exit(f"mutation_sample: unknown command {cmd!r} (pick, score)")
+        sys.exit(f"mutation_sample: unknown command {cmd!r} (pick, score, byhand)")
 
 
 if __name__ == "__main__":

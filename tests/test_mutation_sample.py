@@ -1,17 +1,27 @@
 """scripts/mutation_sample.py: the sample's allocation over files, its reproducibility, and the
-interval its score is reported with (the statistics, without running mutmut)."""
+interval its score is reported with, and the by-hand route's choice of tests per mutant (without
+running mutmut)."""
 
 from __future__ import annotations
 
 import math
 import sys
+import tomllib
 from pathlib import Path
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))
-from mutation_sample import allocate, stratified_sample, wilson
+from mutation_sample import (
+    MODULE_TESTS,
+    allocate,
+    module_tests,
+    mutant_function,
+    mutant_module,
+    stratified_sample,
+    wilson,
+)
 
 
 @settings(max_examples=300, deadline=None)
@@ -47,3 +57,23 @@ def test_wilson_interval_contains_the_estimate_and_narrows_with_n(n: int, frac: 
     # the textbook value: 85 of 100 gives 76.7-90.7 %
     assert [round(100 * x, 1) for x in wilson(85, 100)] == [76.7, 90.7]
     assert not math.isnan(lo)
+
+
+def test_byhand_finds_each_mutants_module_function_and_tests() -> None:
+    name = "plant_sim.plant.xǁPlantǁ__init____mutmut_139"
+    assert (mutant_module(name), mutant_function(name)) == ("plant_sim.plant", "__init__")
+    name = "auv_formation.triggers.message.x_integral_rule__mutmut_19"
+    assert mutant_module(name) == "auv_formation.triggers.message"
+    assert mutant_function(name) == "integral_rule"
+    root = Path(__file__).resolve().parents[1]
+    cfg = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["mutmut"]
+    selection = cfg["pytest_add_cli_args_test_selection"]
+    # the package key of the triggers, not the whole selection; governor_plan is not governor
+    assert module_tests("auv_formation.triggers.message", selection)[0] == "tests/test_triggers.py"
+    assert "tests/test_governor_reference_edges.py" not in module_tests(
+        "auv_formation.governor_plan", selection)
+    assert module_tests("auv_formation.not_listed", selection) == selection
+    # every file named for a module is in the selection (and exists)
+    for files in MODULE_TESTS.values():
+        for t in files:
+            assert f"tests/{t}.py" in selection and (root / "tests" / f"{t}.py").exists()
