@@ -14,9 +14,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from auv_formation.governor_plan import governed_bound, profile
+from auv_formation.governor_plan import governed_bound, governed_channel, profile
 from auv_formation.result import Violation
-from plant_sim.thruster_layout import A_GOV_D0, A_GOV_K, A_GOV_T, A_GOV_V0
 
 __all__ = ["crossing", "first_crossing", "governed_left"]
 
@@ -53,12 +52,13 @@ def governed_left(names: Sequence[str], kappa1: np.ndarray, act: np.ndarray, e1:
     out: list[Violation] = []
     for i in rows:
         for j in range(5):
-            if governed_bound(act[i], j, 0.0) is None:
+            plan = governed_channel(act[i], j)
+            if plan is None:
                 continue
-            T, bound = float(act[i, A_GOV_T, j]), float(act[i, A_GOV_K, j])
+            d0, v0, T, bound = plan
             ks = np.arange(min(upto, int(np.ceil(T / dt))))
             ks = ks[ks * dt < T]
-            d = profile(float(act[i, A_GOV_D0, j]), float(act[i, A_GOV_V0, j]), T, ks * dt)[0]
+            d = profile(d0, v0, T, ks * dt)[0]
             e = e1[ks, i, j]
             kap = float(kappa1[i, j])
             for n in np.flatnonzero((np.abs(e) < kap) & ~(np.abs(e - d) < bound)):

@@ -165,15 +165,21 @@ def _run(sc: Scenario, shared: Shared, rows: Rows, logs: Logs, progress: bool | 
     return time.perf_counter() - t0
 
 
+def _first_violation(sc: Scenario, rows: Rows, g: int) -> Violation:
+    """The crossing that stopped group ``g`` (status STATUS_VIOLATION), as the loop recorded
+    it: the row, channel and error of its first flag, at the stopping step."""
+    q, j, err, value = rows.first_violation[g]
+    i, e = int(rows.group_start[g]) + int(q), int(err)
+    return crossing(sc.names[i], float(rows.gains[i, e - 1, int(j)]), rows.act[i], int(j), e,
+                    int(rows.stop_step[g]), sc.dt, float(value))
+
+
 def _stop_reason(sc: Scenario, rows: Rows, g: int) -> str | None:
     """Why group ``g`` stopped, in words (None if it ran to the end)."""
     status, k = int(rows.status[g]), int(rows.stop_step[g])
     a, b = int(rows.group_start[g]), int(rows.group_end[g])
     if status == STATUS_VIOLATION:
-        q, j, err, value = rows.first_violation[g]
-        i = a + int(q)
-        return crossing(sc.names[i], float(rows.gains[i, int(err) - 1, int(j)]), rows.act[i],
-                        int(j), int(err), k, sc.dt, float(value)).describe()
+        return _first_violation(sc, rows, g).describe()
     if status == STATUS_SINGULAR:
         try:
             check_attitude(rows.eta[a:b], sc.names[a:b])
@@ -232,16 +238,10 @@ def simulate(
 def _violations(sc: Scenario, rows: Rows, result: SimResult,
                 signals: tuple[str, ...]) -> list[Violation]:
     """Every barrier crossing in the steps that ran (the stopping step included)."""
-    out: list[Violation] = []
     if "e1" not in signals or "e2" not in signals:  # only the crossing that stopped a group
-        for g in range(len(sc.group_sizes)):
-            if rows.status[g] == STATUS_VIOLATION:
-                q, j, err, value = rows.first_violation[g]
-                i = int(rows.group_start[g]) + int(q)
-                out.append(crossing(sc.names[i], float(rows.gains[i, int(err) - 1, int(j)]),
-                                    rows.act[i], int(j), int(err), int(rows.stop_step[g]),
-                                    sc.dt, float(value)))
-        return out
+        return [_first_violation(sc, rows, g) for g in range(len(sc.group_sizes))
+                if rows.status[g] == STATUS_VIOLATION]
+    out: list[Violation] = []
     for g in range(len(sc.group_sizes)):
         a, b = int(rows.group_start[g]), int(rows.group_end[g])
         last = int(rows.stop_step[g])
@@ -256,7 +256,6 @@ def _violations(sc: Scenario, rows: Rows, result: SimResult,
                              range(a, b), upto, sc.dt)
     out.sort(key=lambda v: (v.step, v.error))
     return out
-
 
 
 def simulate_batch(

@@ -47,8 +47,9 @@ from plant_sim.thruster_layout import (
 )
 
 __all__ = ["GOVERNOR_ROOM", "InfeasibleError", "admissible_thrust", "channel_budget",
-           "check_feasible", "durations", "follower_arrays", "governed_bound", "peak",
-           "peak_acceleration", "profile", "reachable_peak", "shortest_duration"]
+           "check_feasible", "durations", "follower_arrays", "governed_bound",
+           "governed_channel", "peak", "peak_acceleration", "profile", "reachable_peak",
+           "shortest_duration"]
 
 #: The governor must leave at least this share of kappa1 to the law's own error (-).
 GOVERNOR_ROOM = 0.05
@@ -78,17 +79,25 @@ def profile(d0: float, v0: float, T: float, t: np.ndarray | float
     return d, dd, ddd
 
 
+def governed_channel(act: np.ndarray, j: int) -> tuple[float, float, float, float] | None:
+    """``(d0, v0, T, kappa1 - D)`` of channel j of a follower's packed thruster array when its
+    governor has something to govern there (T > 0), else None (no thrusters, the clip law)."""
+    if act.shape[0] == 0 or act[A_INFO, I_LAW] != LAW_GOVERNOR or not act[A_GOV_T, j] > 0.0:
+        return None
+    return (float(act[A_GOV_D0, j]), float(act[A_GOV_V0, j]), float(act[A_GOV_T, j]),
+            float(act[A_GOV_K, j]))
+
+
 def governed_bound(act: np.ndarray, j: int, t: float) -> tuple[float, float] | None:
     """``(d(t), kappa1 - D)`` of channel j of a follower's packed thruster array at time t (s)
     while its governor runs, else None: the law then keeps ``|e1 - d| < kappa1 - D`` (the
     module docstring), the bound a stopped run names when that, not kappa1, was left."""
-    if act.shape[0] == 0 or act[A_INFO, I_LAW] != LAW_GOVERNOR:
+    plan = governed_channel(act, j)
+    if plan is None or not t < plan[2]:
         return None
-    T = float(act[A_GOV_T, j])
-    if not t < T:
-        return None
-    d, _, _ = profile(float(act[A_GOV_D0, j]), float(act[A_GOV_V0, j]), T, t)
-    return float(d), float(act[A_GOV_K, j])
+    d0, v0, T, bound = plan
+    d, _, _ = profile(d0, v0, T, t)
+    return float(d), bound
 
 
 def peak_acceleration(d0: float, v0: float, T: float) -> float:

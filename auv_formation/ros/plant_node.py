@@ -286,9 +286,8 @@ class PlantNode(GraphNode):
         """The stop reason of follower i's acknowledgement that flags a crossing, in the
         engine's words (:func:`~auv_formation.crossings.first_crossing`)."""
         g = self.sc.gains
-        act = self.sc.act[i] if self.sc.act is not None else np.zeros((0, 5))
-        v = first_crossing(self.names[i], g.kappa1[i], g.kappa2[i], act, ack.step, self.dt,
-                           ack.e1, ack.e2)
+        v = first_crossing(self.names[i], g.kappa1[i], g.kappa2[i], self.sc.thruster_rows()[i],
+                           ack.step, self.dt, ack.e1, ack.e2)
         if v is None:  # the controller flagged what its errors do not show (a bad message)
             return (f"barrier crossed: follower {self.names[i]} (flagged by its controller) at "
                     f"t = {ack.step * self.dt:.2f} s (step {ack.step})")
