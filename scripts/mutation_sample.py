@@ -287,11 +287,12 @@ def _mutmut_config() -> dict[str, Any]:
     return cfg
 
 
-def run_one(name: str, files: list[str], mutants: Path, cap: float) -> tuple[str, float]:
-    """Run ``name`` against ``files`` in the mutants tree: (verdict, seconds)."""
-    cfg = _mutmut_config()
+def run_one(name: str, files: list[str], mutants: Path, pytest_args: list[str],
+            cap: float) -> tuple[str, float]:
+    """Run ``name`` against ``files`` in the mutants tree with ``[tool.mutmut]``'s
+    ``pytest_add_cli_args``: (verdict, seconds)."""
     env = dict(os.environ, MUTANT_UNDER_TEST=name, NUMBA_DISABLE_JIT="1")
-    cmd = [sys.executable, "-m", "pytest", "-x", "-q", *cfg["pytest_add_cli_args"], *files]
+    cmd = [sys.executable, "-m", "pytest", "-x", "-q", *pytest_args, *files]
     t0 = time.monotonic()
     try:
         run = subprocess.run(cmd, cwd=mutants, env=env, capture_output=True, text=True,
@@ -312,6 +313,7 @@ def byhand(out: Path, seed: int, budget: float, cap: float = 150.0) -> list[str]
     cfg = _mutmut_config()
     mutants = Path(cfg["mutants_dir"])
     selection = list(cfg["pytest_add_cli_args_test_selection"])
+    args = list(cfg["pytest_add_cli_args"])
     sample = (out / "sample.txt").read_text().split()
     order = sorted(sample)
     random.Random(seed).shuffle(order)
@@ -322,7 +324,7 @@ def byhand(out: Path, seed: int, budget: float, cap: float = 150.0) -> list[str]
             n, v, sec, _ = line.split("\t")
             done[n] = (v, float(sec))
     # the setup check mutmut makes: with every trampoline failing, a test must fail
-    check, _ = run_one("fail", ["tests/test_model.py"], mutants, cap)
+    check, _ = run_one("fail", ["tests/test_model.py"], mutants, args, cap)
     if check != "killed":
         sys.exit(f"mutation_sample: MUTANT_UNDER_TEST=fail gave {check!r}: the tests do not "
                  f"run the mutants tree {mutants}")
@@ -334,7 +336,7 @@ def byhand(out: Path, seed: int, budget: float, cap: float = 150.0) -> list[str]
             if time.monotonic() - t0 >= budget:
                 break
             files = module_tests(mutant_module(name), selection)
-            verdict, sec = run_one(name, files, mutants, cap)
+            verdict, sec = run_one(name, files, mutants, args, cap)
             done[name] = (verdict, sec)
             fh.write(f"{name}\t{verdict}\t{sec:.1f}\t{' '.join(files)}\n")
             fh.flush()
