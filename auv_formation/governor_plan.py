@@ -22,7 +22,7 @@ bound on e1' is ``kappa1 - D`` with ``D = max_t |d(t)|`` while the governor runs
 after), so ``|e1| < kappa1`` whenever the law keeps ``|e1'| < kappa1 - D``.
 
 Feasibility (:func:`check_feasible`): a follower whose ``D_j`` leaves less than
-:data:`GOVERNOR_ROOM` of kappa1 is refused at load, and so is
+``thrusters.room`` of kappa1 (:data:`GOVERNOR_ROOM` by default) is refused at load, and so is
 (with either law) one whose smallest reachable peak error with the whole box,
 ``|e1(0)| + max(0, w sgn e1(0))^2 / (2 a_max)`` with ``w = -x0_dot(0)``, reaches kappa1.
 """
@@ -51,7 +51,8 @@ __all__ = ["GOVERNOR_ROOM", "InfeasibleError", "admissible_thrust", "channel_bud
            "governed_channel", "peak", "peak_acceleration", "profile", "reachable_peak",
            "shortest_duration"]
 
-#: The governor must leave at least this share of kappa1 to the law's own error (-).
+#: The default of ``thrusters.room``: the governor must leave at least this share of kappa1
+#: to the law's own error (-).
 GOVERNOR_ROOM = 0.05
 
 _DOF = ("x", "y", "z", "theta", "psi")
@@ -275,15 +276,16 @@ def check_feasible(cfg: Any, layouts: list[Layout]) -> None:
         for j in range(5):
             e = float(e1[i, j])
             D = float(peaks[j])
-            if not D <= (1.0 - GOVERNOR_ROOM) * k1[j]:
-                need = _budget_needed(e1[i], v0, lay, mass, k1, tc.budget)
+            if not D <= (1.0 - tc.room) * k1[j]:
+                need = _budget_needed(e1[i], v0, lay, mass, k1, tc.budget, tc.room)
                 hint = (f"thrusters.budget >= {need:.2f} would admit it (less thrust left for "
                         "the disturbance and the feedback)" if need is not None else
                         f"no thrusters.budget up to {MAX_BUDGET:g} admits it")
                 raise InfeasibleError(f"followers[{i}].initial_error[{j}]", e,
                                   f"follower {f.name}: the reference governor's peak error "
                                   f"{D:.4g} {_UNIT[j]} in {_DOF[j]} leaves less than "
-                                  f"{GOVERNOR_ROOM:.0%} of kappa1 = {k1[j]:g} with the thrust "
+                                  f"{tc.room:.0%} of kappa1 = {k1[j]:g} (thrusters.room) with "
+                                  "the thrust "
                                   f"of layout {lay.name} (thrust limit {lim:g} N per thruster, "
                                   f"budget {tc.budget:g} of it); {hint}; thrusters.law: clip "
                                   "runs it without the governor's guarantee (the whole thrust "
@@ -302,12 +304,11 @@ def _governor_peaks(e1: np.ndarray, v0: np.ndarray, lay: Layout, mass: np.ndarra
 
 
 def _budget_needed(e1: np.ndarray, v0: np.ndarray, lay: Layout, mass: np.ndarray,
-                   k1: np.ndarray, share: float) -> float | None:
-    """The smallest budget in (share, MAX_BUDGET] whose peaks leave the room in every
-    channel (bisection, to 0.01; the peaks shrink as the budget grows), or None."""
+                   k1: np.ndarray, share: float, room: float) -> float | None:
+    """The smallest budget in (share, MAX_BUDGET] whose peaks leave the room (share of k1)
+    in every channel (bisection, to 0.01; the peaks shrink as the budget grows), or None."""
     def fits(b: float) -> bool:
-        return bool(np.all(_governor_peaks(e1, v0, lay, mass, b)
-                           <= (1.0 - GOVERNOR_ROOM) * k1))
+        return bool(np.all(_governor_peaks(e1, v0, lay, mass, b) <= (1.0 - room) * k1))
 
     if not fits(MAX_BUDGET):
         return None
@@ -338,7 +339,7 @@ def admissible_thrust(cfg: Any, i: int, lay: Layout, e1: np.ndarray) -> np.ndarr
     for j in range(5):
         e = float(e1[j])
         ok[j] = (reachable_peak(e, float(v0[j]), float(a_max[j])) < k1[j]
-                 and peak(e, float(v0[j]), float(T[j])) <= (1.0 - GOVERNOR_ROOM) * k1[j])
+                 and peak(e, float(v0[j]), float(T[j])) <= (1.0 - cfg.thrusters.room) * k1[j])
     return ok
 
 

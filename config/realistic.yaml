@@ -3,12 +3,9 @@
 # loss and 50 ms delay on the wrench link, the hover6 thrusters of config/thrusters.yaml.
 # Values that differ from config/thrusters.yaml are marked [realistic]. Judged against its
 # fair baseline: the same file with trigger.mode: time and the paper's law
-# (controller.hold: 0, hold_terms: both, coupling_rate: 0, trigger.filter: 0). It does NOT meet
-# issue 21's target (>= 90 % fewer messages at <= 1.2x the baseline's true error, 0 crossings
-# over 200 runs): over 200 Monte Carlo runs 89.8 % at the median, x0.58 / x0.99 (median /
-# max) of the baseline's true error, and 29 runs stop on a bound (3 cross kappa; the
-# baseline: 14 and 3).
-# docs/choices.md and docs/results.md have the measurements.
+# (controller.hold: 0, hold_terms: both, coupling_rate: 0, trigger.filter: 0,
+# integral_reference: filtered), on the same draws (thrusters.room applies to both).
+# docs/choices.md and docs/results.md have the 200-run Monte Carlo studies of both.
 name: realistic
 simulation:
   dt: 0.01            # s   [choice] Table 1's TTM count 30,000 = T/dt
@@ -52,9 +49,9 @@ controller:
 trigger:
   mode: integral      # [beyond the paper] fire when the velocity the held wrench has added since the
                       # last event reaches tol_v (the correction law (19) makes at e1 = tolerance)
-  tolerance: 0.045    # [realistic] m, rad: the rule integrates the raw law's noise, so its
-                      # tolerance sits above the 2 cm noise (0.04: 89 %; 0.06: a relay cycle
-                      # starts on some seeds; docs/choices.md)
+  tolerance: 0.05     # [realistic] m, rad: the rule integrates the raw law's noise, so its
+                      # tolerance sits above the 2 cm noise (0.045: 89.8 % at the median of
+                      # 200 runs; 0.06: a relay cycle starts on some seeds; docs/choices.md)
   cap: 20.0           # [beyond the paper] also fire when |m_j| reaches 20 tol_u,j: bounds the
                       # mismatch for the barrier argument (on |u_a - y|, y the low-pass)
   filter: 0.2         # [realistic] s: the low-pass tau_f of u_bar the rule sends
@@ -82,6 +79,10 @@ thrusters:
                       # lateral pair (sway+yaw), 250 N each (docs/choices.md)
   law: governor       # [thrusters] the paper's law on a governed reference (docs/choices.md)
   budget: 0.5         # [thrusters] the governor's share of the guaranteed wrench box
+  room: 0.25          # [realistic] the share of kappa1 the governor must leave to the law's
+                      # own error: under 2 cm of noise that error reaches ~0.2 m in the
+                      # transient (every Monte Carlo run with a room below 0.19 m stopped at
+                      # the default 5 %, none above 0.21 m; docs/choices.md)
 sensors:
   # [realistic] 2 cm per position axis: Kongsberg HiPAP 101 product description (document
   # 317748/F, "SSBL accuracy"): angular accuracy 0.14 deg and range accuracy 0.02 m (1 sigma,

@@ -2,8 +2,9 @@
 plant uses (auv_formation/crossings.py; docs/choices.md, "Thrusters").
 
 While the reference governor runs the law keeps ``|e1 - d| < kappa1 - D``; a realistic Monte
-Carlo draw (seed 0 of config/realistic.yaml, 2 cm pose noise) leaves that bound at step 32
-with ``|e1|`` far inside kappa1. Its stop reason used to read "|e1| = 0.1848 >= kappa1 = 1".
+Carlo draw (seed 0 of config/realistic.yaml with the default governor room, 5 % of kappa1,
+instead of the preset's: 2 cm pose noise) leaves that bound at step 32 with ``|e1|`` far
+inside kappa1. Its stop reason used to read "|e1| = 0.1848 >= kappa1 = 1".
 """
 
 from __future__ import annotations
@@ -28,7 +29,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @cache
 def _governed_stop() -> tuple[Scenario, SimResult]:
-    cfg = load_config(ROOT / "config" / "realistic.yaml", ["simulation.duration=1.0"])
+    cfg = load_config(ROOT / "config" / "realistic.yaml", ["simulation.duration=1.0",
+                                                           "thrusters.room=0.05"])
     sc, _ = drawn_scenario(cfg, DrawSpec(margin=0.05), 0)
     return sc, simulate(sc)
 

@@ -102,6 +102,7 @@ UNITS: dict[str, str] = {
     "thrusters.layouts": "",
     "thrusters.law": "",
     "thrusters.budget": "-",
+    "thrusters.room": "-",
     "thrusters.layouts[].name": "",
     "thrusters.layouts[].thrusters": "",
     "thrusters.layouts[].thrusters[].name": "",

@@ -15,7 +15,7 @@ from typing import Any, Literal
 import numpy as np
 
 from auv_formation.config.parsing import ConfigError
-from auv_formation.governor_plan import InfeasibleError, check_feasible
+from auv_formation.governor_plan import GOVERNOR_ROOM, InfeasibleError, check_feasible
 from plant_sim.thruster_layout import BUILTIN_LAYOUTS, Layout, builtin_layout
 
 __all__ = ["LayoutConfig", "ThrusterConfig", "ThrustersConfig",
@@ -53,7 +53,10 @@ class ThrustersConfig:
     follower instead (empty: ``layout`` for all); ``law``: ``clip`` (the paper's law, its
     wrench allocated within the limits) or ``governor`` (the paper's law on a reference
     governed for the initial transient, docs/choices.md); ``budget``: the share of the
-    layout's guaranteed wrench box the governor's profile may use (-)."""
+    layout's guaranteed wrench box the governor's profile may use (-); ``room``: the share
+    of kappa1 the governor's peak offset must leave to the law's own error (-), below which
+    an initial state is refused (docs/choices.md, "Thrusters": under pose noise the law's
+    error in the governed transient needs more than the noise-free 5 %)."""
 
     enabled: bool = False
     layout: str = "hover6"
@@ -61,6 +64,7 @@ class ThrustersConfig:
     layouts: tuple[LayoutConfig, ...] = ()
     law: Literal["clip", "governor"] = "governor"
     budget: float = 0.5
+    room: float = GOVERNOR_ROOM
 
 
 def layout_from_config(tc: ThrustersConfig, name: str) -> Layout:
@@ -124,6 +128,9 @@ def validate_thrusters(cfg: Any, kernels: bool = True) -> None:
     _require(0.0 < tc.budget < 1.0, "thrusters.budget", tc.budget,
              "must be in (0, 1): the governor's share of the thrust, the rest is left for "
              "the disturbance, drag and feedback")
+    _require(0.0 < tc.room < 1.0, "thrusters.room", tc.room,
+             "must be in (0, 1): the share of kappa1 the governor leaves to the law's own "
+             "error while it runs")
     _require(cfg.transport.mode == "wrench", "transport.mode", cfg.transport.mode,
              "thrusters need the wrench transport (the plant allocates the wrench it holds)")
     if not kernels:
