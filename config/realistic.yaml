@@ -49,9 +49,10 @@ controller:
 trigger:
   mode: integral      # [beyond the paper] fire when the velocity the held wrench has added since the
                       # last event reaches tol_v (the correction law (19) makes at e1 = tolerance)
-  tolerance: 0.05     # [realistic] m, rad: the rule integrates the raw law's noise, so its
-                      # tolerance sits above the 2 cm noise (0.045: 89.8 % at the median of
-                      # 200 runs; 0.06: a relay cycle starts on some seeds; docs/choices.md)
+  tolerance: 0.045    # [realistic] m, rad: the rule integrates the raw law's noise, so its
+                      # tolerance sits above the 2 cm noise (0.04: 89 %; 0.05: 90.7 % at the
+                      # median of 200 runs but more late crossings; 0.06: a relay cycle
+                      # starts on some seeds; docs/choices.md)
   cap: 20.0           # [beyond the paper] also fire when |m_j| reaches 20 tol_u,j: bounds the
                       # mismatch for the barrier argument (on |u_a - y|, y the low-pass)
   filter: 0.2         # [realistic] s: the low-pass tau_f of u_bar the rule sends

@@ -113,30 +113,29 @@ def test_bad_integral_reference_on_the_command_line_is_one_line_exit_2(
 # --- config/realistic.yaml, pinned -------------------------------------------------------------
 
 REALISTIC = ROOT / "config" / "realistic.yaml"
-#: ``config/realistic.yaml``, its first 60 s, as measured on the machine that pinned them (an
-#: AMD EPYC, AVX2, 2026-12-18, trigger.tolerance 0.05). A change of the preset or of the
-#: thruster/filter order moves them (the previous order, allocate then filter, sent other
-#: wrenches at twice the true error). They are not exact on every CPU: with pose noise, loss
-#: and a trigger, one decision that differs in the last bit changes the rest of the run. The
-#: previous pins (tolerance 0.045, another machine) came out on this one as 565 and 601
-#: messages against 573 and 585 (-1.4 %, +2.7 %), tail errors up to 38 % apart, min_margin_e2
-#: up to 6.1 % apart and min_margin_e1 (set early, before any decision differs) equal to
-#: 2e-10: hence REALISTIC_BANDS, about twice those spreads.
+#: ``config/realistic.yaml``, its first 60 s, as measured on the machine that pinned them. A
+#: change of the preset or of the thruster/filter order moves them (the previous order,
+#: allocate then filter, sent other wrenches at twice the true error). They are not exact on
+#: every CPU: with pose noise, loss and a trigger, one decision that differs in the last bit
+#: changes the rest of the run. On an AMD EPYC (AVX2, 2026-12-17) the same build gave 565 and
+#: 601 messages (-1.4 %, +2.7 %), tail errors up to 38 % apart, min_margin_e2 up to 6.1 %
+#: apart and min_margin_e1 (set early, before any decision differs) equal to 2e-10: hence
+#: REALISTIC_BANDS, about twice those spreads.
 REALISTIC_PINS = {
-    "auv1": dict(wrench_messages=529,
-                 tail_rms_e1_true=[0.02245212911, 0.02757950351, 0.02190572, 0.01913969978,
-                                   0.02563001253],
-                 min_margin_e1=[1.376647453, 1.439881745, 1.557006058, 1.896313244,
+    "auv1": dict(wrench_messages=573,
+                 tail_rms_e1_true=[0.02027426467, 0.02908042512, 0.02062363303, 0.01684524023,
+                                   0.02550984125],
+                 min_margin_e1=[1.376647453, 1.442947408, 1.557006058, 1.896313244,
                                 1.847388402],
-                 min_margin_e2=[1.412864281, 1.459925132, 1.587611431, 1.741892289,
-                                1.647794592]),
-    "auv2": dict(wrench_messages=527,
-                 tail_rms_e1_true=[0.01533286418, 0.0234931671, 0.01790587636, 0.01206442754,
-                                   0.02342747875],
-                 min_margin_e1=[0.4598572214, 0.6399044472, 0.6616873097, 0.9402888315,
-                                0.9425515603],
-                 min_margin_e2=[0.4683568087, 0.5750531029, 0.6118016519, 0.7547260237,
-                                0.7291009342]),
+                 min_margin_e2=[1.551750457, 1.5378222, 1.588428222, 1.770883479,
+                                1.707693969]),
+    "auv2": dict(wrench_messages=585,
+                 tail_rms_e1_true=[0.02024010018, 0.02268694358, 0.01667903134, 0.01081034006,
+                                   0.01843108936],
+                 min_margin_e1=[0.470214862, 0.6397451725, 0.6711928516, 0.9470287008,
+                                0.9369816659],
+                 min_margin_e2=[0.5572424073, 0.6067065231, 0.6538065448, 0.7836108175,
+                                0.7161161473]),
 }
 
 
@@ -147,7 +146,7 @@ def test_realistic_preset_is_what_its_file_says() -> None:
     assert (c.transport.drop_probability, c.transport.delay_steps,
             c.controller.link_delay_steps) == (0.1, 5, 5)
     assert (c.trigger.mode, c.trigger.filter, c.trigger.integral_reference,
-            c.trigger.tolerance) == ("integral", 0.2, "raw", 0.05)
+            c.trigger.tolerance) == ("integral", 0.2, "raw", 0.045)
     assert (c.thrusters.budget, c.thrusters.room) == (0.5, 0.25)
 
 
