@@ -25,9 +25,10 @@ Otherwise a primal active-set method on the box-constrained quadratic programme,
 ``clip(f0)``, finds the optimum in a finite number of steps; every iterate is inside the box,
 so no command ever exceeds a limit. ``W`` sets the priority when the demand is infeasible:
 the weight of each DOF is its priority divided by the largest wrench the layout gives in that
-DOF alone, so heave and pitch (priority 100), then yaw (10), then sway (3), then surge (1) are
-kept in that order (docs/choices.md). ``eps`` (1e-9 of the mean diagonal) makes the programme
-strictly convex; its bias on the achieved wrench is below 1e-6 of the demand.
+DOF alone, so heave and pitch (priority 1000), then yaw (100), then sway (10), then surge (1)
+are kept in that order (:data:`PRIORITY`, docs/choices.md). ``eps`` (1e-9 of the mean
+diagonal) makes the programme strictly convex; its bias on the achieved wrench is below 1e-6
+of the demand.
 
 The kernels read one follower's layout from a packed ``(A_ROWS, C)`` array (:func:`pack`,
 ``C`` = max(thrusters, 5)); an array with no rows means no thrusters (unlimited input).

@@ -1,6 +1,8 @@
-"""The two 200-run studies of config/realistic.yaml side by side (their CSVs here): runs
-completed and stopped, the worst follower's saving, the true tail RMS e1, and the per-seed
-ratio of the preset's true tail to its fair baseline's over the seeds both completed.
+"""The two 200-run studies of config/realistic.yaml side by side (their CSVs here,
+``preset/`` and ``baseline/``; ``python compare.py room05`` for the two with the default
+governor room, ``room05/``): runs completed and stopped, the worst follower's saving, the
+true tail RMS e1, and the per-seed ratio of the preset's true tail to its fair baseline's over
+the seeds both completed.
 
     python research/realistic_mc/compare.py
 """
@@ -9,13 +11,15 @@ from __future__ import annotations
 
 import csv
 import statistics
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
+SUB = sys.argv[1] if len(sys.argv) > 1 else ""
 
 
 def load(name: str) -> dict[int, dict[str, str]]:
-    with open(HERE / name / "montecarlo.csv", newline="") as fh:
+    with open(HERE / SUB / name / "montecarlo.csv", newline="") as fh:
         return {int(r["seed"]): r for r in csv.DictReader(fh)}
 
 
