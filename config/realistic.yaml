@@ -4,8 +4,11 @@
 # Values that differ from config/thrusters.yaml are marked [realistic]. Judged against its
 # fair baseline: the same file with trigger.mode: time and the paper's law
 # (controller.hold: 0, hold_terms: both, coupling_rate: 0, trigger.filter: 0,
-# integral_reference: filtered), on the same draws (thrusters.room applies to both).
-# docs/choices.md and docs/results.md have the 200-run Monte Carlo studies of both.
+# integral_reference: filtered), on the same draws (thrusters.room applies to both), and
+# against time-triggered control sending this file's own low-pass (trigger.mode: time,
+# integral_reference: filtered), a stronger baseline: 200-run Monte Carlo, 89.8 % fewer
+# messages at the median, x0.59 of the first's true error but x2.36 of the second's, 2 runs
+# cross (e2, late). docs/choices.md and docs/results.md have the studies.
 name: realistic
 simulation:
   dt: 0.01            # s   [choice] Table 1's TTM count 30,000 = T/dt
