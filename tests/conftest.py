@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import fcntl
+import tempfile
 from functools import cache
 from pathlib import Path
 
@@ -65,3 +67,26 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     for item in items:
         if item.path.name in ALONE and item.path.parent.name == "ros":
             item.add_marker(pytest.mark.alone)
+
+
+#: the kernels a ROS graph's nodes load (auv_formation/ros/launch.py compiles them first)
+ROS_STAGES = ("plant", "follower")
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Compile the kernels of the ROS graph once, after collection and before the first test,
+    when a selected test is marked ``ros`` and the cache is cold (a fresh clone, an edited
+    kernel). Inside a test it counted against that test's timeout: in a fresh worktree under
+    a CPU hog, the first ROS test (180 s) timed out while compiling, and its killed compiler
+    left the cache cold for the next run. Two xdist workers take turns (a file lock), so the
+    second loads what the first compiled."""
+    if not any(item.get_closest_marker("ros") for item in session.items):
+        return
+    from auv_formation.compile import cold_stages, ensure_compiled
+
+    if not cold_stages(ROS_STAGES):
+        return
+    lock = Path(tempfile.gettempdir()) / f"auv-formation-compile-{ROOT.name}.lock"
+    with lock.open("a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        ensure_compiled(*ROS_STAGES)

@@ -3,6 +3,8 @@ machine is (no hypothesis deadline), whatever its own ``@settings`` say about ex
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -15,3 +17,30 @@ def test_property_tests_have_no_wall_clock_deadline() -> None:
 @given(st.integers())
 def test_a_property_test_runs_under_the_suite_profile(_x: int) -> None:
     assert settings.default is not None and settings.default.deadline is None
+
+
+class _Item:
+    def __init__(self, ros: bool) -> None:
+        self.ros = ros
+
+    def get_closest_marker(self, name: str) -> object | None:
+        return object() if name == "ros" and self.ros else None
+
+
+def test_ros_kernels_are_compiled_after_collection_not_inside_a_test(monkeypatch) -> None:
+    # a cold cache is compiled by the collection hook (outside every test's timeout), only
+    # when a ROS test is selected, and not at all when the cache is warm
+    import auv_formation.compile as comp
+    from tests import conftest
+
+    calls: list[tuple[str, ...]] = []
+    cold: list[str] = ["plant"]
+    monkeypatch.setattr(comp, "cold_stages", lambda names: list(cold))
+    monkeypatch.setattr(comp, "ensure_compiled", lambda *names: calls.append(names))
+    conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(False)]))
+    assert calls == []
+    conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(False), _Item(True)]))
+    assert calls == [("plant", "follower")]
+    cold.clear()
+    conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(True)]))
+    assert calls == [("plant", "follower")]
