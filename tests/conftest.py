@@ -69,8 +69,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.alone)
 
 
-#: the kernels a ROS graph's nodes load (auv_formation/ros/launch.py compiles them first)
-ROS_STAGES = ("plant", "follower")
+#: the kernels a ROS graph's nodes load (auv_formation/ros/launch.py compiles them first) and
+#: the engine most ROS tests compare the run with (``simulate`` compiles it silently)
+ROS_STAGES = ("plant", "follower", "engine")
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:
@@ -78,8 +79,9 @@ def pytest_collection_finish(session: pytest.Session) -> None:
     when a selected test is marked ``ros`` and the cache is cold (a fresh clone, an edited
     kernel). Inside a test it counted against that test's timeout: in a fresh worktree under
     a CPU hog, the first ROS test (180 s) timed out while compiling, and its killed compiler
-    left the cache cold for the next run. Two xdist workers take turns (a file lock), so the
-    second loads what the first compiled."""
+    left the cache cold for the next run; the bad-message test took 116 s the first time
+    (the cold engine compiled there, inferred) and 37 s the next. Two xdist workers take
+    turns (a file lock), so the second loads what the first compiled."""
     if not any(item.get_closest_marker("ros") for item in session.items):
         return
     from auv_formation.compile import cold_stages, ensure_compiled

@@ -40,7 +40,7 @@ def test_ros_kernels_are_compiled_after_collection_not_inside_a_test(monkeypatch
     conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(False)]))
     assert calls == []
     conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(False), _Item(True)]))
-    assert calls == [("plant", "follower")]
+    assert calls == [("plant", "follower", "engine")]
     cold.clear()
     conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(True)]))
-    assert calls == [("plant", "follower")]
+    assert calls == [("plant", "follower", "engine")]
