@@ -69,9 +69,10 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.alone)
 
 
-#: the kernels a ROS graph's nodes load (auv_formation/ros/launch.py compiles them first) and
-#: the engine most ROS tests compare the run with (``simulate`` compiles it silently)
-ROS_STAGES = ("plant", "follower", "engine")
+#: the kernels a ROS graph's nodes load (auv_formation/ros/launch.py compiles them first), the
+#: engine most ROS tests compare the run with (``simulate`` compiles it silently) and what the
+#: report of a bag adds (auv_formation/cli/report.py: replay, kinematics)
+ROS_STAGES = ("plant", "follower", "engine", "replay", "kinematics")
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:

@@ -37,10 +37,11 @@ def test_ros_kernels_are_compiled_after_collection_not_inside_a_test(monkeypatch
     cold: list[str] = ["plant"]
     monkeypatch.setattr(comp, "cold_stages", lambda names: list(cold))
     monkeypatch.setattr(comp, "ensure_compiled", lambda *names: calls.append(names))
+    assert {"plant", "follower", "engine", "replay", "kinematics"} <= set(conftest.ROS_STAGES)
     conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(False)]))
     assert calls == []
     conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(False), _Item(True)]))
-    assert calls == [("plant", "follower", "engine")]
+    assert calls == [conftest.ROS_STAGES]
     cold.clear()
     conftest.pytest_collection_finish(SimpleNamespace(items=[_Item(True)]))
-    assert calls == [("plant", "follower", "engine")]
+    assert calls == [conftest.ROS_STAGES]

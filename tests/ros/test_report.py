@@ -35,7 +35,12 @@ DEFAULT = ("fig01_trajectories.png", "fig02-06_e1.png", "fig30_updates.png")
 def report_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     """A 300-step composed ROS run recorded to a bag, and its report made by the CLI with
     every figure (``--all``); the default report of the same bag is beside it
-    (``default``)."""
+    (``default``).
+
+    Its tests' timeouts leave this set-up out (``func_only``): under a 2-process CPU hog it
+    took over 230 s (the --all report alone 187.6 s) and was charged to whichever test came
+    first, which timed out in its own cheap body. The set-up ends by itself: the run by its
+    step and discovery timeouts, the report when its figures are drawn."""
     from auv_formation.ros.launch import launch
 
     tmp = tmp_path_factory.mktemp("report")
@@ -52,7 +57,7 @@ def report_dir(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
 
 
 @pytest.mark.ros
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(240, func_only=True)
 def test_every_figure_is_a_non_trivial_png(report_dir) -> None:
     _, out = report_dir
     for name in FIGURES:
@@ -68,7 +73,7 @@ def test_every_figure_is_a_non_trivial_png(report_dir) -> None:
 
 
 @pytest.mark.ros
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(240, func_only=True)
 def test_the_default_report_draws_the_headline_figures_with_the_same_numbers(
         report_dir) -> None:
     """Without --all: the headline figures only (no GIF), the same report.json, and
@@ -117,7 +122,7 @@ def _table1_rows(md: str) -> dict[str, tuple[list[int], int]]:
 
 
 @pytest.mark.ros
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(240, func_only=True)
 def test_table1_in_report_md_equals_an_independent_reader(report_dir) -> None:
     bag, out = report_dir
     rows = _table1_rows((out / "report.md").read_text())
@@ -130,7 +135,7 @@ def test_table1_in_report_md_equals_an_independent_reader(report_dir) -> None:
 
 
 @pytest.mark.ros
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(240, func_only=True)
 def test_report_states_both_reductions_and_the_theorem_bound(report_dir) -> None:
     """The numbers in the sentences, not just the words: the savings from the independent
     counts of the bag, and Theorem 1's bound from the hand-solved Lyapunov matrix."""
@@ -166,7 +171,7 @@ def test_report_of_something_that_is_not_a_bag_exits_2(tmp_path: Path, capsys) -
 
 
 @pytest.mark.ros
-@pytest.mark.timeout(240)
+@pytest.mark.timeout(240, func_only=True)
 def test_the_formation_animation_has_frames_that_move(report_dir) -> None:
     from PIL import Image
 
