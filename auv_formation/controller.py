@@ -156,14 +156,15 @@ def held_pair(e: float, kappa_sq: float, b: float, beta: float, c: float, alpha:
     ``|e| = sqrt(alpha) kappa``, but ``g(y) = y + T phi_a(y)`` still crosses each ``e`` in
     (0, kappa) once on [0, e]: g rises while ``1 + T phi_a' > 0`` and beyond falls to
     ``g(kappa-) = kappa > e``, so the bracketed Newton iteration finds the one root."""
-    if hold > 0.0 and alpha_only:
-        y = implicit_point(e, kappa_sq, 0.0, beta, c, alpha, hold)
-        return pair_sum(y, kappa_sq, 0.0, beta, c, alpha) + pair_sum(e, kappa_sq, b, beta,
-                                                                     0.0, alpha)
-    if hold > 0.0:
-        return pair_sum(implicit_point(e, kappa_sq, b, beta, c, alpha, hold), kappa_sq, b,
-                        beta, c, alpha)
-    return pair_sum(e, kappa_sq, b, beta, c, alpha)
+    # one call site per inlined kernel (numba types and lowers each once per call site;
+    # docs/performance.md, "Cold start"), the same operations in every case
+    split = hold > 0.0 and alpha_only
+    g0 = 0.0 if split else b
+    y = implicit_point(e, kappa_sq, g0, beta, c, alpha, hold) if hold > 0.0 else e
+    v = pair_sum(y, kappa_sq, g0, beta, c, alpha)
+    if split:
+        return v + pair_sum(e, kappa_sq, b, beta, 0.0, alpha)
+    return v
 
 
 @inline_kernel
@@ -172,16 +173,16 @@ def held_pair_and_slope(e: float, kappa_sq: float, b: float, beta: float, c: flo
     """:func:`held_pair` and its derivative in e: with a held term ``phi(y(e))`` the slope is
     ``phi'(y) / (1 + T phi'(y))`` (bounded by 1/T), the explicit sig^beta term adds its own
     slope (``|e| >= E_FLOOR`` inside ``|e|^(p-1)``, as for the paper's law)."""
-    if hold > 0.0 and alpha_only:
-        y = implicit_point(e, kappa_sq, 0.0, beta, c, alpha, hold)
-        va, sa = _pair_sum_and_slope(y, kappa_sq, 0.0, beta, c, alpha)
+    split = hold > 0.0 and alpha_only  # one call site per inlined kernel, as in held_pair
+    g0 = 0.0 if split else b
+    y = implicit_point(e, kappa_sq, g0, beta, c, alpha, hold) if hold > 0.0 else e
+    v, sl = _pair_sum_and_slope(y, kappa_sq, g0, beta, c, alpha)
+    if not hold > 0.0:
+        return v, sl
+    if split:
         vb, sb = _pair_sum_and_slope(e, kappa_sq, b, beta, 0.0, alpha)
-        return va + vb, sa / (1.0 + hold * sa) + sb
-    if hold > 0.0:
-        y = implicit_point(e, kappa_sq, b, beta, c, alpha, hold)
-        v, sl = _pair_sum_and_slope(y, kappa_sq, b, beta, c, alpha)
-        return v, sl / (1.0 + hold * sl)
-    return _pair_sum_and_slope(e, kappa_sq, b, beta, c, alpha)
+        return v + vb, sl / (1.0 + hold * sl) + sb
+    return v, sl / (1.0 + hold * sl)
 
 
 @inline_kernel

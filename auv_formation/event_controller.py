@@ -36,7 +36,7 @@ from auv_formation.controller import (
     law_row,
 )
 from auv_formation.governor import governed_reference
-from auv_formation.triggers.dispatch import rule_row, trigger_row
+from auv_formation.triggers.dispatch import rule_row
 from auv_formation.triggers.filter import filter_row
 from auv_formation.triggers.layout import TC_GATE, TG_FILT, TRIGGER_STATE
 from auv_formation.triggers.params import TriggerDecision
@@ -128,6 +128,7 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     """
     thr = act.shape[0] > 0
     g = gains
+    r0, r1, r2 = x0, x0d, x0dd
     if thr:
         ref = act[A_SCRATCH:A_SCRATCH + 3]
         g = act[A_SCRATCH + 3:A_SCRATCH + 9]
@@ -140,20 +141,21 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
         for j in range(5):
             if t < act[A_GOV_T, j]:
                 g[0, j] = act[A_GOV_K, j]
-        law_row(x, ref[0], ref[1], ref[2], offset, vh, drift, g, lopts, hold[H_VDPREV],
-                step > 0, dt, lout, bad)
-    else:
-        law_row(x, x0, x0d, x0dd, offset, vh, drift, gains, lopts, hold[H_VDPREV], step > 0,
-                dt, lout, bad)
+        r0, r1, r2 = ref[0], ref[1], ref[2]
+    # one call of each inlined kernel (law_row, rule_row), whichever branch: numba types and
+    # lowers an inlined kernel once per call site (docs/performance.md, "Cold start")
+    law_row(x, r0, r1, r2, offset, vh, drift, g, lopts, hold[H_VDPREV], step > 0, dt, lout,
+            bad)
     ct, st, cp, sp = attitude(x)
     # with trigger.filter and thrusters the law is filtered first and the low-pass allocated
     # (clipping a noisy u_bar and then filtering it would bias the mean the vehicle gets)
     prefilter = thr and wrench and tc[TC_GATE, TG_FILT] > 0.0
-    if prefilter:
-        filter_row(tc, tstate, step == 0, lout[L_UBAR], lout[L_E2], work[WK_UF], work[WK_EF])
-        allocated_input(act, mass, ct, st, cp, sp, work[WK_UF])
-    elif thr and wrench:  # the trigger decides on what the thrusters can give
+    if thr and wrench and not prefilter:  # the trigger decides on what the thrusters give
         allocated_input(act, mass, ct, st, cp, sp, lout[L_UBAR])
+    # the trigger's filter (trigger_row's first half; one call site, as for law_row)
+    filter_row(tc, tstate, step == 0, lout[L_UBAR], lout[L_E2], work[WK_UF], work[WK_EF])
+    if prefilter:
+        allocated_input(act, mass, ct, st, cp, sp, work[WK_UF])
     held = work[WK_HELD]
     if wrench:  # R(x) M^-1 tau: what the held wrench gives at this attitude
         for j in range(5):
@@ -162,12 +164,8 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     else:
         for j in range(5):
             held[j] = hold[H_UEQ, j]
-    if prefilter:
-        rule_row(mode, tc, tstate, step == 0, held, lout, g, lopts, dt, work[WK_UF],
-                 work[WK_EF], work[WK_NEW], flags[0], work[WK_VARPI], flags[1])
-    else:
-        trigger_row(mode, tc, tstate, step == 0, held, lout, g, lopts, dt, work[WK_UF],
-                    work[WK_EF], work[WK_NEW], flags[0], work[WK_VARPI], flags[1])
+    rule_row(mode, tc, tstate, step == 0, held, lout, g, lopts, dt, work[WK_UF], work[WK_EF],
+             work[WK_NEW], flags[0], work[WK_VARPI], flags[1])
     send = False
     for j in range(5):
         send = send or flags[0, j]

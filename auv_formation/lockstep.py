@@ -42,7 +42,7 @@ from plant_sim.integrate import RK4_WORK, stage_trig
 from plant_sim.jit import parallel_kernel, prange, row, unowned
 from plant_sim.model import attitude, rotate
 from plant_sim.noise import measure
-from plant_sim.plant import advance_row, advance_row_thrusters, offer_row
+from plant_sim.plant import advance_row, offer_row
 
 __all__ = ["SIG_INDEX", "STATUS_RUNNING", "STATUS_SINGULAR", "STATUS_VIOLATION", "Logs",
            "Rows", "Shared", "run_steps"]
@@ -269,27 +269,20 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                                  row(row(work, q), WK_OBS), sh.dt)
                 if sh.wrench:
                     if send[q]:
-                        delivered[i] += offer_row(
-                            ideal, True, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
+                        delivered[i] += offer_row(  # sh.wrench, not True: one signature
+                            ideal, sh.wrench, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
                             row(row(r.hold, i), H_TAU), row(row(flags, q), 0), row(r.held, i),
                             row(r.ring_val, i), row(r.ring_mask, i), row(r.link_counts, i))
                 else:
-                    delivered[i] += offer_row(
-                        ideal, False, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
+                    delivered[i] += offer_row(  # sh.wrench, not False: one signature
+                        ideal, sh.wrench, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
                         row(row(work, q), WK_NEW), row(row(flags, q), 0), row(r.held, i),
                         row(r.ring_val, i), row(r.ring_mask, i), row(r.link_counts, i))
-                if thr:
-                    n_applied, sing = advance_row_thrusters(
-                        ideal, sh.delay, k, row(r.model, i), row(r.eta, i), row(r.sigma, i),
-                        row(r.held, i), row(r.ring_val, i), row(r.ring_mask, i),
-                        row(trig, k - k0), row(r.d_const, i), row(r.d_sin, i), row(r.d_cos, i),
-                        sh.dt, sh.substeps, unowned(w), row(r.act, i), row(r.pst, i))
-                else:
-                    n_applied, sing = advance_row(
-                        ideal, sh.wrench, sh.delay, k, row(r.model, i), row(r.eta, i),
-                        row(r.sigma, i), row(r.held, i), row(r.ring_val, i), row(r.ring_mask, i),
-                        row(trig, k - k0), row(r.d_const, i), row(r.d_sin, i), row(r.d_cos, i),
-                        sh.dt, sh.substeps, unowned(w))
+                n_applied, sing = advance_row(
+                    ideal, sh.wrench, sh.delay, k, row(r.model, i), row(r.eta, i),
+                    row(r.sigma, i), row(r.held, i), row(r.ring_val, i), row(r.ring_mask, i),
+                    row(trig, k - k0), row(r.d_const, i), row(r.d_sin, i), row(r.d_cos, i),
+                    sh.dt, sh.substeps, unowned(w), row(r.act, i), row(r.pst, i), thr)
                 delivered[i] += n_applied
                 singular = singular or sing
                 if states:

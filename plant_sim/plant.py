@@ -20,8 +20,7 @@ from plant_sim.model import AUVParams, check_attitude, singular
 from plant_sim.noise import measure
 from plant_sim.thrusters import P_APPLIED, plant_state, thrusters_step
 
-__all__ = ["Plant", "advance_row", "advance_row_thrusters", "advance_rows",
-           "advance_rows_thrusters", "offer_row"]
+__all__ = ["Plant", "advance_row", "advance_rows", "advance_rows_thrusters", "offer_row"]
 
 
 @kernel
@@ -49,31 +48,27 @@ def offer_row(ideal: bool, wrench: bool, drop_p: float, delay: int, seed: int, r
 def advance_row(ideal: bool, wrench: bool, delay: int, k: int, mv: np.ndarray,
                 eta: np.ndarray, sigma: np.ndarray, held: np.ndarray, ring_val: np.ndarray,
                 ring_mask: np.ndarray, trig: np.ndarray, const: np.ndarray, a_sin: np.ndarray,
-                a_cos: np.ndarray, dt: float, substeps: int, w: np.ndarray) -> tuple[int, bool]:
+                a_cos: np.ndarray, dt: float, substeps: int, w: np.ndarray, act: np.ndarray,
+                pst: np.ndarray, thr: bool) -> tuple[int, bool]:
     """From t_k to t_{k+1}: apply the messages due at k, then RK4 with the held input.
-    Returns (messages applied, whether the new pose is singular or not finite)."""
+    Returns (messages applied, whether the new pose is singular or not finite).
+
+    With thrusters (``thr``, wrench transport only) the held wrench is what was commanded;
+    the vehicle gets what the thrusters give for it
+    (:func:`~plant_sim.thrusters.thrusters_step` on the packed layout ``act`` and the
+    thruster state ``pst``: allocated within the limits, lagged), ``pst[P_APPLIED]``, held
+    over the step. Without, ``act`` and ``pst`` are not read (any 2-D arrays, e.g. (0, 5)).
+    One kernel for both, with one call of the inlined RK4: numba types and lowers an inlined
+    kernel once per call site (docs/performance.md, "Cold start")."""
     n = 0
     if not ideal:
         n = link_deliver(delay, k, wrench, ring_val, ring_mask, held)
-    rk4_row(mv, eta, sigma, held, not wrench, trig, const, a_sin, a_cos, dt, substeps, w)
-    return n, singular(eta)
-
-
-@kernel
-def advance_row_thrusters(ideal: bool, delay: int, k: int, mv: np.ndarray, eta: np.ndarray,
-                          sigma: np.ndarray, held: np.ndarray, ring_val: np.ndarray,
-                          ring_mask: np.ndarray, trig: np.ndarray, const: np.ndarray,
-                          a_sin: np.ndarray, a_cos: np.ndarray, dt: float, substeps: int,
-                          w: np.ndarray, act: np.ndarray, pst: np.ndarray) -> tuple[int, bool]:
-    """:func:`advance_row` (wrench transport) with thrusters: the held wrench is what was
-    commanded; the vehicle gets what the thrusters give for it
-    (:func:`~plant_sim.thrusters.thrusters_step`: allocated within the limits, lagged),
-    ``pst[P_APPLIED]``, held over the step."""
-    n = 0
-    if not ideal:
-        n = link_deliver(delay, k, True, ring_val, ring_mask, held)
-    thrusters_step(act, pst, held, dt)
-    rk4_row(mv, eta, sigma, pst[P_APPLIED], False, trig, const, a_sin, a_cos, dt, substeps, w)
+    u = held
+    if thr:
+        thrusters_step(act, pst, held, dt)
+        u = pst[P_APPLIED]
+    rk4_row(mv, eta, sigma, u, not (wrench or thr), trig, const, a_sin, a_cos, dt, substeps,
+            w)
     return n, singular(eta)
 
 
@@ -84,13 +79,14 @@ def advance_rows_thrusters(ideal: bool, delay: int, k: int, t: float, freqs: np.
                            trig: np.ndarray, const: np.ndarray, a_sin: np.ndarray,
                            a_cos: np.ndarray, dt: float, substeps: int, w: np.ndarray,
                            delivered: np.ndarray, act: np.ndarray, pst: np.ndarray) -> int:
-    """:func:`advance_rows` with thrusters (:func:`advance_row_thrusters`)."""
+    """:func:`advance_rows` with thrusters (:func:`advance_row` with ``thr``)."""
     stage_trig(freqs, t, dt, substeps, trig)
     bad = -1
+    thr = pst.shape[1] > 0  # True, as a bool: a literal True would compile another version
     for i in range(eta.shape[0]):
-        n, sing = advance_row_thrusters(ideal, delay, k, models[i], eta[i], sigma[i], held[i],
-                                        ring_val[i], ring_mask[i], trig, const[i], a_sin[i],
-                                        a_cos[i], dt, substeps, w, act[i], pst[i])
+        n, sing = advance_row(ideal, thr, delay, k, models[i], eta[i], sigma[i], held[i],
+                              ring_val[i], ring_mask[i], trig, const[i], a_sin[i], a_cos[i],
+                              dt, substeps, w, act[i], pst[i], thr)
         delivered[i] += n
         if sing and bad < 0:
             bad = i
@@ -107,10 +103,12 @@ def advance_rows(ideal: bool, wrench: bool, delay: int, k: int, t: float, freqs:
     the first vehicle whose new pose is singular, or -1."""
     stage_trig(freqs, t, dt, substeps, trig)
     bad = -1
+    none = np.empty((0, 5))  # no thrusters
+    thr = none.shape[0] > 0  # False, as a bool: a literal False would compile another version
     for i in range(eta.shape[0]):
         n, sing = advance_row(ideal, wrench, delay, k, models[i], eta[i], sigma[i], held[i],
                               ring_val[i], ring_mask[i], trig, const[i], a_sin[i], a_cos[i],
-                              dt, substeps, w)
+                              dt, substeps, w, none, none, thr)
         delivered[i] += n
         if sing and bad < 0:
             bad = i

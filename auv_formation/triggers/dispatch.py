@@ -63,11 +63,9 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
     norm = mismatch_norm(tc, held, u_bar)
     if mode == MODE_VECTOR:
         rule = vector_rule(norm)
-    elif mode == MODE_INTEGRAL:
-        if tc[TC_OPT, TO_RAW] > 0.0:
-            rule = integral_rule(tc, tstate, held, lout[L_UBAR], dt)
-        else:
-            rule = integral_rule(tc, tstate, held, u_bar, dt)
+    elif mode == MODE_INTEGRAL:  # one call site of the inlined rule (docs/performance.md)
+        ref = lout[L_UBAR] if tc[TC_OPT, TO_RAW] > 0.0 else u_bar
+        rule = integral_rule(tc, tstate, held, ref, dt)
     elif mode == MODE_DYNAMIC:
         rule = dynamic_rule(tc, tstate, norm)
     elif mode == MODE_LYAPUNOV:
