@@ -118,7 +118,8 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     input before the decision, the input after it, varpi, the input the observer integrates
     (the one after the decision, or with the delay model the wrench sent d steps ago);
     ``flags`` rows: fired, relative branch. The trigger is
-    :func:`~auv_formation.triggers.dispatch.trigger_row` (mode ``mode``, constants ``tc``):
+    :func:`~auv_formation.triggers.dispatch.trigger_row`'s two halves, ``filter_row`` then
+    ``rule_row``, each called once (mode ``mode``, constants ``tc``):
     it sees ``u_bar`` and ``e2`` through the filter (unchanged unless ``trigger.filter > 0``);
     the law's own outputs in ``lout`` are never filtered. With thrusters *and* the filter the
     order is filter, then allocate: the rule sees (and an event sends) the allocated low-pass

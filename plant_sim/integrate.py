@@ -39,14 +39,14 @@ def _stage(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray,
            earth_input: bool, dist: np.ndarray, w: np.ndarray, eta_dot: np.ndarray,
            sigma_dot: np.ndarray) -> None:
     """One RK4 stage: the wrench at this pose, then Eq. (10)."""
-    tau = held
     if earth_input:
         ct, st, cp, sp = attitude(eta)
         rotate_inverse(ct, st, cp, sp, held, w[_TAU])
         for j in range(5):
             w[_TAU, j] *= mv[M_ + j]
-        tau = w[_TAU]
-    derivatives_into(mv, eta, sigma, tau, dist, w[_SCR], eta_dot, sigma_dot)
+        derivatives_into(mv, eta, sigma, w[_TAU], dist, w[_SCR], eta_dot, sigma_dot)
+    else:
+        derivatives_into(mv, eta, sigma, held, dist, w[_SCR], eta_dot, sigma_dot)
 
 
 @inline_kernel
@@ -56,12 +56,7 @@ def rk4_row(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray
     """Advance one vehicle's ``eta`` and ``sigma`` (5,) in place by ``dt`` (s) with classical
     RK4 in ``substeps`` sub-steps, holding ``held`` (body wrench, or ``u_eq`` with
     ``earth_input``). ``trig`` is :func:`stage_trig` of the step; ``const``, ``a_sin``,
-    ``a_cos`` the vehicle's disturbance coefficients; ``w`` a (RK4_WORK, 5) work array.
-
-    The four stages are one loop with one call of the inlined :func:`_stage` (numba types and
-    lowers an inlined kernel once per call site; docs/performance.md, "Cold start"): stage q
-    evaluates at ``w[_E], w[_S]`` (``eta, sigma`` for q = 0) into rows ``2q, 2q + 1`` of
-    ``w``, and the next stage's point is ``eta + c k_q`` with c = h/2, h/2, h."""
+    ``a_cos`` the vehicle's disturbance coefficients; ``w`` a (RK4_WORK, 5) work array."""
     h = dt / substeps
     hh = 0.5 * h
     h6 = h / 6.0
@@ -69,19 +64,19 @@ def rk4_row(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray
         disturbance_from_trig(const, a_sin, a_cos, trig[s, 0], w[_D0])
         disturbance_from_trig(const, a_sin, a_cos, trig[s, 1], w[_DM])
         disturbance_from_trig(const, a_sin, a_cos, trig[s, 2], w[_D1])
-        for q in range(4):
-            e, sg, d = w[_E], w[_S], w[_DM]
-            if q == 0:
-                e, sg, d = eta, sigma, w[_D0]
-            elif q == 3:
-                d = w[_D1]
-            ke, ks = w[_K1E + 2 * q], w[_K1S + 2 * q]
-            _stage(mv, e, sg, held, earth_input, d, w, ke, ks)
-            if q < 3:
-                c = h if q == 2 else hh
-                for j in range(5):
-                    w[_E, j] = eta[j] + c * ke[j]
-                    w[_S, j] = sigma[j] + c * ks[j]
+        _stage(mv, eta, sigma, held, earth_input, w[_D0], w, w[_K1E], w[_K1S])
+        for j in range(5):
+            w[_E, j] = eta[j] + hh * w[_K1E, j]
+            w[_S, j] = sigma[j] + hh * w[_K1S, j]
+        _stage(mv, w[_E], w[_S], held, earth_input, w[_DM], w, w[_K2E], w[_K2S])
+        for j in range(5):
+            w[_E, j] = eta[j] + hh * w[_K2E, j]
+            w[_S, j] = sigma[j] + hh * w[_K2S, j]
+        _stage(mv, w[_E], w[_S], held, earth_input, w[_DM], w, w[_K3E], w[_K3S])
+        for j in range(5):
+            w[_E, j] = eta[j] + h * w[_K3E, j]
+            w[_S, j] = sigma[j] + h * w[_K3S, j]
+        _stage(mv, w[_E], w[_S], held, earth_input, w[_D1], w, w[_K4E], w[_K4S])
         for j in range(5):
             eta[j] = eta[j] + h6 * (w[_K1E, j] + 2.0 * (w[_K2E, j] + w[_K3E, j]) + w[_K4E, j])
             sigma[j] = sigma[j] + h6 * (w[_K1S, j] + 2.0 * (w[_K2S, j] + w[_K3S, j])
