@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import statistics
 import sys
 from pathlib import Path
 from types import ModuleType
@@ -46,3 +47,43 @@ def test_tables_cell_of_a_completed_run() -> None:
     r = {"messages": [1473, 1405], "saving_pct": [95.09, 95.32], "worst_tail_rms_e1": 5.3e-5,
          "violations": 0, "steps_done": 30000, "steps": 30000}
     assert tables.cell(r) == "1473 (95.1 %), 5.3e-05"
+
+
+def _e(x: float) -> str:
+    """3.09e-02 -> '3.1e-2', the docs' way of writing an error."""
+    mant, exp = f"{x:.1e}".split("e")
+    return f"{mant}e{int(exp)}"
+
+
+def _row(text: str, first: str) -> list[str]:
+    (line,) = [ln for ln in text.splitlines() if ln.startswith(f"| {first} |")]
+    return [c.strip() for c in line.strip().strip("|").split("|")]
+
+
+def test_the_realistic_studies_figures_in_the_docs_are_the_csvs() -> None:
+    """docs/results.md's table of the realistic preset's Monte Carlo studies is what
+    research/realistic_mc/compare.py computes from the studies' CSVs (issue 21: numbers in the
+    docs come from the code's outputs, and a test fails when they drift)."""
+    cmp = _load("realistic_mc/compare")
+    preset, base, filt = (cmp.load(n) for n in ("preset", "baseline", "time_filtered"))
+    text = (ROOT / "docs" / "results.md").read_text()
+    f = cmp.figures(preset)
+    r = cmp.ratios(preset, base)
+    cells = _row(text, "`config/realistic.yaml`")
+    assert cells[1] == str(f["completed"]) and cells[2].startswith(f"{f['stopped']} (")
+    assert cells[3] == f"{f['saving_min']:.1f} / {f['saving_median']:.1f} %"
+    assert cells[4] == f"{_e(f['true_median'])} / {_e(f['true_max'])}"
+    assert cells[5] == f"x{statistics.median(r):.2f} / x{r[-1]:.2f}"
+    b = cmp.figures(base)
+    cells = _row(text, "fair baseline")
+    assert cells[1] == str(b["completed"]) and cells[2].startswith(f"{b['stopped']} (")
+    assert cells[4] == _e(b["true_median"])
+    t = cmp.figures(filt)
+    rt = cmp.ratios(preset, filt)
+    cells = _row(text, "time-triggered with the preset's 0.2 s low-pass")
+    assert cells[1] == str(t["completed"]) and cells[2] == str(t["stopped"])
+    assert cells[4] == f"{_e(t['true_median'])} / {_e(t['true_max'])}"
+    assert cells[5] == f"the preset: x{statistics.median(rt):.2f} / x{rt[-1]:.2f}"
+    choices = (ROOT / "docs" / "choices.md").read_text()
+    assert f"x{statistics.median(rt):.2f} / x{rt[-1]:.2f}" in choices
+    assert f"{f['saving_min']:.1f} / {f['saving_median']:.1f} %" in choices

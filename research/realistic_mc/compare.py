@@ -15,11 +15,10 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-SUB = sys.argv[1] if len(sys.argv) > 1 else ""
 
 
-def load(name: str) -> dict[int, dict[str, str]]:
-    with open(HERE / SUB / name / "montecarlo.csv", newline="") as fh:
+def load(name: str, sub: str = "") -> dict[int, dict[str, str]]:
+    with open(HERE / sub / name / "montecarlo.csv", newline="") as fh:
         return {int(r["seed"]): r for r in csv.DictReader(fh)}
 
 
@@ -28,26 +27,46 @@ def saving(r: dict[str, str]) -> float:
     return 100.0 * (1.0 - worst / int(r["steps_done"]))
 
 
-def summary(name: str, rows: dict[int, dict[str, str]]) -> None:
+def figures(rows: dict[int, dict[str, str]]) -> dict[str, float]:
+    """A study's figures: runs completed, stopped and crossing kappa, the worst follower's
+    saving (min, median, runs below 90 %), the true tail RMS e1 (median, max)."""
     done = [r for r in rows.values() if r["completed"] == "1"]
     sav = [saving(r) for r in done]
     true = [float(r["tail_rms_true_e1_max"]) for r in done]
-    crossed = sum(int(r["violations"]) > 0 for r in rows.values())
-    print(f"{name}: {len(done)} of {len(rows)} completed, {len(rows) - len(done)} stopped "
-          f"({crossed} crossing kappa itself); saving min {min(sav):.1f} median "
-          f"{statistics.median(sav):.1f} % ({sum(s < 90 for s in sav)} below 90 %); true tail "
-          f"median {statistics.median(true):.2e} max {max(true):.2e}")
+    return {"runs": len(rows), "completed": len(done), "stopped": len(rows) - len(done),
+            "crossed": sum(int(r["violations"]) > 0 for r in rows.values()),
+            "saving_min": min(sav), "saving_median": statistics.median(sav),
+            "below_90": sum(s < 90 for s in sav), "true_median": statistics.median(true),
+            "true_max": max(true)}
+
+
+def ratios(a: dict[int, dict[str, str]], b: dict[int, dict[str, str]]) -> list[float]:
+    """Sorted per-seed ratios of a's true tail to b's over the seeds both completed."""
+    both = [s for s in a if a[s]["completed"] == "1" and s in b and b[s]["completed"] == "1"]
+    return sorted(float(a[s]["tail_rms_true_e1_max"]) / float(b[s]["tail_rms_true_e1_max"])
+                  for s in both)
+
+
+def summary(name: str, rows: dict[int, dict[str, str]]) -> None:
+    f = figures(rows)
+    print(f"{name}: {f['completed']} of {f['runs']} completed, {f['stopped']} stopped "
+          f"({f['crossed']} crossing kappa itself); saving min {f['saving_min']:.1f} median "
+          f"{f['saving_median']:.1f} % ({f['below_90']} below 90 %); true tail "
+          f"median {f['true_median']:.2e} max {f['true_max']:.2e}")
 
 
 def main() -> None:
-    preset, base = load("preset"), load("baseline")
+    sub = sys.argv[1] if len(sys.argv) > 1 else ""
+    preset, base = load("preset", sub), load("baseline", sub)
     summary("preset", preset)
     summary("baseline", base)
-    both = [s for s in preset if preset[s]["completed"] == "1" and base[s]["completed"] == "1"]
-    ratio = sorted(float(preset[s]["tail_rms_true_e1_max"]) / float(base[s]["tail_rms_true_e1_max"])
-                   for s in both)
-    print(f"true tail ratio over {len(both)} seeds: min {ratio[0]:.2f} median "
-          f"{statistics.median(ratio):.2f} max {ratio[-1]:.2f}")
+    for other, rows in (("baseline", base),) + (
+            (("time_filtered", load("time_filtered")),) if not sub else ()):
+        if other != "baseline":
+            summary(other, rows)
+        r = ratios(preset, rows)
+        print(f"true tail ratio to {other} over {len(r)} seeds: min {r[0]:.2f} median "
+              f"{statistics.median(r):.2f} max {r[-1]:.2f}")
 
 
 if __name__ == "__main__":
