@@ -328,6 +328,19 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
                         tails[k].muted = True
                 stop()
                 break
+            # a part of a graph split over hosts (--only, no plant here): this launch cannot
+            # tell whether the run started, and a node it started failed, so the run cannot
+            # complete; the others are stopped rather than left to their own timeouts (a
+            # multi-host test under load saw a follower's launch still running 240 s after
+            # its controller had failed)
+            if dead and "plant" not in procs:
+                message = (f"{dead[0]} failed; stopped the others started here (the run "
+                           "cannot complete without it)")
+                for k, p in procs.items():
+                    if p.poll() is None:
+                        tails[k].muted = True
+                stop()
+                break
             if "plant" in procs and procs["plant"].poll() is not None:
                 plant_exit = plant_exit or time.monotonic()
                 if time.monotonic() - plant_exit > GRACE_S:

@@ -218,6 +218,26 @@ def test_a_node_killed_during_discovery_does_not_leave_the_others_waiting(
     assert res.wall_s < 3600  # not the discovery timeout (pytest's 300 s comes first)
 
 
+def test_a_failed_node_of_a_split_graph_stops_the_rest_of_its_launch(tmp_path: Path) -> None:
+    """A launch with part of the graph (``--only follower:auv1``, the plant on another host)
+    cannot tell whether the run started: when one of its nodes fails, it stops the others
+    instead of leaving them to their own timeouts (the discovery timeout here is an hour)."""
+    cfg = paper_config("simulation.duration=3.0", *NEVER_DISCOVERED)
+
+    def kill_controller(procs: dict) -> None:
+        time.sleep(0.3)
+        procs["controller:auv1"].send_signal(signal.SIGKILL)
+
+    with isolated_ros_env():
+        res = launch(cfg, None, only=["follower:auv1"], quiet=True,
+                     on_started=kill_controller)
+    assert set(res.returncodes) == {"observer:auv1", "controller:auv1"}
+    assert res.code == 1 and res.returncodes["controller:auv1"] == -signal.SIGKILL
+    assert res.returncodes["observer:auv1"] != 0  # stopped by the launch, not finished
+    assert "controller:auv1 failed; stopped the others started here" in res.message
+    assert res.wall_s < 3600  # not the discovery timeout (pytest's 300 s comes first)
+
+
 #: gains inside the config's ranges whose first wrench is not finite for both followers: with
 #: beta = 1e4 and c1 = 2.5, |e2(0)| is below kappa2 (the config's check) but above kappa2 / sqrt 2
 #: on some channel of each, so (e2^2 / (kappa2^2 - e2^2))^((beta - 1) / 2) in law (23) overflows
