@@ -285,9 +285,9 @@ def check_feasible(cfg: Any, layouts: list[Layout]) -> None:
                                   f"follower {f.name}: the reference governor's peak error "
                                   f"{D:.4g} {_UNIT[j]} in {_DOF[j]} leaves less than "
                                   f"{tc.room:.0%} of kappa1 = {k1[j]:g} (thrusters.room) with "
-                                  "the thrust "
-                                  f"of layout {lay.name} (thrust limit {lim:g} N per thruster, "
-                                  f"budget {tc.budget:g} of it); {hint}; thrusters.law: clip "
+                                  f"the thrust of layout {lay.name} (thrust limit {lim:g} N per "
+                                  f"thruster, budget {tc.budget:g} of it); {hint}; "
+                                  "thrusters.law: clip "
                                   "runs it without the governor's guarantee (the whole thrust "
                                   "can keep it inside)")
 

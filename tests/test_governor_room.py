@@ -40,7 +40,7 @@ def test_the_room_rule_is_exact_at_the_followers_own_room() -> None:
     i, j = np.unravel_index(int(np.argmin(share)), share.shape)
     r = float(share[i, j])
     assert 0.05 < r < 1.0
-    load_config(THR, [f"thrusters.room={r - 1e-6!r}"])  # just below: admitted
+    below = load_config(THR, [f"thrusters.room={r - 1e-6!r}"])  # just below: admitted
     with pytest.raises(ConfigError) as exc:
         load_config(THR, [f"thrusters.room={r + 1e-6!r}"])
     msg = str(exc.value)
@@ -49,7 +49,6 @@ def test_the_room_rule_is_exact_at_the_followers_own_room() -> None:
     # admissible_thrust, the Monte Carlo's rule, draws the same line
     lay = follower_layouts(cfg)[i]
     e1 = np.asarray(cfg.followers[i].initial_error, dtype=float)
-    below = load_config(THR, [f"thrusters.room={r - 1e-6!r}"])
     above = load_config(THR, [f"thrusters.room={r + 1e-6!r}"], kernels=False)
     assert admissible_thrust(below, i, lay, e1)[j]
     assert not admissible_thrust(above, i, lay, e1)[j]

@@ -319,24 +319,21 @@ def _launch_processes(cfg: ScenarioConfig, nodes: list[tuple[str, str | None]],
             # before the run starts every node is needed: one that failed means the others
             # would only wait for the discovery timeout. After the start the plant's lockstep
             # timeout names a missing node (in the bag), and the recorder is not waited for.
-            if dead and not started.is_set() and ("plant" in procs or "plant" in dead):
-                message = (f"{dead[0]} failed before the run started; stopped the others "
-                           f"rather than let them wait {cfg.ros.discovery_timeout:g} s for "
-                           "discovery")
-                for k, p in procs.items():  # their interrupted start-up is only noise
-                    if p.poll() is None:
-                        tails[k].muted = True
-                stop()
-                break
-            # a part of a graph split over hosts (--only, no plant here): this launch cannot
-            # tell whether the run started, and a node it started failed, so the run cannot
-            # complete; the others are stopped rather than left to their own timeouts (a
-            # multi-host test under load saw a follower's launch still running 240 s after
-            # its controller had failed)
+            # A part of a graph split over hosts (--only, no plant here) cannot tell whether
+            # the run started, and a node it started failed, so the run cannot complete: the
+            # others are stopped rather than left to their own timeouts (a multi-host test
+            # under load saw a follower's launch still running 240 s after its controller
+            # had failed).
+            why = None
             if dead and "plant" not in procs:
-                message = (f"{dead[0]} failed; stopped the others started here (the run "
-                           "cannot complete without it)")
-                for k, p in procs.items():
+                why = (f"{dead[0]} failed; stopped the others started here (the run cannot "
+                       "complete without it)")
+            elif dead and not started.is_set():
+                why = (f"{dead[0]} failed before the run started; stopped the others rather "
+                       f"than let them wait {cfg.ros.discovery_timeout:g} s for discovery")
+            if why is not None:
+                message = why
+                for k, p in procs.items():  # their interrupted start-up is only noise
                     if p.poll() is None:
                         tails[k].muted = True
                 stop()

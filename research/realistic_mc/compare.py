@@ -57,15 +57,15 @@ def summary(name: str, rows: dict[int, dict[str, str]]) -> None:
 
 def main() -> None:
     sub = sys.argv[1] if len(sys.argv) > 1 else ""
-    preset, base = load("preset", sub), load("baseline", sub)
+    preset = load("preset", sub)
     summary("preset", preset)
-    summary("baseline", base)
-    for other, rows in (("baseline", base),) + (
-            (("time_filtered", load("time_filtered")),) if not sub else ()):
-        if other != "baseline":
-            summary(other, rows)
+    others = {"baseline": load("baseline", sub)}
+    if not sub:  # the time-triggered study with the preset's low-pass (room 0.25 only)
+        others["time_filtered"] = load("time_filtered")
+    for name, rows in others.items():
+        summary(name, rows)
         r = ratios(preset, rows)
-        print(f"true tail ratio to {other} over {len(r)} seeds: min {r[0]:.2f} median "
+        print(f"true tail ratio to {name} over {len(r)} seeds: min {r[0]:.2f} median "
               f"{statistics.median(r):.2f} max {r[-1]:.2f}")
 
 
