@@ -203,3 +203,38 @@ def test_a_governor_refusal_names_the_budget_that_would_admit_it(tmp_path: Path)
     with pytest.raises(ConfigError) as less:
         load_config(path, [f"thrusters.budget={need - 0.02:.2f}"])
     assert str(less.value).split(" = ")[0] == key
+
+
+@pytest.mark.parametrize("budget", [0.5, 0.8])
+def test_the_pitch_reference_asks_its_share_of_the_guaranteed_pitch_moment(
+        budget: float) -> None:
+    """The paper's followers start with a pitch error (0.1 and 0.05 rad) and a leader that
+    does not pitch: the governed pitch reference's largest moment, m_q max |d_ddot|, is the
+    budget's share of the pitch side c_theta of the layout's guaranteed wrench box, no more
+    (the duration is the shortest that keeps inside it) and no less; with v0 = 0 the quintic's
+    peak |d_ddot| is (10 / sqrt 3) |d0| / T^2, so T = sqrt(10 |d0| m_q / (sqrt 3 budget
+    c_theta)). And the allocation gives that moment exactly (kills the sampled mutant
+    ``channel_budget`` 22 of docs/mutation.md, sample 4: ``share / c_theta / m_q``)."""
+    from plant_sim.thruster_layout import A_GOV_D0, A_GOV_T, A_GOV_V0
+    from plant_sim.thrusters import allocate, inscribed_box, pack, thruster_wrench
+
+    cfg = load_config(THR, ["simulation.duration=0.1", f"thrusters.budget={budget}"])
+    sc = build_scenario(cfg)
+    m_q = float(cfg.model.mass_diag[3])
+    lay = builtin_layout("hover6")
+    c_theta = float(inscribed_box(lay)[3])
+    assert c_theta == pytest.approx(181.818, rel=1e-5)  # 5/11 of the pitch pair's 1.6 F = 400 N m
+    for i, f in enumerate(cfg.followers):
+        d0, v0, T = (float(sc.act[i, row, 3]) for row in (A_GOV_D0, A_GOV_V0, A_GOV_T))
+        assert d0 == f.initial_error[3] != 0.0 and v0 == 0.0
+        by_hand = math.sqrt(10.0 * abs(d0) * m_q / (math.sqrt(3.0) * budget * c_theta))
+        assert T == pytest.approx(by_hand, rel=1e-9), (f.name, T, by_hand)
+        t = np.linspace(0.0, T, 20001)
+        moment = m_q * np.abs(profile(d0, v0, T, t)[2]).max()
+        assert moment == pytest.approx(budget * c_theta, rel=1e-6), (f.name, moment)
+        act = pack(lay)
+        tau = np.array([0.0, 0.0, 0.0, moment, 0.0])
+        thrust, out = np.zeros(act.shape[1]), np.zeros(5)
+        assert allocate(act, tau, thrust) == 0  # inside the box: B+ tau, no iteration
+        thruster_wrench(act, thrust, out)
+        np.testing.assert_allclose(out, tau, atol=1e-9 * moment)

@@ -4,6 +4,8 @@ squares."""
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -164,3 +166,69 @@ def test_first_order_lag_mean_thrust() -> None:
     exact = 100.0 * (1.0 - (T / dt) * (np.exp(-(t - dt) / T) - np.exp(-t / T)))
     np.testing.assert_allclose(surge, exact, rtol=1e-10)
     assert np.all(np.diff(surge) > 0)
+
+
+def _stern4() -> Layout:
+    """hover6 with a second, weaker stern pair (100 N, 0.2 m off the centre line): eight
+    thrusters, four of them for surge."""
+    h = LAYOUTS["hover6"]
+    return Layout("stern4", (*h.names, "stern_mid_port", "stern_mid_starboard"),
+                  np.vstack([h.position, [[-1.0, -0.2, 0.0], [-1.0, 0.2, 0.0]]]),
+                  np.vstack([h.direction, [[1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]]),
+                  np.array([DEFAULT_LIMIT_N] * 6 + [100.0, 100.0]), np.zeros(8))
+
+
+def _least_norm_exact(B: np.ndarray, tau: np.ndarray, lim: np.ndarray) -> np.ndarray:
+    """min |f| subject to B f = tau, |f| <= lim, independently of the kernels: f = f_p + N z
+    (f_p = B+ tau, N an orthonormal basis of B's null space, so |f|^2 = |f_p|^2 + |z|^2),
+    the point of the polytope {z: |f_p + N z| <= lim} nearest the origin, found by trying
+    every face of at most dim(z) bounds (the nearest point is the nearest point of the affine
+    hull of such a face)."""
+    fp = np.linalg.pinv(B) @ tau
+    _, sv, vt = np.linalg.svd(B)
+    N = vt[int(np.sum(sv > 1e-12)):].T
+    k = N.shape[1]
+    A, b = np.vstack([N, -N]), np.concatenate([lim - fp, lim + fp])
+    best = None
+    for size in range(k + 1):
+        for S in map(list, itertools.combinations(range(len(b)), size)):
+            z = np.linalg.lstsq(A[S], b[S], rcond=None)[0] if S else np.zeros(k)
+            if S and np.abs(A[S] @ z - b[S]).max() > 1e-9 * lim.max():
+                continue  # the bounds of S do not meet
+            if np.all(A @ z <= b + 1e-9 * lim.max()) and (best is None or z @ z < best @ best):
+                best = z
+    assert best is not None, "the demand is feasible"
+    return fp + N @ best
+
+
+def test_more_than_five_free_thrusters_give_the_least_norm_exact_answer() -> None:
+    """With eight thrusters a feasible demand whose B+ tau leaves the limits ends the active
+    set with six or seven thrusters strictly inside their limits (free), the polish's branch
+    for more than five: it gives the demand exactly (the regularisation alone leaves up to
+    3e-4 of it) and the commands are the least-norm exact ones within the limits, checked
+    against an independent solution. By hand: 600 N of surge puts B+ tau at 150 N on each
+    stern thruster, over the inner pair's 100; the least-norm answer holds the inner pair at
+    100 N and gives 200 N to each outer one (kills the sampled mutant ``_polish`` 104 of
+    docs/mutation.md, sample 4: ``G = B_F B_F^T`` with ``/`` for ``*``, whose non-finite
+    candidate is refused and leaves the regularised answer)."""
+    lay = _stern4()
+    act, B, lim = pack(lay), lay.matrix(), lay.limit
+    f = np.zeros(act.shape[1])
+    tau = np.array([600.0, 0.0, 0.0, 0.0, 0.0])
+    assert np.abs(np.linalg.pinv(B) @ tau - 150.0 * (B[0] != 0)).max() < 1e-9
+    assert allocate(act, tau, f) > 0
+    np.testing.assert_allclose(f[:8], [200.0, 200.0, 0, 0, 0, 0, 100.0, 100.0], rtol=0,
+                               atol=1e-9)
+    rng = np.random.default_rng(1)
+    reached = 0
+    for _ in range(120):
+        tau = B @ (rng.uniform(-1.0, 1.0, 8) * lim)  # feasible by construction
+        f[:] = 0.0
+        code = allocate(act, tau, f)
+        if code == 0 or np.sum(np.abs(f[:8]) < lim * (1 - 1e-9)) <= 5:
+            continue  # B+ tau inside the limits, or five free thrusters at most
+        reached += 1
+        assert np.all(np.abs(f[:8]) <= lim)
+        np.testing.assert_allclose(B @ f[:8], tau, rtol=0, atol=1e-10 * np.abs(tau).max())
+        np.testing.assert_allclose(f[:8], _least_norm_exact(B, tau, lim), rtol=0, atol=1e-9)
+    assert reached >= 15, reached  # 30 of these 120 demands
