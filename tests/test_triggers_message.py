@@ -18,7 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from auv_formation.config import ConfigError, load_config
-from auv_formation.controller import L_E1, L_E2, L_UBAR, BarrierGains, barrier_sum
+from auv_formation.controller import L_E1, L_E2, L_UBAR, O_MARGIN, BarrierGains, barrier_sum
 from auv_formation.engine import simulate
 from auv_formation.scenario import build_scenario
 from auv_formation.triggers import MESSAGE_MODES
@@ -401,3 +401,37 @@ def test_message_decide_names_the_state_shape_it_needs() -> None:
         message_decide("vector", rule.tc, np.zeros((2, n_state + 1)), True,
                        np.zeros((2, 5)), np.zeros((2, 6, 5)), rule.g.stacked,
                        rule.g.options(), H)
+
+
+@pytest.mark.parametrize("e1_out", [2.0, 2.6, -7.0])  # kappa1 = 2: on, past and far past
+@pytest.mark.parametrize("side", [-1, 1])
+def test_lyapunov_rule_reads_a_crossed_e1_at_its_saturated_value(e1_out: float,
+                                                                 side: int) -> None:
+    """With ``controller.on_violation: saturate`` a run goes on after ``|e1| >= kappa1``
+    and the laws read the crossed entry at ``(1 - margin) kappa1 sgn(e1)`` (docs/choices.md,
+    "barrier"): so does the rule's decrease D, computed here by hand at that value; a
+    mismatch puts the share 1e-6 (relative) below or above ``sigma D + eps_V``, where
+    dropping D's crossed e1 term would cross the margin (kills the sampled mutant
+    ``lyapunov_rule`` 15 of docs/mutation.md, sample 4, which raises on a crossed e1)."""
+    kappa, eps1, sigma, j = 2.0, 5e-4, 0.5, 2
+    rule = _started(Rule("lyapunov", sigma=sigma, kappa=kappa, eps1=eps1))
+    g = rule.g
+    margin = float(g.options()[O_MARGIN])
+    assert margin == pytest.approx(1e-3)
+    e1 = np.array([[0.3, -0.2, e1_out, 0.1, 0.05]])
+    e2 = np.array([[0.01, -0.02, 0.05, 0.0, 0.03]])
+    e1_law = e1.copy()
+    e1_law[0, 2] = math.copysign((1.0 - margin) * kappa, e1_out)
+    one = np.ones((1, 5))
+    tol_v, tol_u = law_tolerances(eps1 * one, g.kappa1, g.kappa2, g.b1, g.c1, g.b2, g.c2,
+                                  g.alpha, g.beta)
+    eps_v = float(lyapunov_floor(eps1 * one, tol_v, tol_u, g.kappa1, g.kappa2)[0])
+    d1, d2 = kappa ** 2 - e1_law ** 2, kappa ** 2 - e2 ** 2
+    terms1 = e1_law * _barrier_term(e1_law, kappa, 1.0, 1.0, g.alpha, g.beta) / d1
+    part2 = float(np.sum(e2 * _barrier_term(e2, kappa, 1.0, 2.0, g.alpha, g.beta) / d2))
+    threshold = sigma * (float(np.sum(terms1)) + part2) + eps_v
+    assert sigma * terms1[0, 2] > 0.5 * threshold  # the crossed channel dominates D
+    m = np.zeros((1, 5))
+    m[0, j] = threshold * (1.0 + side * 1e-6) * d2[0, j] / e2[0, j]
+    d = rule(m, 0 * m, e1, e2)
+    assert d.fired.all() == (side > 0), (threshold, terms1)
