@@ -118,8 +118,9 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     input before the decision, the input after it, varpi, the input the observer integrates
     (the one after the decision, or with the delay model the wrench sent d steps ago);
     ``flags`` rows: fired, relative branch. The trigger is
-    :func:`~auv_formation.triggers.dispatch.trigger_row`'s two halves, ``filter_row`` then
-    ``rule_row``, each called once (mode ``mode``, constants ``tc``):
+    :func:`~auv_formation.triggers.filter.filter_row` then
+    :func:`~auv_formation.triggers.dispatch.rule_row`, each called once (mode ``mode``,
+    constants ``tc``):
     it sees ``u_bar`` and ``e2`` through the filter (unchanged unless ``trigger.filter > 0``);
     the law's own outputs in ``lout`` are never filtered. With thrusters *and* the filter the
     order is filter, then allocate: the rule sees (and an event sends) the allocated low-pass
@@ -153,7 +154,7 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
     prefilter = thr and wrench and tc[TC_GATE, TG_FILT] > 0.0
     if thr and wrench and not prefilter:  # the trigger decides on what the thrusters give
         allocated_input(act, mass, ct, st, cp, sp, lout[L_UBAR])
-    # the trigger's filter (trigger_row's first half; one call site, as for law_row)
+    # the trigger's filter (one call site, as for law_row and rule_row)
     filter_row(tc, tstate, step == 0, lout[L_UBAR], lout[L_E2], work[WK_UF], work[WK_EF])
     if prefilter:
         allocated_input(act, mass, ct, st, cp, sp, work[WK_UF])

@@ -12,8 +12,9 @@
 * :mod:`~auv_formation.triggers.message`: the whole-message rules (``vector``, ``integral``,
   ``dynamic``, ``lyapunov``) and their law-derived tolerances;
 * :mod:`~auv_formation.triggers.filter`: the input filter every rule may see the law through;
-* :mod:`~auv_formation.triggers.dispatch`: the one kernel the controller calls
-  (:func:`~auv_formation.triggers.dispatch.trigger_row`), which picks the rule by code;
+* :mod:`~auv_formation.triggers.dispatch`: the one rule kernel the controller calls after
+  the filter (:func:`~auv_formation.triggers.dispatch.rule_row`), which picks the rule by
+  code;
 * :mod:`~auv_formation.triggers.params`: the constants of every follower as arrays.
 
 Importing the package is light (no kernel module is loaded: the command line reads the

@@ -1,22 +1,21 @@
 """One entry point for every trigger rule, selected by the mode's integer code.
 
-:func:`trigger_row` is the trigger of one follower at one step, as
+:func:`rule_row` is the rule of one follower at one step, as
 :func:`~auv_formation.event_controller.control_row` (the engine's loop and the controller node)
-calls it: the input filter (:mod:`auv_formation.triggers.filter`), then the mode's rule, a
-per-channel one (:func:`~auv_formation.triggers.channel.decide_row`, Eqs. (20)-(22) and its
-comparison modes) or a whole-message one (:func:`message_row`). :func:`message_row` is the
-one place a whole-message rule's code is mapped to its kernels
-(:mod:`auv_formation.triggers.message`); docs/extending.md adds one. The codes are
-:mod:`auv_formation.triggers.registry`'s.
+calls it after the input filter (:func:`~auv_formation.triggers.filter.filter_row`; one call
+site of each): the mode's rule, a per-channel one
+(:func:`~auv_formation.triggers.channel.decide_row`, Eqs. (20)-(22) and its comparison modes)
+or a whole-message one (:func:`message_row`). :func:`message_row` is the one place a
+whole-message rule's code is mapped to its kernels (:mod:`auv_formation.triggers.message`);
+docs/extending.md adds one. The codes are :mod:`auv_formation.triggers.registry`'s.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from auv_formation.controller import L_E2, L_UBAR
+from auv_formation.controller import L_UBAR
 from auv_formation.triggers.channel import decide_row
-from auv_formation.triggers.filter import filter_row
 from auv_formation.triggers.layout import TC_OPT, TO_RAW, TRIGGER_STATE
 from auv_formation.triggers.message import (
     cap_rule,
@@ -41,7 +40,7 @@ from auv_formation.triggers.registry import (
 )
 from plant_sim.jit import inline_kernel, kernel
 
-__all__ = ["message_decide", "message_row", "rule_row", "trigger_row"]
+__all__ = ["message_decide", "message_row", "rule_row"]
 
 
 @inline_kernel
@@ -81,29 +80,17 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
 
 
 @inline_kernel
-def trigger_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held: np.ndarray,
-                lout: np.ndarray, gains: np.ndarray, lopts: np.ndarray, dt: float,
-                u_f: np.ndarray, e2_f: np.ndarray, new_held: np.ndarray, fired: np.ndarray,
-                varpi: np.ndarray, relative: np.ndarray) -> None:
-    """The trigger of one follower at one step: the law's ``u_bar`` and ``e2`` (rows of
-    ``lout``) through the filter into ``u_f``, ``e2_f``, then the rule of code ``mode``
-    decides from the applied input ``held``; writes the input after the decision, the fired
-    and relative-branch flags and the candidate ``varpi`` (all (5,)). ``tc`` and ``tstate``
-    are the follower's constants and memory (:mod:`auv_formation.triggers.layout`)."""
-    filter_row(tc, tstate, first, lout[L_UBAR], lout[L_E2], u_f, e2_f)
-    rule_row(mode, tc, tstate, first, held, lout, gains, lopts, dt, u_f, e2_f, new_held,
-             fired, varpi, relative)
-
-
-@inline_kernel
 def rule_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held: np.ndarray,
              lout: np.ndarray, gains: np.ndarray, lopts: np.ndarray, dt: float,
              u_f: np.ndarray, e2_f: np.ndarray, new_held: np.ndarray, fired: np.ndarray,
              varpi: np.ndarray, relative: np.ndarray) -> None:
-    """The rule of code ``mode`` on inputs already through the filter (``u_f``, ``e2_f``;
-    :func:`trigger_row` without the filter): the controller calls it directly when it
-    filters the law before allocating it to thrusters
-    (:func:`~auv_formation.event_controller.control_row`)."""
+    """The rule of code ``mode`` on the law's ``u_bar`` and ``e2`` already through the filter
+    (``u_f``, ``e2_f``) decides from the applied input ``held``; writes the input after the
+    decision, the fired and relative-branch flags and the candidate ``varpi`` (all (5,)).
+    ``tc`` and ``tstate`` are the follower's constants and memory
+    (:mod:`auv_formation.triggers.layout`), ``lout`` the law's outputs. The controller calls
+    the filter, then this, once each, also when it filters the law before allocating it to
+    thrusters (:func:`~auv_formation.event_controller.control_row`)."""
     if WHOLE_MESSAGE_CODES[mode]:
         message_row(mode, tc, tstate, first, held, lout, u_f, gains, lopts, dt, new_held,
                     fired, varpi, relative)
