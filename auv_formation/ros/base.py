@@ -225,7 +225,23 @@ class GraphNode(Node):
                     "reachable?)" if server else "")
             self.finish(False, f"discovery timed out after "
                         f"{self.cfg.ros.discovery_timeout:g} s; not matched: "
-                        + ", ".join(missing) + hint)
+                        + ", ".join(missing) + "; " + self._unseen_nodes() + hint)
+
+    def _unseen_nodes(self) -> str:
+        """Which nodes of the graph discovery does not show at all, for the discovery
+        timeout's message: a node not in the ROS graph has not started or not been
+        discovered; one in it whose topics are unmatched has not created them, or their
+        discovery has not completed."""
+        try:
+            seen = {(ns.rstrip("/") + "/" + name) for name, ns
+                    in self.get_node_names_and_namespaces()}
+        except Exception:  # a context already shut down: say nothing rather than fail
+            return "nodes in the ROS graph: unknown"
+        unseen = [n.fqn for n in self.graph.nodes
+                  if n.fqn != self.spec.fqn and n.fqn not in seen]
+        if not unseen:
+            return "every node of the graph is in the ROS graph"
+        return "not in the ROS graph: " + ", ".join(unseen)
 
     def resend_ready(self) -> None:
         """Publish this node's ready message (once ready): its name, run id and ready time."""

@@ -44,6 +44,10 @@ def test_a_plant_started_alone_says_why_it_stops(tmp_path: Path) -> None:
     assert _fatal_lines(proc.stderr) == [("/plant", None, _fatal_lines(proc.stderr)[0][2])]
     assert _fatal_lines(proc.stderr)[0][2].startswith("discovery timed out after 3 s; "
                                                        "not matched: /clock (0/1 subscribers)")
+    # and which nodes discovery never showed (here: every other node of the graph)
+    assert _fatal_lines(proc.stderr)[0][2].endswith(
+        "; not in the ROS graph: /leader, /auv1/observer, /auv1/controller, /auv2/observer, "
+        "/auv2/controller, /recorder"), _fatal_lines(proc.stderr)
     assert "launch: failed: plant (1); plant stopped first: discovery timed out after 3 s" \
         in proc.stderr
     assert "Traceback" not in proc.stderr

@@ -34,6 +34,8 @@ pytestmark = [pytest.mark.ros, pytest.mark.timeout(300),
                                  reason=f"{SKIP_PREFIX} {WHY_NOT}")]
 
 STEPS = 1500
+#: ros.discovery_timeout of the multi-host runs (s)
+DISCOVERY_S = 120.0
 
 
 @pytest.mark.parametrize("discovery", ["multicast", "unicast", "server"])
@@ -43,8 +45,12 @@ def test_followers_on_other_hosts_give_the_engine_numbers(tmp_path: Path,
         pytest.fail(f"AUV_REQUIRE_MULTIHOST=1 but the multi-host test cannot run: {WHY_NOT}")
     exe = str(Path(sys.executable).parent / "auv-formation")
     bag = tmp_path / "bag"
+    # three launches started independently, as on three hosts: a node waits for the others
+    # for DISCOVERY_S from its own creation (not the default 30 s: one loaded CI run timed
+    # out there with one observer not yet publishing, docs/robustness.md); a run that cannot
+    # start still ends, naming what it did not match, well inside the 240 s wait below
     common = ["launch", str(PAPER), "--set", f"simulation.duration={STEPS * 0.01}",
-              "--set", "ros.step_timeout=10"]
+              "--set", "ros.step_timeout=10", "--set", f"ros.discovery_timeout={DISCOVERY_S}"]
     with hosts(3) as h:
         env = {"PATH": os.environ["PATH"], "HOME": os.environ.get("HOME", "/root"),
                "ROS_DOMAIN_ID": str(40 + os.getpid() % 50),
