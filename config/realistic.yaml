@@ -5,10 +5,10 @@
 # fair baseline: the same file with trigger.mode: time and the paper's law
 # (controller.hold: 0, hold_terms: both, coupling_rate: 0, trigger.filter: 0,
 # integral_reference: filtered), on the same draws (thrusters.room applies to both), and
-# against time-triggered control sending this file's own low-pass (trigger.mode: time,
-# integral_reference: filtered), a stronger baseline: 200-run Monte Carlo, 89.8 % fewer
-# messages at the median, x0.59 of the first's true error but x2.36 of the second's, 2 runs
-# cross (e2, late). docs/choices.md and docs/results.md have the studies.
+# against time-triggered control sending this file's own law and low-pass (trigger.mode:
+# time, integral_reference: filtered), a stronger baseline: 200-run Monte Carlo, 91.4 % fewer
+# messages at the median (91.0 % the least), x0.40 of the first's true error but x1.73 of the
+# second's, no run crosses. docs/choices.md and docs/results.md have the studies.
 name: realistic
 simulation:
   dt: 0.01            # s   [choice] Table 1's TTM count 30,000 = T/dt
@@ -43,19 +43,20 @@ controller:
   c2: 2.0             # (paper)
   vd_dot: analytic    # [choice] derivative of the virtual law
   on_violation: stop  # a barrier crossing ends the run with a message
-  hold: 0.0           # [realistic] s: the paper's law (under noise the held law costs
-                      # accuracy: the noise, not the trigger's relay cycle, sets the rate)
-  hold_terms: alpha   # [beyond the paper] (no effect with hold 0)
+  hold: 0.3           # [realistic] s: the sig^alpha terms of (19), (23) evaluated for an
+                      # input held 0.3 s (gain near zero capped at 1/T): under 2 cm of noise
+                      # the paper's law (hold 0) saturates a thruster on 70 % of the steps
+                      # and sends more; 40-run screen in docs/choices.md
+  hold_terms: alpha   # [beyond the paper] hold only the term whose gain is unbounded at zero
   coupling_rate: 1.0  # [beyond the paper] 1/s: rho = 1 here (kappa2/kappa1 = 1 1/s): the
                       # paper's cross term
   link_delay_steps: 5 # [realistic] the observer integrates what the plant holds 50 ms later
 trigger:
   mode: integral      # [beyond the paper] fire when the velocity the held wrench has added since the
                       # last event reaches tol_v (the correction law (19) makes at e1 = tolerance)
-  tolerance: 0.045    # [realistic] m, rad: the rule integrates the raw law's noise, so its
-                      # tolerance sits above the 2 cm noise (0.04: 89 %; 0.05: 90.7 % at the
-                      # median of 200 runs but more late crossings; 0.06: a relay cycle
-                      # starts on some seeds; docs/choices.md)
+  tolerance: 0.04     # [realistic] m, rad: the rule integrates the raw law's noise, so its
+                      # tolerance sits above the 2 cm noise (40-run screen: 0.035 89.4 %,
+                      # 0.04 91.3 %, 0.045 92.7 % at 1.1x the error of 0.04; docs/choices.md)
   cap: 20.0           # [beyond the paper] also fire when |m_j| reaches 20 tol_u,j: bounds the
                       # mismatch for the barrier argument (on |u_a - y|, y the low-pass)
   filter: 0.2         # [realistic] s: the low-pass tau_f of u_bar the rule sends

@@ -113,29 +113,30 @@ def test_bad_integral_reference_on_the_command_line_is_one_line_exit_2(
 # --- config/realistic.yaml, pinned -------------------------------------------------------------
 
 REALISTIC = ROOT / "config" / "realistic.yaml"
-#: ``config/realistic.yaml``, its first 60 s, as measured on the machine that pinned them. A
-#: change of the preset or of the thruster/filter order moves them (the previous order,
-#: allocate then filter, sent other wrenches at twice the true error). They are not exact on
-#: every CPU: with pose noise, loss and a trigger, one decision that differs in the last bit
-#: changes the rest of the run. On an AMD EPYC (AVX2, 2026-12-17) the same build gave 565 and
-#: 601 messages (-1.4 %, +2.7 %), tail errors up to 38 % apart, min_margin_e2 up to 6.1 %
-#: apart and min_margin_e1 (set early, before any decision differs) equal to 2e-10: hence
-#: REALISTIC_BANDS, about twice those spreads.
+#: ``config/realistic.yaml``, its first 60 s, as measured on the machine that pinned them (an
+#: AMD EPYC, AVX2, 2026-12-18, with the held law ``controller.hold: 0.3`` at tolerance 0.04).
+#: A change of the preset or of the thruster/filter order moves them (the previous order,
+#: allocate then filter, sent other wrenches at twice the true error; the previous preset, the
+#: paper's law at tolerance 0.045, sent 565 / 601). They are not exact on every CPU: with pose
+#: noise, loss and a trigger, one decision that differs in the last bit changes the rest of
+#: the run. Between two CPUs the previous preset gave messages -1.4 % / +2.7 % apart, tail
+#: errors up to 38 %, min_margin_e2 up to 6.1 % and min_margin_e1 (set early, before any
+#: decision differs) 2e-10: hence REALISTIC_BANDS, about twice those spreads.
 REALISTIC_PINS = {
-    "auv1": dict(wrench_messages=573,
-                 tail_rms_e1_true=[0.02027426467, 0.02908042512, 0.02062363303, 0.01684524023,
-                                   0.02550984125],
-                 min_margin_e1=[1.376647453, 1.442947408, 1.557006058, 1.896313244,
+    "auv1": dict(wrench_messages=456,
+                 tail_rms_e1_true=[0.02014849962, 0.01721591268, 0.01924918659, 0.005815168787,
+                                   0.00972353535],
+                 min_margin_e1=[1.376647453, 1.443293161, 1.561782011, 1.89530203,
                                 1.847388402],
-                 min_margin_e2=[1.551750457, 1.5378222, 1.588428222, 1.770883479,
-                                1.707693969]),
-    "auv2": dict(wrench_messages=585,
-                 tail_rms_e1_true=[0.02024010018, 0.02268694358, 0.01667903134, 0.01081034006,
-                                   0.01843108936],
-                 min_margin_e1=[0.470214862, 0.6397451725, 0.6711928516, 0.9470287008,
-                                0.9369816659],
-                 min_margin_e2=[0.5572424073, 0.6067065231, 0.6538065448, 0.7836108175,
-                                0.7161161473]),
+                 min_margin_e2=[1.648720224, 1.673824849, 1.662425679, 1.854458251,
+                                1.790758465]),
+    "auv2": dict(wrench_messages=565,
+                 tail_rms_e1_true=[0.01903038759, 0.01667328214, 0.01692284581, 0.004172442267,
+                                   0.00745414334],
+                 min_margin_e1=[0.4640042984, 0.6399686409, 0.6795139809, 0.947110642,
+                                0.9424859462],
+                 min_margin_e2=[0.6644372939, 0.7127960853, 0.7001030942, 0.8560101433,
+                                0.8230125852]),
 }
 
 
@@ -146,7 +147,8 @@ def test_realistic_preset_is_what_its_file_says() -> None:
     assert (c.transport.drop_probability, c.transport.delay_steps,
             c.controller.link_delay_steps) == (0.1, 5, 5)
     assert (c.trigger.mode, c.trigger.filter, c.trigger.integral_reference,
-            c.trigger.tolerance) == ("integral", 0.2, "raw", 0.045)
+            c.trigger.tolerance) == ("integral", 0.2, "raw", 0.04)
+    assert (c.controller.hold, c.controller.hold_terms) == (0.3, "alpha")
     assert (c.thrusters.budget, c.thrusters.room) == (0.5, 0.25)
 
 

@@ -63,27 +63,56 @@ def _row(text: str, first: str) -> list[str]:
 def test_the_realistic_studies_figures_in_the_docs_are_the_csvs() -> None:
     """docs/results.md's table of the realistic preset's Monte Carlo studies is what
     research/realistic_mc/compare.py computes from the studies' CSVs (issue 21: numbers in the
-    docs come from the code's outputs, and a test fails when they drift)."""
+    docs come from the code's outputs, and a test fails when they drift): the preset, its fair
+    baseline and its time-triggered twin, and the previous preset (``hold0/``) with its twin."""
     cmp = _load("realistic_mc/compare")
-    preset, base, filt = (cmp.load(n) for n in ("preset", "baseline", "time_filtered"))
     text = (ROOT / "docs" / "results.md").read_text()
-    f = cmp.figures(preset)
-    r = cmp.ratios(preset, base)
-    cells = _row(text, "`config/realistic.yaml`")
-    assert cells[1] == str(f["completed"]) and cells[2].startswith(f"{f['stopped']} (")
-    assert cells[3] == f"{f['saving_min']:.1f} / {f['saving_median']:.1f} %"
-    assert cells[4] == f"{_e(f['true_median'])} / {_e(f['true_max'])}"
-    assert cells[5] == f"x{statistics.median(r):.2f} / x{r[-1]:.2f}"
+    choices = (ROOT / "docs" / "choices.md").read_text()
+    base = cmp.load("baseline")
     b = cmp.figures(base)
     cells = _row(text, "fair baseline")
     assert cells[1] == str(b["completed"]) and cells[2].startswith(f"{b['stopped']} (")
     assert cells[4] == _e(b["true_median"])
-    t = cmp.figures(filt)
-    rt = cmp.ratios(preset, filt)
-    cells = _row(text, "time-triggered with the preset's 0.2 s low-pass")
-    assert cells[1] == str(t["completed"]) and cells[2] == str(t["stopped"])
-    assert cells[4] == f"{_e(t['true_median'])} / {_e(t['true_max'])}"
-    assert cells[5] == f"the preset: x{statistics.median(rt):.2f} / x{rt[-1]:.2f}"
+    for sub, first, twin, who in (
+            ("", "`config/realistic.yaml`", "time-triggered with the preset's law and 0.2 s "
+             "low-pass", "the preset"),
+            ("hold0", "*before*: the paper's law at tolerance 0.045", "*before*: its "
+             "time-triggered twin", "the previous preset")):
+        preset, filt = cmp.load("preset", sub), cmp.load("time_filtered", sub)
+        f = cmp.figures(preset)
+        r = cmp.ratios(preset, base)
+        cells = _row(text, first)
+        assert cells[1] == str(f["completed"])
+        assert cells[2] == "0" if not f["stopped"] else cells[2].startswith(f"{f['stopped']} (")
+        assert cells[3] == f"{f['saving_min']:.1f} / {f['saving_median']:.1f} %"
+        assert cells[4] == f"{_e(f['true_median'])} / {_e(f['true_max'])}"
+        assert cells[5] == f"x{statistics.median(r):.2f} / x{r[-1]:.2f}"
+        t = cmp.figures(filt)
+        rt = cmp.ratios(preset, filt)
+        cells = _row(text, twin)
+        assert cells[1] == str(t["completed"]) and cells[2] == str(t["stopped"])
+        assert cells[4] == f"{_e(t['true_median'])} / {_e(t['true_max'])}"
+        assert cells[5] == f"{who}: x{statistics.median(rt):.2f} / x{rt[-1]:.2f}"
+        assert f"x{statistics.median(rt):.2f} / x{rt[-1]:.2f}" in choices
+        assert f"{f['saving_min']:.1f} / {f['saving_median']:.1f} %" in choices
+
+
+def test_the_realistic_screen_table_in_the_docs_is_the_csv() -> None:
+    """docs/choices.md's 40-run screen of the realistic preset's design space is what
+    research/realistic_mc/screen.py computes from screen.csv, and its preset row is the first
+    40 seeds of the 200-run study."""
+    screen = _load("realistic_mc/screen")
+    rows = {t["variant"]: t for t in screen.table()}
+    assert set(rows) == set(screen.VARIANTS)
     choices = (ROOT / "docs" / "choices.md").read_text()
-    assert f"x{statistics.median(rt):.2f} / x{rt[-1]:.2f}" in choices
-    assert f"{f['saving_min']:.1f} / {f['saving_median']:.1f} %" in choices
+    for name in rows:
+        (line,) = [ln for ln in choices.splitlines() if ln.startswith(f"| `{name}` |")]
+        assert line == screen.row_text(rows[name]), name
+    cmp = _load("realistic_mc/compare")
+    preset = cmp.load("preset")
+    mine = {int(r["seed"]): r for r in screen._read() if r["variant"] == "hold0.3_tol0.04"}
+    assert sorted(mine) == list(range(40))
+    for seed, r in mine.items():
+        assert r["wrench_max"] == str(max(int(preset[seed]["wrench_auv1"]),
+                                          int(preset[seed]["wrench_auv2"])))
+        assert r["true_tail"] == preset[seed]["tail_rms_true_e1_max"]

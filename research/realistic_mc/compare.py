@@ -1,8 +1,10 @@
-"""The two 200-run studies of config/realistic.yaml side by side (their CSVs here,
-``preset/`` and ``baseline/``; ``python compare.py room05`` for the two with the default
-governor room, ``room05/``): runs completed and stopped, the worst follower's saving, the
-true tail RMS e1, and the per-seed ratio of the preset's true tail to its fair baseline's over
-the seeds both completed.
+"""The 200-run studies of config/realistic.yaml side by side (their CSVs here: ``preset/``,
+its fair baseline ``baseline/`` and time-triggered control with the preset's own law and
+low-pass ``time_filtered/``; ``python compare.py hold0`` for the previous preset, the paper's
+law at tolerance 0.045, and its time-triggered twin, ``hold0/``; ``python compare.py room05``
+for the two with the default governor room, ``room05/``): runs completed and stopped, the
+worst follower's saving, the true tail RMS e1, and the per-seed ratio of the preset's true
+tail to each baseline's over the seeds both completed.
 
     python research/realistic_mc/compare.py
 """
@@ -18,7 +20,10 @@ HERE = Path(__file__).parent
 
 
 def load(name: str, sub: str = "") -> dict[int, dict[str, str]]:
-    with open(HERE / sub / name / "montecarlo.csv", newline="") as fh:
+    """A study's rows by seed: ``sub/name/`` when it holds one, else ``name/`` here (the fair
+    baseline does not depend on the preset's law)."""
+    where = HERE / sub / name if (HERE / sub / name).is_dir() else HERE / name
+    with open(where / "montecarlo.csv", newline="") as fh:
         return {int(r["seed"]): r for r in csv.DictReader(fh)}
 
 
@@ -60,8 +65,8 @@ def main() -> None:
     preset = load("preset", sub)
     summary("preset", preset)
     others = {"baseline": load("baseline", sub)}
-    if not sub:  # the time-triggered study with the preset's low-pass (room 0.25 only)
-        others["time_filtered"] = load("time_filtered")
+    if sub != "room05":  # the time-triggered study with the preset's law and low-pass
+        others["time_filtered"] = load("time_filtered", sub)
     for name, rows in others.items():
         summary(name, rows)
         r = ratios(preset, rows)
