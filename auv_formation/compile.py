@@ -19,6 +19,13 @@ replay     the observers run open loop on a recording               ``report``
 kinematics earth-frame velocity from the pose and body velocity     metrics, ``report``
 ========== ======================================================= ====================
 
+The first four compile the kernels of a run with the ``wrench`` transport and no thrusters
+(the paper's; the twins of :func:`plant_sim.jit.swapped`: ``advance_row_wrench``,
+``control_row_plain``, ``run_steps_plain``, which compile neither the thrusters nor the
+earth-frame input's RK4); ``plant_full``, ``follower_full``, ``engine_full`` and
+``batch_full`` those of any other run (the ``channels`` transport, thrusters).
+:func:`flavoured` turns a command's stages into those its configurations use.
+
 The loops call the kernels of ``plant`` and ``follower`` and find them in the cache, so these
 two compile first, side by side in two processes (this one and a helper started with
 ``python -m auv_formation.compile STAGE``), and the loop after them. Every entry point calls
@@ -49,18 +56,18 @@ from auv_formation.config import (
     TransportConfig,
 )
 from auv_formation.engine import simulate, simulate_metrics
-from auv_formation.event_controller import control_row
-from auv_formation.lockstep import run_steps
+from auv_formation.event_controller import control_row, control_row_plain
+from auv_formation.lockstep import run_steps, run_steps_plain
 from auv_formation.observers.dispatch import observer_advance, observer_output, run_open_loop
 from auv_formation.scenario import build_scenario
 from auv_formation.stepper import ControllerStepper, ObserverStepper
 from plant_sim.jit import serial_twin
 from plant_sim.link import Link
 from plant_sim.model import _kinematics_rows, kinematics, kinematics_inverse
-from plant_sim.plant import Plant, advance_rows, measure_rows, offer_row
+from plant_sim.plant import Plant, advance_rows, advance_rows_wrench, measure_rows, offer_row
 
-__all__ = ["ALL_STAGES", "STAGES", "Stage", "cold_stages", "compile_kernels",
-           "ensure_compiled", "stage_order"]
+__all__ = ["ALL_STAGES", "FLAVOURED", "STAGES", "Stage", "cold_stages", "compile_kernels",
+           "ensure_compiled", "flavoured", "plain", "stage_order"]
 
 #: How long a helper process may take to compile one stage (s): ten times the slowest stage
 #: measured on a loaded 2-core machine.
@@ -78,9 +85,11 @@ def _tiny_config(channels: bool = False) -> ScenarioConfig:
                                                     delay_steps=1))
 
 
-def _plant() -> None:
-    """What the plant node calls (``auv_formation/ros/plant_node.py``), in both transports."""
-    for cfg in (_tiny_config(), _tiny_config(channels=True)):
+def _plant(full: bool = False) -> None:
+    """What the plant node calls (``auv_formation/ros/plant_node.py``): the ``wrench``
+    transport without thrusters, or (``full``) the ``channels`` one and the kernels that the
+    thrusters' step calls."""
+    for cfg in ((_tiny_config(channels=True),) if full else (_tiny_config(),)):
         sc = build_scenario(cfg)
         tr = cfg.transport
         plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
@@ -94,9 +103,10 @@ def _plant() -> None:
             plant.step()
 
 
-def _follower() -> None:
-    """What an observer node and a controller node call, one step after another."""
-    sc = build_scenario(_tiny_config())
+def _follower(full: bool = False) -> None:
+    """What an observer node and a controller node call, one step after another (``full``:
+    the controller of any run, :func:`~auv_formation.event_controller.control_row`)."""
+    sc = build_scenario(_tiny_config(channels=full))
     ref = sc.references()
     o, c = ObserverStepper(sc.rows(0)), ControllerStepper(sc.rows(0))
     x = np.array(sc.eta0[0])
@@ -119,12 +129,14 @@ def _kinematics() -> None:
     kinematics_inverse(np.zeros((1, 5)), kinematics(np.zeros((1, 5)), np.ones((1, 5))))
 
 
-def _engine() -> None:
-    simulate(_tiny_config(), progress=False)  # one scenario: the loop's serial twin
+def _engine(full: bool = False) -> None:
+    # one scenario: the loop's serial twin
+    simulate(_tiny_config(channels=full), progress=False)
 
 
-def _batch() -> None:
-    simulate_metrics([_tiny_config(), _tiny_config()])  # two scenarios: the parallel loop
+def _batch(full: bool = False) -> None:
+    # two scenarios: the parallel loop
+    simulate_metrics([_tiny_config(channels=full), _tiny_config(channels=full)])
 
 
 @dataclass(frozen=True)
@@ -139,13 +151,46 @@ class Stage:
 
 
 STAGES: dict[str, Stage] = {s.name: s for s in (
-    Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows]),
-    Stage("follower", _follower, lambda: [observer_output, observer_advance, control_row]),
-    Stage("engine", _engine, lambda: [serial_twin(run_steps)], ("plant", "follower")),
-    Stage("batch", _batch, lambda: [run_steps], ("plant", "follower")),
+    Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows_wrench]),
+    Stage("follower", _follower,
+          lambda: [observer_output, observer_advance, control_row_plain]),
+    Stage("engine", _engine, lambda: [serial_twin(run_steps_plain)], ("plant", "follower")),
+    Stage("batch", _batch, lambda: [run_steps_plain], ("plant", "follower")),
     Stage("replay", _replay, lambda: [run_open_loop], ("follower",)),
     Stage("kinematics", _kinematics, lambda: [_kinematics_rows]),
+    Stage("plant_full", functools.partial(_plant, True),
+          lambda: [measure_rows, offer_row, advance_rows]),
+    Stage("follower_full", functools.partial(_follower, True),
+          lambda: [observer_output, observer_advance, control_row]),
+    Stage("engine_full", functools.partial(_engine, True), lambda: [serial_twin(run_steps)],
+          ("plant_full", "follower_full")),
+    Stage("batch_full", functools.partial(_batch, True), lambda: [run_steps],
+          ("plant_full", "follower_full")),
 )}
+#: The stages with a ``_full`` version (:func:`flavoured`).
+FLAVOURED: tuple[str, ...] = ("plant", "follower", "engine", "batch")
+
+
+def plain(cfg: Any) -> bool:
+    """Whether a run of ``cfg`` uses the stages without ``_full``: the ``wrench`` transport and
+    no thrusters (what :func:`auv_formation.lockstep.loop_for`, :class:`Plant` and the
+    controller's stepper choose their kernels by)."""
+    return cfg.transport.mode == "wrench" and not cfg.thrusters.enabled
+
+
+def flavoured(names: Iterable[str], configs: Iterable[Any] = (),
+              every: bool = False) -> tuple[str, ...]:
+    """The stages ``names`` as the runs of ``configs`` use them: each of :data:`FLAVOURED` as
+    it is when a configuration is :func:`plain`, its ``_full`` version when one is not (both
+    for a mix, or with ``every``); no configurations: the plain ones."""
+    kinds = {True, False} if every else ({plain(c) for c in configs} or {True})
+    out: list[str] = []
+    for n in names:
+        if n in FLAVOURED:
+            out += [m for m, k in ((n, True), (f"{n}_full", False)) if k in kinds]
+        else:
+            out.append(n)
+    return tuple(out)
 #: Every stage, in an order that respects ``needs``.
 ALL_STAGES: tuple[str, ...] = tuple(STAGES)
 

@@ -33,13 +33,12 @@ from auv_formation.lockstep import (
     Logs,
     Rows,
     Shared,
-    run_steps,
+    loop_for,
 )
 from auv_formation.metrics import FollowerMetrics
 from auv_formation.result import SIGNALS, SimResult, Violation
 from auv_formation.scenario import Scenario, build_scenario, stack_scenarios
 from auv_formation.triggers import TRIGGER_STATE
-from plant_sim.jit import serial_twin
 from plant_sim.model import SingularAttitudeError, check_attitude
 
 __all__ = ["BatchMetrics", "simulate", "simulate_batch", "simulate_metrics"]
@@ -146,9 +145,10 @@ def _no_logs() -> Logs:
 def _run(sc: Scenario, shared: Shared, rows: Rows, logs: Logs, progress: bool | None) -> float:
     """Run every step in chunks (a progress bar between them); return the wall time (s).
     One scenario (one group) runs the loop's serial twin: the parallel loop has nothing to
-    share out and compiles in three times as long (:func:`plant_sim.jit.serial_twin`)."""
+    share out and compiles in three times as long (:func:`plant_sim.jit.serial_twin`). Runs with
+    the ``wrench`` transport and no thrusters run ``run_steps_plain`` (:func:`loop_for`)."""
     K = sc.steps
-    loop = run_steps if len(rows.group_start) > 1 else serial_twin(run_steps)
+    loop = loop_for(bool(shared.wrench), rows.act.shape[1] > 0, len(rows.group_start) > 1)
     bar = _progress(K, progress, sc.config.name)
     t0 = time.perf_counter()
     try:

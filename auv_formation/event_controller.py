@@ -35,12 +35,12 @@ from auv_formation.controller import (
     ControlOutput,
     law_row,
 )
-from auv_formation.governor import governed_reference
+from auv_formation.governor import governed_reference, no_governor
 from auv_formation.triggers.dispatch import rule_row
 from auv_formation.triggers.filter import filter_row
 from auv_formation.triggers.layout import TC_GATE, TG_FILT, TRIGGER_STATE
 from auv_formation.triggers.params import TriggerDecision
-from plant_sim.jit import kernel
+from plant_sim.jit import kernel, swapped
 from plant_sim.model import attitude, kinematics, kinematics_inverse, rotate, rotate_inverse
 from plant_sim.thrusters import (
     A_FCMD,
@@ -52,6 +52,9 @@ from plant_sim.thrusters import (
     P_ROWS,
     achieved,
     lagged,
+    no_achieved,
+    no_lagged,
+    no_thrusters_step,
     thrusters_step,
 )
 
@@ -59,7 +62,7 @@ if TYPE_CHECKING:  # only annotations: the scenario stands above the kernels
     from auv_formation.scenario import Scenario
 
 __all__ = ["HOLD_ROWS", "WORK_ROWS", "ControlStep", "HoldState", "applied_input",
-           "control_row", "control_step", "initial_hold", "wrench_from_input"]
+           "control_row", "control_row_plain", "control_step", "initial_hold", "wrench_from_input"]
 
 #: Rows of the hold array: body wrench last sent (N, N m), earth-frame input last sent
 #: (m/s^2, rad/s^2), previous virtual velocity (m/s, rad/s); from H_HIST on, the wrenches
@@ -210,6 +213,21 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
         for j in range(5):
             work[WK_OBS, j] = work[WK_NEW, j]
     return send
+
+
+@kernel
+def _no_allocated_input(act: np.ndarray, mass: np.ndarray, ct: float, st: float, cp: float,
+                        sp: float, u: np.ndarray) -> None:
+    """:func:`allocated_input` where there are no thrusters: never called."""
+    return None
+
+
+#: :func:`control_row` for a follower without thrusters (``act`` with no rows, so ``thr`` is
+#: False): the same operations on that path; it compiles neither the allocation nor the
+#: governor (docs/performance.md, "Cold start, part 4").
+control_row_plain = swapped(control_row, "control_row_plain", governed_reference=no_governor,
+                            allocated_input=_no_allocated_input, achieved=no_achieved,
+                            lagged=no_lagged, thrusters_step=no_thrusters_step)
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ import numpy as np
 from plant_sim.jit import kernel
 from plant_sim.thrusters import A_GOV_D0, A_GOV_T, A_GOV_V0, A_INFO, I_LAW, LAW_GOVERNOR
 
-__all__ = ["governed_reference"]
+__all__ = ["governed_reference", "no_governor"]
 
 
 @kernel
@@ -50,3 +50,11 @@ def governed_reference(act: np.ndarray, t: float, x0: np.ndarray, x0d: np.ndarra
         ref[1, j] = x0d[j] + ddj
         ref[2, j] = x0dd[j] + dddj
     return on
+
+
+@kernel
+def no_governor(act: np.ndarray, t: float, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
+                ref: np.ndarray, d: np.ndarray) -> bool:
+    """:func:`governed_reference` where there are no thrusters (so no governor): never called
+    (a stand-in in the twins of :func:`plant_sim.jit.swapped`)."""
+    return False

@@ -23,6 +23,7 @@ increments of a shared count, 23-36 % of its CPU in two profiles (docs/performan
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -36,16 +37,17 @@ from auv_formation.event_controller import (
     WK_VARPI,
     WORK_ROWS,
     control_row,
+    control_row_plain,
 )
 from auv_formation.observers.dispatch import observer_advance, observer_output
 from plant_sim.integrate import RK4_WORK, stage_trig
-from plant_sim.jit import parallel_kernel, prange, row, unowned
+from plant_sim.jit import parallel_kernel, prange, row, serial_twin, swapped, unowned
 from plant_sim.model import attitude, rotate
 from plant_sim.noise import measure
-from plant_sim.plant import advance_row, offer_row
+from plant_sim.plant import advance_row, advance_row_wrench, offer_row
 
 __all__ = ["SIG_INDEX", "STATUS_RUNNING", "STATUS_SINGULAR", "STATUS_VIOLATION", "Logs",
-           "Rows", "Shared", "run_steps"]
+           "Rows", "Shared", "loop_for", "run_steps", "run_steps_plain"]
 
 #: Index of each recordable signal (the order of :data:`auv_formation.result.SIGNALS`).
 SIG_INDEX: dict[str, int] = {n: i for i, n in enumerate(
@@ -293,3 +295,19 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                 status[g] = STATUS_SINGULAR
                 stop_step[g] = k
                 break
+
+
+#: :func:`run_steps` for scenarios with the ``wrench`` transport and no thrusters (the
+#: paper's): the same operations, with :func:`~auv_formation.event_controller.control_row_plain`
+#: and :func:`~plant_sim.plant.advance_row_wrench`, which compile neither the thrusters nor the
+#: earth-frame input's RK4 (docs/performance.md, "Cold start, part 4"). Its serial twin is
+#: ``serial_twin(run_steps_plain)``; :func:`loop_for` chooses.
+run_steps_plain = swapped(run_steps, "run_steps_plain", control_row=control_row_plain,
+                          advance_row=advance_row_wrench)
+
+
+def loop_for(wrench: bool, thrusters: bool, parallel: bool) -> Callable[..., None]:
+    """The loop a run needs: :func:`run_steps_plain` for the ``wrench`` transport without
+    thrusters, else :func:`run_steps`; its serial twin unless ``parallel``."""
+    loop = run_steps_plain if wrench and not thrusters else run_steps
+    return loop if parallel else serial_twin(loop)

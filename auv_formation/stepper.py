@@ -20,6 +20,7 @@ from auv_formation.event_controller import (
     WK_VARPI,
     WORK_ROWS,
     control_row,
+    control_row_plain,
 )
 from auv_formation.observers.dispatch import observer_advance, observer_output
 from auv_formation.observers.kinds import OBS_RSDASO_IMPLICIT, P_STEP
@@ -90,6 +91,10 @@ class ControllerStepper:
         self._in = np.zeros((5, 5))  # x0, x0_dot, x0_ddot, v_hat, drift
         #: the packed thruster layout and governor (no rows: unlimited input)
         self.act = np.ascontiguousarray(sc.thruster_rows()[0])
+        # the twin without thrusters for the wrench transport without them (as the loop,
+        # lockstep.loop_for): it compiles neither the allocation nor the governor
+        self._row = control_row_plain if self.wrench and self.act.shape[0] == 0 else \
+            control_row
 
     def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,
              x0_ddot: np.ndarray, v_hat: np.ndarray, drift: np.ndarray) -> bool:
@@ -97,10 +102,10 @@ class ControllerStepper:
         self._x[:] = x
         i = self._in
         i[0], i[1], i[2], i[3], i[4] = x0, x0_dot, x0_ddot, v_hat, drift
-        return bool(control_row(self._x, i[0], i[1], i[2], self.offset, i[3], i[4], self.gains,
-                                self.options, self.mode, self.tc, self.tstate, self.mass,
-                                self.wrench, k, self.dt, self.hold, self.lout, self.bad,
-                                self.work, self.flags, self.act))
+        return bool(self._row(self._x, i[0], i[1], i[2], self.offset, i[3], i[4], self.gains,
+                              self.options, self.mode, self.tc, self.tstate, self.mass,
+                              self.wrench, k, self.dt, self.hold, self.lout, self.bad,
+                              self.work, self.flags, self.act))
 
     @property
     def applied(self) -> np.ndarray:

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 
 from plant_sim.disturbance import Disturbance, disturbance_from_trig, trig_at
-from plant_sim.jit import inline_kernel, kernel
+from plant_sim.jit import inline_kernel, kernel, swapped
 from plant_sim.model import M_, AUVParams, attitude, derivatives_into, rotate_inverse
 
-__all__ = ["RK4_WORK", "rk4_row", "rk4_step", "stage_trig"]
+__all__ = ["RK4_WORK", "rk4_row", "rk4_row_body", "rk4_step", "stage_trig"]
 
 #: Rows of the work array :func:`rk4_row` needs.
 RK4_WORK = 15
@@ -47,6 +47,14 @@ def _stage(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray,
         derivatives_into(mv, eta, sigma, w[_TAU], dist, w[_SCR], eta_dot, sigma_dot)
     else:
         derivatives_into(mv, eta, sigma, held, dist, w[_SCR], eta_dot, sigma_dot)
+
+
+@inline_kernel
+def _body_stage(mv: np.ndarray, eta: np.ndarray, sigma: np.ndarray, held: np.ndarray,
+                earth_input: bool, dist: np.ndarray, w: np.ndarray, eta_dot: np.ndarray,
+                sigma_dot: np.ndarray) -> None:
+    """:func:`_stage` when ``earth_input`` is False (the held input is the body wrench)."""
+    derivatives_into(mv, eta, sigma, held, dist, w[_SCR], eta_dot, sigma_dot)
 
 
 @inline_kernel
@@ -128,3 +136,9 @@ def rk4_step(
     _rk4_rows(p.vector, e, s, held, bool(earth_input), trig, d.const, d.a_sin, d.a_cos,
               float(dt), int(substeps))
     return e.reshape(np.shape(eta)), s.reshape(np.shape(sigma))
+
+
+#: :func:`rk4_row` for a held body wrench only (``earth_input`` False: the ``wrench``
+#: transport, with or without thrusters): the same operations on that path, with four
+#: inlined copies of Eq. (10) instead of eight (the earth-frame input's are not compiled).
+rk4_row_body = swapped(rk4_row, "rk4_row_body", _stage=_body_stage)

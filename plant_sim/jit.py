@@ -41,7 +41,7 @@ from typing import Any, TypeVar
 import numba
 
 __all__ = ["KERNEL_MODULES", "inline_kernel", "jit_enabled", "kernel", "parallel_kernel",
-           "prange", "row", "serial_twin", "unowned"]
+           "prange", "row", "serial_twin", "swapped", "unowned"]
 
 _ROOT = Path(__file__).resolve().parents[1]
 
@@ -162,6 +162,34 @@ def _renamed(fn: Callable[..., Any], name: str) -> Callable[..., Any]:
     twin.__doc__ = fn.__doc__
     twin.__annotations__ = dict(getattr(fn, "__annotations__", {}))
     return twin
+
+
+def swapped(k: Callable[..., Any], name: str, **callees: Any) -> Callable[..., Any]:
+    """A kernel compiled from the source of the kernel ``k`` (same decorator) under ``name``,
+    with the kernels it calls by the names in ``callees`` replaced by those given: a twin
+    for callers that never reach some branches (e.g. a run without thrusters), which does
+    not compile what those branches call. The twin runs the same operations in the same
+    order wherever its callers go (a replacement must do what the original does on every
+    path they reach); numba compiles each twin only when it is first called. Made at the end
+    of ``k``'s module: the twin sees that module's names as they are then."""
+    py = getattr(k, "py_func", k)
+    for n in callees:
+        if n not in py.__code__.co_names:
+            raise ValueError(f"{py.__name__} does not call {n!r}")
+    glob = dict(py.__globals__)
+    glob.update(callees)
+    code = py.__code__.replace(co_name=name, co_qualname=name)
+    fn = types.FunctionType(code, glob, name, py.__defaults__, py.__closure__)
+    fn.__qualname__ = name
+    fn.__module__ = py.__module__
+    fn.__doc__ = py.__doc__
+    fn.__annotations__ = dict(getattr(py, "__annotations__", {}))
+    opts = getattr(k, "targetoptions", {})
+    if hasattr(k, "_serial_twin"):  # a parallel_kernel (also without the JIT)
+        return parallel_kernel(fn)
+    if opts.get("inline") == "always":
+        return inline_kernel(fn)
+    return kernel(fn)
 
 
 prange = numba.prange

@@ -13,14 +13,15 @@ from __future__ import annotations
 import numpy as np
 
 from plant_sim.disturbance import Disturbance
-from plant_sim.integrate import RK4_WORK, rk4_row, stage_trig
-from plant_sim.jit import kernel
+from plant_sim.integrate import RK4_WORK, rk4_row, rk4_row_body, stage_trig
+from plant_sim.jit import kernel, swapped
 from plant_sim.link import Link, link_deliver, link_offer
 from plant_sim.model import AUVParams, check_attitude, singular
 from plant_sim.noise import measure
-from plant_sim.thrusters import P_APPLIED, plant_state, thrusters_step
+from plant_sim.thrusters import P_APPLIED, no_thrusters_step, plant_state, thrusters_step
 
-__all__ = ["Plant", "advance_row", "advance_rows", "advance_rows_thrusters", "offer_row"]
+__all__ = ["Plant", "advance_row", "advance_row_wrench", "advance_rows", "advance_rows_thrusters",
+           "advance_rows_wrench", "offer_row"]
 
 
 @kernel
@@ -113,6 +114,17 @@ def advance_rows(ideal: bool, wrench: bool, delay: int, k: int, t: float, freqs:
         if sing and bad < 0:
             bad = i
     return bad
+
+
+#: :func:`advance_row` for the ``wrench`` transport without thrusters (``wrench`` True, ``thr``
+#: False: the paper's): the same operations on that path; it compiles neither the thrusters
+#: (:func:`~plant_sim.thrusters.thrusters_step` and the allocation, ~6 CPU-s) nor the RK4 of
+#: an earth-frame input (half of ``advance_row``'s): docs/performance.md, "Cold start, part 4".
+advance_row_wrench = swapped(advance_row, "advance_row_wrench",
+                             thrusters_step=no_thrusters_step, rk4_row=rk4_row_body)
+#: :func:`advance_rows` with :func:`advance_row_wrench` (``wrench`` True only).
+advance_rows_wrench = swapped(advance_rows, "advance_rows_wrench",
+                              advance_row=advance_row_wrench)
 
 
 @kernel
@@ -249,11 +261,11 @@ class Plant:
                 self.d_sin, self.d_cos, self.dt, self.substeps, self._work, self.delivered,
                 self.act, self.thruster_state)
         else:
-            bad = advance_rows(L.ideal, self.transport == "wrench", L.delay_steps, self.k,
-                               self.t, self.freqs, self.models, self.eta, self.sigma,
-                               self.held, self.ring_val, self.ring_mask, self._trig,
-                               self.d_const, self.d_sin, self.d_cos, self.dt, self.substeps,
-                               self._work, self.delivered)
+            step = advance_rows_wrench if self.transport == "wrench" else advance_rows
+            bad = step(L.ideal, self.transport == "wrench", L.delay_steps, self.k, self.t,
+                       self.freqs, self.models, self.eta, self.sigma, self.held,
+                       self.ring_val, self.ring_mask, self._trig, self.d_const, self.d_sin,
+                       self.d_cos, self.dt, self.substeps, self._work, self.delivered)
         self.k += 1
         if bad >= 0:
             check_attitude(self.eta)

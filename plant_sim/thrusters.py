@@ -114,7 +114,10 @@ __all__ = [
     "dof_max",
     "inscribed_box",
     "lagged",
+    "no_achieved",
+    "no_lagged",
     "no_thrusters",
+    "no_thrusters_step",
     "pack",
     "plant_state",
     "thruster_wrench",
@@ -508,3 +511,26 @@ def thrusters_step(act: np.ndarray, st: np.ndarray, held: np.ndarray, dt: float)
     st[P_COUNT, 0] += 1.0
     if sat:
         st[P_COUNT, 1] += 1.0
+
+
+# --- stand-ins for the kernels above in the twins of a run without thrusters
+# (:func:`plant_sim.jit.swapped`): their callers reach them only with thrusters, so these are
+# never called; a twin that names them does not compile the allocation (docs/performance.md,
+# "Cold start, part 4").
+
+@kernel
+def no_lagged(act: np.ndarray) -> bool:
+    """:func:`lagged` where there are no thrusters."""
+    return False
+
+
+@kernel
+def no_achieved(act: np.ndarray, tau: np.ndarray, f: np.ndarray, out: np.ndarray) -> int:
+    """:func:`achieved` where there are no thrusters: never called."""
+    return 0
+
+
+@kernel
+def no_thrusters_step(act: np.ndarray, st: np.ndarray, held: np.ndarray, dt: float) -> None:
+    """:func:`thrusters_step` where there are no thrusters: never called."""
+    return None

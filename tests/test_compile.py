@@ -62,7 +62,7 @@ _COMMANDS = {
     "nodes": "from auv_formation.compile import ensure_compiled\n"
              "from tests.conftest import paper_config\n"
              "from tests.oracles import node_path\n"
-             "ensure_compiled('plant', 'follower')\n"
+             "ensure_compiled('plant', 'follower', 'plant_full', 'follower_full')\n"
              "node_path(paper_config('simulation.duration=0.03'), steppers=True)\n"
              "node_path(paper_config('simulation.duration=0.03', 'transport.mode=channels',"
              " 'transport.drop_probability=0.2', 'transport.delay_steps=1'), steppers=True)",

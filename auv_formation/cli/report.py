@@ -39,7 +39,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Figures and report.md from a bag (any recording of this project)."""
     from auv_formation.bag.reader import BagError
-    from auv_formation.compile import ensure_compiled
+    from auv_formation.compile import ensure_compiled, flavoured
     from auv_formation.report import build_report, default_out
 
     # the default (<bag>_report beside the bag, or beside a file's stem) is checked too
@@ -58,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return EXIT_FAILED
         # the report runs the engine (Figs. 31-33) and the observer replay
-        ensure_compiled("engine", "replay", "kinematics")
+        ensure_compiled(*flavoured(("engine", "replay", "kinematics"),
+                                   [run.config] if run.config is not None else []))
         out = build_report(args.bag, args.out, args.baseline, args.observer_runs,
                            jobs=args.jobs, all_figures=args.all_figures, gif=args.gif)
     except BagError as exc:

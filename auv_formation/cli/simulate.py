@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from auv_formation.budget import check_memory, engine_bytes
-    from auv_formation.compile import ensure_compiled
+    from auv_formation.compile import ensure_compiled, flavoured
     from auv_formation.engine import simulate
     from auv_formation.metrics import run_metrics, summary_dict
     from auv_formation.tables import metrics_table
@@ -44,7 +44,7 @@ def run(args: argparse.Namespace) -> int:
     seeded = seeded_run(cfg, args)  # --seed S: run S of a montecarlo study, alone
     check_memory(cfg, engine_bytes(cfg), "the in-process run's per-step record",
                  key=memory_key(args))
-    ensure_compiled("engine", "kinematics")
+    ensure_compiled(*flavoured(("engine", "kinematics"), [cfg]))
     with np.errstate(all="ignore"):  # a diverging run stops with its reason, not warnings
         result = simulate(cfg if seeded is None else seeded[0],
                           progress=None if not args.no_progress else False)

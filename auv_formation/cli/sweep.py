@@ -130,7 +130,7 @@ def _sweep_sets(overrides: Sequence[str]) -> None:
 def run(args: argparse.Namespace) -> int:
     """Trigger modes x threshold factors: CSV and Pareto chart of messages against error."""
     from auv_formation.budget import check_memory, engine_bytes
-    from auv_formation.compile import ensure_compiled
+    from auv_formation.compile import ensure_compiled, flavoured
     from auv_formation.config import load_config, steps_override
     from auv_formation.sweep import (
         DEFAULT_FACTORS,
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
         args.config, list(args.overrides), args.steps)])
     check_memory(cfg, engine_bytes(cfg, signals=2), "each sweep run's record",
                  copies=args.jobs, key="--steps")
-    ensure_compiled("engine", "batch")  # the check of step 0, then the batches
+    ensure_compiled(*flavoured(("engine", "batch"), [cfg]))  # the check of step 0, then the batches
     reason = _stops_at_step_0(args.config, [*args.overrides, steps_override(
         args.config, list(args.overrides), args.steps)], modes or DEFAULT_MODES)
     if reason:

@@ -84,13 +84,14 @@ def run_chunk(cfg: ScenarioConfig, spec: DrawSpec, seeds: Sequence[int], first_r
 
     import numba
 
-    from auv_formation.compile import ensure_compiled
+    from auv_formation.compile import ensure_compiled, flavoured
     from auv_formation.engine import simulate_metrics
     from auv_formation.scenario import stack_scenarios
 
     if threads is not None:
         numba.set_num_threads(max(1, min(threads, numba.config.NUMBA_NUM_THREADS)))
-    ensure_compiled("batch")  # once per process (this one, or a Dask worker's)
+    # once per process (this one, or a Dask worker's)
+    ensure_compiled(*flavoured(("batch",), [cfg]))
     c0, t0 = time.process_time(), time.perf_counter()
     drawn = [drawn_scenario(cfg, spec, s) for s in seeds]
     stacked, _ = stack_scenarios([sc for sc, _ in drawn])

@@ -331,10 +331,10 @@ def _main(role: str, argv: Sequence[str] | None = None) -> int:
         os._exit(EXIT_CONFIG)
     follower = startup.follower
     if role in ("plant", "observer", "controller") and not args.floor:
-        from auv_formation.compile import ensure_compiled
+        from auv_formation.compile import ensure_compiled, flavoured
 
         # a warm cache after launch; a note and a bar if started alone
-        ensure_compiled("plant" if role == "plant" else "follower")
+        ensure_compiled(*flavoured(("plant" if role == "plant" else "follower",), [cfg]))
     fqn = f"/{follower}/{role}" if follower else f"/{role}"
     try:
         node = build_node(role, cfg, follower=follower, bag=startup.bag, floor=args.floor,

@@ -14,7 +14,7 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from auv_formation.config import load_config
+from auv_formation.config import ScenarioConfig, load_config
 from auv_formation.config.parsing import ConfigError
 from auv_formation.ros.topics import RUN_ID_ENV, graph
 
@@ -138,10 +138,12 @@ def params_file_processes(params_file: str | Path, executor: str = "events",
     return run_id, procs
 
 
-def warm_kernel_cache() -> None:
+def warm_kernel_cache(cfg: ScenarioConfig | None = None) -> None:
     """Compile (once, on both cores, with a progress bar when the cache is cold) the kernels
     the nodes call before any node starts, as ``auv-formation launch`` does: the nodes then
-    load them from the cache instead of each compiling them at its first step."""
-    from auv_formation.compile import ensure_compiled
+    load them from the cache instead of each compiling them at its first step. Those of the
+    configuration ``cfg``; without one, those of every kind of run."""
+    from auv_formation.compile import ensure_compiled, flavoured
 
-    ensure_compiled("plant", "follower")
+    ensure_compiled(*flavoured(("plant", "follower"), [] if cfg is None else [cfg],
+                               every=cfg is None))

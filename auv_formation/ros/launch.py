@@ -173,13 +173,14 @@ def launch(cfg: ScenarioConfig, bag: str | None, composed: bool = False,
         if Path(bag).exists():
             raise ConfigError("--bag", bag, "already exists; choose a new directory")
     graph(cfg)  # validates the graph can be built
-    from auv_formation.compile import compile_kernels, ensure_compiled
+    from auv_formation.compile import compile_kernels, ensure_compiled, flavoured
 
     # what the nodes call, compiled here (on both cores, with a note and a progress bar) when
     # the cache is cold: the node processes then load it instead of each compiling it
-    ensure_compiled("plant", "follower")
+    stages = flavoured(("plant", "follower"), [cfg])
+    ensure_compiled(*stages)
     if composed:  # the nodes run in this process: load their kernels before the first step
-        compile_kernels(["plant", "follower"])
+        compile_kernels(stages)
     saved = os.environ.get(RUN_ID_ENV)
     if not saved and only is None:
         # the whole graph starts here: one id for its nodes (inherited by children). A graph
