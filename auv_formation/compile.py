@@ -148,24 +148,29 @@ class Stage:
     run: Callable[[], None]
     kernels: Callable[[], list[Any]]
     needs: tuple[str, ...] = ()
+    #: what compiling it took (CPU-s, one process, empty cache, load 2-3; docs/performance.md):
+    #: of the stages ready at once, this process takes the longest, the helpers the others
+    #: (a helper first spends ~2 s importing)
+    cpu_s: float = 1.0
 
 
 STAGES: dict[str, Stage] = {s.name: s for s in (
-    Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows_wrench]),
+    Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows_wrench], cpu_s=8.2),
     Stage("follower", _follower,
-          lambda: [observer_output, observer_advance, control_row_plain]),
-    Stage("engine", _engine, lambda: [serial_twin(run_steps_plain)], ("plant", "follower")),
-    Stage("batch", _batch, lambda: [run_steps_plain], ("plant", "follower")),
-    Stage("replay", _replay, lambda: [run_open_loop], ("follower",)),
-    Stage("kinematics", _kinematics, lambda: [_kinematics_rows]),
+          lambda: [observer_output, observer_advance, control_row_plain], cpu_s=11.3),
+    Stage("engine", _engine, lambda: [serial_twin(run_steps_plain)], ("plant", "follower"),
+          cpu_s=6.6),
+    Stage("batch", _batch, lambda: [run_steps_plain], ("plant", "follower"), cpu_s=16.9),
+    Stage("replay", _replay, lambda: [run_open_loop], ("follower",), cpu_s=0.3),
+    Stage("kinematics", _kinematics, lambda: [_kinematics_rows], cpu_s=0.3),
     Stage("plant_full", functools.partial(_plant, True),
-          lambda: [measure_rows, offer_row, advance_rows]),
+          lambda: [measure_rows, offer_row, advance_rows], cpu_s=19.6),
     Stage("follower_full", functools.partial(_follower, True),
-          lambda: [observer_output, observer_advance, control_row]),
+          lambda: [observer_output, observer_advance, control_row], cpu_s=13.6),
     Stage("engine_full", functools.partial(_engine, True), lambda: [serial_twin(run_steps)],
-          ("plant_full", "follower_full")),
+          ("plant_full", "follower_full"), cpu_s=6.5),
     Stage("batch_full", functools.partial(_batch, True), lambda: [run_steps],
-          ("plant_full", "follower_full")),
+          ("plant_full", "follower_full"), cpu_s=16.9),
 )}
 #: The stages with a ``_full`` version (:func:`flavoured`).
 FLAVOURED: tuple[str, ...] = ("plant", "follower", "engine", "batch")
@@ -276,7 +281,8 @@ def compile_kernels(names: Iterable[str] | None = None, progress: bool = False,
 
     try:
         while pending or helpers:
-            ready = [n for n in pending if all(m in done for m in STAGES[n].needs)]
+            ready = sorted((n for n in pending if all(m in done for m in STAGES[n].needs)),
+                           key=lambda n: -STAGES[n].cpu_s)  # the longest here
             # a cold stage goes to a helper when this process has another one to do
             for n in [r for r in ready if r in cold][1:]:
                 if len(helpers) + 1 >= slots:
