@@ -21,6 +21,7 @@ from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from auv_formation.config import load_config
 from auv_formation.ros.graph_processes import (
     EXECUTORS,
     PACKAGE,
@@ -42,10 +43,10 @@ def _nodes(context: LaunchContext) -> list[Node]:
                      parameters=[p.params_file], arguments=list(p.arguments),
                      additional_env={RUN_ID_ENV: run_id}, output="screen")
                 for p in processes]
-    run_id, processes = graph_processes(
-        LaunchConfiguration("config").perform(context),
-        LaunchConfiguration("bag").perform(context), executor)
-    warm_kernel_cache()
+    config = LaunchConfiguration("config").perform(context)
+    run_id, processes = graph_processes(config, LaunchConfiguration("bag").perform(context),
+                                        executor)
+    warm_kernel_cache(load_config(config))  # the stages of this configuration's kind
     return [Node(package=PACKAGE, executable=p.executable, arguments=list(p.arguments),
                  additional_env={RUN_ID_ENV: run_id}, output="screen")
             for p in processes]
