@@ -265,8 +265,13 @@ class GraphNode(Node):
         ours, theirs = run_id(), str(doc.get("run_id", ""))
         if ours and theirs != ours:  # a second graph in this ROS domain ended its run
             self.reject(DONE, "from another run")
+            self.on_foreign_done(theirs, doc)
             return
         self.on_done(doc)
+
+    def on_foreign_done(self, theirs: str, doc: dict[str, Any]) -> None:
+        """Another run's plant (run id ``theirs``) ended its run with ``doc``: refused above;
+        override to learn from it (the plant: :meth:`PlantNode.on_foreign_done`)."""
 
     def on_done(self, doc: dict[str, Any]) -> None:
         """The plant ended the run (override to do more before finishing)."""

@@ -35,15 +35,20 @@ class PlantGuard:
         self.foreign_stamp_at: dict[str, float] = {}  # topic -> last stamp out of our window
         self.twin_seen: dict[str, float] = {}  # topic -> first twin name before the start
         self.other_runs: dict[str, float] = {}  # run id -> when its plant was ready
+        #: whether this plant ends (or ended) its run because of another run in the domain
+        #: (its ``done`` says so, with its ready time, for that run's plant to read)
+        self.twin_stop = False
         self.obeyed = guard.obeyed_topics(node.graph.subscribed_by(PLANT),
                                           node.resolve_topic_name)
 
     def _endpoints(self, topic: str) -> list[guard.Endpoint]:
         return guard.endpoints(self.node.get_publishers_info_by_topic(topic))
 
-    def _stop_or_report(self, what: str) -> bool:
-        """End the run with ``what`` (True) or log it and go on (False), as configured."""
+    def _stop_or_report(self, what: str, twin: bool = False) -> bool:
+        """End the run with ``what`` (True) or log it and go on (False), as configured;
+        ``twin``: the stop is for a second run in the domain."""
         if self.node.cfg.ros.on_intruder == "stop":
+            self.twin_stop = self.twin_stop or twin
             self.node.end_run(False, what + " (ros.on_intruder: stop)")
             return True
         self.node.get_logger().error(what + "; going on (ros.on_intruder: report)")
@@ -77,7 +82,7 @@ class PlantGuard:
                     what = (f"another run shares ROS_DOMAIN_ID {_domain()}: the plant of run "
                             f"{other} is there too, and {what}; give each run its own "
                             "ROS_DOMAIN_ID")
-                if self._stop_or_report(what):
+                if self._stop_or_report(what, twin=bool(other)):
                     return
 
     def _twin_graph(self, topic: str, eps: list[guard.Endpoint], now: float) -> bool:
@@ -92,7 +97,7 @@ class PlantGuard:
         return self._stop_or_report(
             f"another run shares ROS_DOMAIN_ID {_domain()}: {len(guard.named(eps))} "
             f"publishers on {topic} are named {', '.join(twins)}, which this graph runs once; "
-            "give each run its own ROS_DOMAIN_ID")
+            "give each run its own ROS_DOMAIN_ID", twin=True)
 
     def twin_suspected(self) -> bool:
         """Before the first step: a twin controller name on a topic the plant obeys, seen for
@@ -110,7 +115,10 @@ class PlantGuard:
         """The plant of another run (id ``theirs``, ready at ``at``) is in this ROS domain: a
         second run of the graph, whose nodes take this run's poses and wrenches. The run that
         became ready second stops at once, stepping or not (ties go by run id); the first
-        goes on, and stops too only if the second's messages reach it (:meth:`_twin_graph`)."""
+        goes on, and stops too only if the second's messages reach it (:meth:`_twin_graph`),
+        saying so in its ``done`` with its ready time, from which a second that has not heard
+        of it otherwise learns that it came second
+        (:meth:`~auv_formation.ros.plant_node.PlantNode.on_foreign_done`)."""
         node = self.node
         if theirs in self.other_runs or node.outcome.done():
             return
@@ -120,6 +128,7 @@ class PlantGuard:
                 "poses and wrenches; give each run its own ROS_DOMAIN_ID")
         mine = node.ready_at if node._ready_sent else time.time()
         if (mine, run_id()) > (at, theirs):  # this run came second
+            self.twin_stop = True
             node.end_run(False, what + (f" (this run stopped at step {node.step})"
                                         if node.started else " (stopped before the first step)"),
                          wait_for_recorder=True)

@@ -18,6 +18,7 @@ reports a fatal error in its final diagnostics ends the run, naming it.
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from typing import Any
@@ -344,7 +345,8 @@ class PlantNode(GraphNode):
             self.guard.check()  # a last look: who published during the run's last 0.25 s
         wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
         doc = {"steps_done": self.step, "ok": ok, "reason": reason, "wall_s": wall,
-               "run_id": run_id()}
+               "run_id": run_id(), "twin": self.guard.twin_stop,
+               **({"ready_at": f"{self.ready_at:.6f}"} if self._ready_sent else {})}
         self.done_pub.publish(String(data=json.dumps(doc)))
         self.finish(ok, reason)
 
@@ -365,6 +367,20 @@ class PlantNode(GraphNode):
 
     def on_done(self, doc: dict[str, Any]) -> None:
         """The plant publishes ``done`` itself; nothing to do on receiving it."""
+
+    def on_foreign_done(self, theirs: str, doc: dict[str, Any]) -> None:
+        """Another run's plant stopped because it found a second run in the domain (``twin``)
+        and says when it became ready: a third channel beside its latched ready message and
+        its heartbeat, for a run that became ready second without either reaching it in time
+        (under load discovery has been seen to show the first run's stop before its ready
+        message: the first, reached by this run's messages, stopped, and this one, which came
+        second, ran on). The rule is :meth:`PlantGuard.another_run`'s."""
+        try:
+            at = float(doc.get("ready_at", "nan"))
+        except (TypeError, ValueError):
+            return
+        if doc.get("twin") is True and math.isfinite(at):
+            self.guard.another_run(theirs, at)
 
     def role_gives_up(self) -> bool:
         return False

@@ -307,7 +307,8 @@ def graph(cfg: ScenarioConfig) -> Graph:
                   "once per node, when all its topics are matched", "-",
                   "JSON {node, run_id, t}: node name, run id, ready time (s since the epoch)"),
         TopicSpec(DONE, "std_msgs/msg/String", "latched", (PLANT,), everyone,
-                  "once, when the run ends", "-", "JSON {steps_done, ok, reason, wall_s, run_id}"),
+                  "once, when the run ends", "-",
+                  "JSON {steps_done, ok, reason, wall_s, run_id, twin, ready_at}"),
         TopicSpec(DIAGNOSTICS, "diagnostic_msgs/msg/DiagnosticArray", "latched", everyone,
                   (PLANT, RECORDER), "on a stall and once at the end (counters); every "
                   "1 s of wall time a status from a second, VOLATILE publisher (RELIABLE, "
