@@ -271,7 +271,7 @@ class GraphNode(Node):
 
     def on_foreign_done(self, theirs: str, doc: dict[str, Any]) -> None:
         """Another run's plant (run id ``theirs``) ended its run with ``doc``: refused above;
-        override to learn from it (the plant: :meth:`PlantNode.on_foreign_done`)."""
+        override to learn from it (the plant: its guard's ``PlantGuard.on_foreign_done``)."""
 
     def on_done(self, doc: dict[str, Any]) -> None:
         """The plant ended the run (override to do more before finishing)."""

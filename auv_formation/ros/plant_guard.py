@@ -118,7 +118,7 @@ class PlantGuard:
         goes on, and stops too only if the second's messages reach it (:meth:`_twin_graph`),
         saying so in its ``done`` with its ready time, from which a second that has not heard
         of it otherwise learns that it came second
-        (:meth:`~auv_formation.ros.plant_node.PlantNode.on_foreign_done`)."""
+        (:meth:`on_foreign_done`)."""
         node = self.node
         if theirs in self.other_runs or node.outcome.done():
             return
@@ -141,6 +141,21 @@ class PlantGuard:
                 # one comes by late-joiner replay, which has been seen to take longer than a
                 # whole composed run on a loaded machine (the second then never stopped)
                 node.resend_ready()
+
+    def on_foreign_done(self, theirs: str, doc: dict[str, Any]) -> None:
+        """Another run's plant (run id ``theirs``) ended its run with ``doc``: one that stopped
+        because it found a second run in the domain (``twin``) and says when it became ready
+        is a third channel beside its latched ready message and its heartbeat, for a run
+        that became ready second without either reaching it in time (under load discovery
+        has been seen to deliver the first run's stop before its ready message: the first,
+        reached by this run's messages, stopped, and this one, which came second, ran on).
+        The rule is :meth:`another_run`'s."""
+        try:
+            at = float(doc.get("ready_at", "nan"))
+        except (TypeError, ValueError):
+            return
+        if doc.get("twin") is True and math.isfinite(at):
+            self.another_run(theirs, at)
 
     def _another_run_known(self) -> str:
         """The id of another run whose plant is in this domain ('' if none): one whose ready

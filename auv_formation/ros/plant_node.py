@@ -18,7 +18,6 @@ reports a fatal error in its final diagnostics ends the run, naming it.
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from typing import Any
@@ -369,18 +368,7 @@ class PlantNode(GraphNode):
         """The plant publishes ``done`` itself; nothing to do on receiving it."""
 
     def on_foreign_done(self, theirs: str, doc: dict[str, Any]) -> None:
-        """Another run's plant stopped because it found a second run in the domain (``twin``)
-        and says when it became ready: a third channel beside its latched ready message and
-        its heartbeat, for a run that became ready second without either reaching it in time
-        (under load discovery has been seen to show the first run's stop before its ready
-        message: the first, reached by this run's messages, stopped, and this one, which came
-        second, ran on). The rule is :meth:`PlantGuard.another_run`'s."""
-        try:
-            at = float(doc.get("ready_at", "nan"))
-        except (TypeError, ValueError):
-            return
-        if doc.get("twin") is True and math.isfinite(at):
-            self.guard.another_run(theirs, at)
+        self.guard.on_foreign_done(theirs, doc)
 
     def role_gives_up(self) -> bool:
         return False
