@@ -83,7 +83,10 @@ def test_the_realistic_studies_figures_in_the_docs_are_the_csvs() -> None:
         r = cmp.ratios(preset, base)
         cells = _row(text, first)
         assert cells[1] == str(f["completed"])
-        assert cells[2] == "0" if not f["stopped"] else cells[2].startswith(f"{f['stopped']} (")
+        if f["stopped"]:
+            assert cells[2].startswith(f"{f['stopped']} (")
+        else:
+            assert cells[2] == "0"
         assert cells[3] == f"{f['saving_min']:.1f} / {f['saving_median']:.1f} %"
         assert cells[4] == f"{_e(f['true_median'])} / {_e(f['true_max'])}"
         assert cells[5] == f"x{statistics.median(r):.2f} / x{r[-1]:.2f}"

@@ -150,11 +150,17 @@ class PlantGuard:
         has been seen to deliver the first run's stop before its ready message: the first,
         reached by this run's messages, stopped, and this one, which came second, ran on).
         The rule is :meth:`another_run`'s."""
+        if doc.get("twin") is True:
+            self._heard_of(theirs, doc.get("ready_at"))
+
+    def _heard_of(self, theirs: str, ready_at: Any) -> None:
+        """Another run's plant said when it became ready (``ready_at``, s since the epoch, as
+        its messages write it): :meth:`another_run` if that is a finite time."""
         try:
-            at = float(doc.get("ready_at", "nan"))
+            at = float(ready_at)
         except (TypeError, ValueError):
             return
-        if doc.get("twin") is True and math.isfinite(at):
+        if math.isfinite(at):
             self.another_run(theirs, at)
 
     def _another_run_known(self) -> str:
@@ -177,11 +183,5 @@ class PlantGuard:
                 continue
             values = {kv.key: kv.value for kv in st.values}
             theirs = values.get("run_id", "")
-            if not theirs or theirs == run_id() or "ready_at" not in values:
-                continue
-            try:
-                at = float(values["ready_at"])
-            except ValueError:
-                at = math.nan
-            if math.isfinite(at):
-                self.another_run(theirs, at)
+            if theirs and theirs != run_id() and "ready_at" in values:
+                self._heard_of(theirs, values["ready_at"])
