@@ -21,7 +21,7 @@ import numpy as np
 
 from auv_formation.config import ScenarioConfig, load_config
 
-__all__ = ["BenchRunError", "formation_config", "rss_per_role", "run_bench"]
+__all__ = ["BenchRunError", "bench_studies", "formation_config", "rss_per_role", "run_bench"]
 
 PAPER = Path(__file__).resolve().parents[1] / "config" / "paper.yaml"
 
@@ -109,14 +109,15 @@ COLD_COMMANDS: dict[str, list[str]] = {
 }
 
 
-def _cold_command(argv: list[str], cache: str) -> dict[str, float]:
-    """Run ``auv-formation ARGV`` in a new process with the numba cache ``cache``; its wall
-    time and the CPU time of it and its children (node processes, compile helpers), s."""
+def _cold_command(argv: list[str], cache: str | None) -> dict[str, float]:
+    """Run ``auv-formation ARGV`` in a new process with the numba cache ``cache`` (None: the
+    usual one, warm after :func:`~auv_formation.compile.compile_kernels`); its wall time and
+    the CPU time of it and its children (node processes, compile helpers), s."""
     import resource
     import subprocess
     import sys
 
-    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+    env = {**os.environ, **({"NUMBA_CACHE_DIR": cache} if cache else {})}
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
@@ -358,6 +359,35 @@ def bench_ros(repeats: int, quick: bool, log: Callable[[str], None],
     return out
 
 
+def bench_studies(quick: bool, log: Callable[[str], None], ros: bool = True) -> dict[str, Any]:
+    """What a study costs a user, as commands on a warm cache: the paper Monte Carlo study
+    (``montecarlo config/paper.yaml``, 1,000 runs of 30,000 steps on the batch engine; with
+    ``quick`` 20 runs of 2,000 steps) and, with ``ros``, the default ``report`` of a recorded
+    paper run (the whole 300 s recorded composed; with ``quick`` 500 steps)."""
+    tmp = tempfile.mkdtemp(prefix="auv-studies-")
+    out: dict[str, Any] = {}
+    try:
+        runs, steps = (20, 2000) if quick else (1000, 30000)
+        mc = _cold_command(["montecarlo", str(PAPER), "--runs", str(runs), "--steps",
+                            str(steps), "--jobs", "2", "--no-progress", "--out",
+                            f"{tmp}/mc"], None)
+        out["montecarlo"] = {**mc, "runs": runs, "steps": steps,
+                             "follower_steps_per_s": 2 * runs * steps / mc["wall_s"]}
+        log(f"studies: montecarlo of {runs} paper runs ({steps} steps) {mc['wall_s']:.1f} s "
+            f"wall, {mc['cpu_s']:.1f} CPU-s (load {mc['load']:.1f})")
+        if ros:
+            rec_steps = 500 if quick else 30000
+            _cold_command(["launch", str(PAPER), "--composed", "--steps", str(rec_steps),
+                           "--bag", f"{tmp}/bag", "--no-count"], None)
+            rep = _cold_command(["report", f"{tmp}/bag", "--out", f"{tmp}/report"], None)
+            out["report"] = {**rep, "steps": rec_steps}
+            log(f"studies: report of a {rec_steps}-step paper bag {rep['wall_s']:.1f} s wall, "
+                f"{rep['cpu_s']:.1f} CPU-s (load {rep['load']:.1f})")
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return out
+
+
 def run_bench(repeats: int = 3, quick: bool = False, ros: bool = True,
               log: Callable[[str], None] = print) -> dict[str, Any]:
     """All figures of the benchmark issue, in its JSON shape (more keys than asked)."""
@@ -365,6 +395,7 @@ def run_bench(repeats: int = 3, quick: bool = False, ros: bool = True,
     doc: dict[str, Any] = {"machine": {"cpus": os.cpu_count(), "repeats": repeats,
                                        "quick": quick, "calibration": calibration(log)}}
     doc["engine"] = bench_engine(repeats, quick, log, ros)
+    doc["studies"] = bench_studies(quick, log, ros)
     if ros:
         doc["ros"] = bench_ros(max(1, repeats - 1), quick, log)
     doc["wall_s"] = time.monotonic() - t0

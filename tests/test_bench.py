@@ -30,6 +30,11 @@ def test_bench_engine_json_shape(tmp_path: Path) -> None:
     assert eng["batch_follower_steps_per_s"] > 0
     # issue 24: the paper scenario on thrusters against the same runs without
     assert eng["paper_thrusters_wall_s"] > 0 and eng["paper_thrusters_ratio"] > 0
+    # issue 23: a Monte Carlo study as a user runs it (quick: 20 runs of 2,000 steps); no
+    # report without ROS (it needs a recorded bag)
+    mc = doc["studies"]["montecarlo"]
+    assert (mc["runs"], mc["steps"]) == (20, 2000) and mc["wall_s"] > 0 and mc["cpu_s"] > 0
+    assert "report" not in doc["studies"]
 
 
 @pytest.mark.ros
