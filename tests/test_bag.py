@@ -557,3 +557,34 @@ def test_recover_complete_file_adds_metadata(written_bag, tmp_path: Path) -> Non
 
     with AnyReader([lone]) as reader:
         assert reader.message_count == len(messages)
+
+
+def test_the_payload_scan_frames_records_as_chunk_records_does() -> None:
+    """The report's bag read walks each chunk's records itself (one unpack per record, for
+    speed): it must count, keep and refuse exactly as the general framing walk does."""
+    import struct
+
+    from auv_formation.bag.chunks import chunk_records
+    from auv_formation.bag.payloads import _scan_chunk
+
+    def record(opcode: int, body: bytes) -> bytes:
+        return struct.pack("<BQ", opcode, len(body)) + body
+
+    def message(cid: int, payload: bytes) -> bytes:
+        return record(0x05, struct.pack("<HIQQ", cid, 0, 1, 1) + payload)
+
+    data = (message(1, b"abc") + record(0x07, b"x") + message(2, b"") + message(1, b"zz")
+            + record(0x06, b""))
+    counts, sizes, keep = {1: 0, 2: 0}, {1: 0, 2: 0}, {1: []}
+    _scan_chunk(data, counts, sizes, keep)
+    walked = [(o, a, b) for o, a, b in chunk_records(data) if o == 0x05]
+    assert counts == {1: 2, 2: 1} and sum(counts.values()) == len(walked)
+    assert sizes == {1: 5, 2: 0} and keep == {1: [b"abc", b"zz"]}
+    for cut in (data[:-3], data + b"\x05\x00"):  # overrun / header cut: the same refusal
+        with pytest.raises(ValueError) as walk_err:
+            list(chunk_records(cut))
+        with pytest.raises(ValueError) as scan_err:
+            _scan_chunk(cut, {1: 0, 2: 0}, {1: 0, 2: 0}, {})
+        assert str(scan_err.value) == str(walk_err.value)
+    with pytest.raises(KeyError):  # a channel the summary does not know
+        _scan_chunk(message(9, b""), {1: 0}, {1: 0}, {})

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .chunks import chunk_records, verified_plain
+from .chunks import HEAD, verified_plain
 from .reader import BagLike, finished_reader, open_bag, read_errors
 
 __all__ = ["TopicStats", "read_payloads", "topic_stats"]
@@ -38,6 +38,8 @@ class TopicStats:
 
 _MESSAGE_OPCODE = 0x05
 _U16 = struct.Struct("<H")
+#: a record's opcode and length, and the channel id a message record starts with
+_REC = struct.Struct("<BQH")
 #: channel_id, sequence, log_time, publish_time before a message record's data
 _MESSAGE_HEAD = 22
 
@@ -74,15 +76,7 @@ def _scan(path: Path, wanted: set[str]) -> tuple[dict[str, TopicStats],
         sizes = dict.fromkeys(topic_of, 0)
         keep: dict[int, list[bytes]] = {cid: [] for cid, t in topic_of.items() if t in wanted}
         for index in sorted(summary.chunk_indexes, key=lambda c: c.chunk_start_offset):
-            data = _chunk_records(fh, index)
-            for opcode, a, b in chunk_records(data):
-                if opcode == _MESSAGE_OPCODE:
-                    cid = _U16.unpack_from(data, a)[0]
-                    counts[cid] += 1  # KeyError: a channel the summary does not know
-                    sizes[cid] += b - a - _MESSAGE_HEAD
-                    box = keep.get(cid)
-                    if box is not None:
-                        box.append(data[a + _MESSAGE_HEAD:b])
+            _scan_chunk(_chunk_records(fh, index), counts, sizes, keep)
     stats: dict[str, TopicStats] = {}
     for cid, topic in topic_of.items():
         old = stats.get(topic)
@@ -96,6 +90,38 @@ def _scan(path: Path, wanted: set[str]) -> tuple[dict[str, TopicStats],
         else:
             payloads[t] = (type_of[cid], box)
     return stats, payloads
+
+
+def _scan_chunk(data: bytes, counts: dict[int, int], sizes: dict[int, int],
+                keep: dict[int, list[bytes]]) -> None:
+    """Count (and keep, for the channels in ``keep``) the message records of one chunk's
+    uncompressed data: the framing walk of :func:`~.chunks.chunk_records`, with the same
+    errors, written out here because the report's bag read spends most of its time in it
+    (~450,000 records in the paper bag; one unpack reads a record's opcode, length and
+    channel id)."""
+    pos, n = 0, len(data)
+    unpack_rec, unpack_head = _REC.unpack_from, HEAD.unpack_from
+    while pos < n:
+        if pos + 11 <= n:
+            opcode, length, cid = unpack_rec(data, pos)
+        elif pos + 9 <= n:
+            opcode, length = unpack_head(data, pos)
+            cid = -1
+        else:
+            raise ValueError(f"record header cut at uncompressed byte {pos}")
+        a = pos + 9
+        b = a + length
+        if b > n:
+            raise ValueError(f"record at uncompressed byte {pos} overruns the chunk")
+        if opcode == _MESSAGE_OPCODE:
+            if cid < 0:  # a message record too short for its channel id
+                cid = _U16.unpack_from(data, a)[0]
+            counts[cid] += 1  # KeyError: a channel the summary does not know
+            sizes[cid] += length - _MESSAGE_HEAD
+            box = keep.get(cid)
+            if box is not None:
+                box.append(data[a + _MESSAGE_HEAD:b])
+        pos = b
 
 
 def read_payloads(path: BagLike, topics: Iterable[str]) -> dict[str, tuple[str, list[bytes]]]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 
 from auv_formation.cli.common import EXIT_FAILED
 from auv_formation.cli_args import bounded_int
@@ -38,6 +39,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Figures and report.md from a bag (any recording of this project)."""
+    t0 = time.perf_counter()
     from auv_formation.bag.reader import BagError
     from auv_formation.compile import ensure_compiled, flavoured
     from auv_formation.report import build_report, default_out
@@ -65,5 +67,8 @@ def run(args: argparse.Namespace) -> int:
     except BagError as exc:
         print(f"report: {exc}", file=sys.stderr)
         return 2
-    print(f"report: {out.markdown} ({len(out.figures)} figures) in {out.wall_s:.1f} s")
+    total = time.perf_counter() - t0  # the bag is read (and checked) before build_report
+    print(f"report: {out.markdown} ({len(out.figures)} figures) in {total:.1f} s (reading "
+          f"the bag and loading the kernels {total - out.wall_s:.1f} s, the report "
+          f"{out.wall_s:.1f} s)")
     return 0
