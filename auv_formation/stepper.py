@@ -95,17 +95,21 @@ class ControllerStepper:
         # lockstep.loop_for): it compiles neither the allocation nor the governor
         self._row = control_row_plain if self.wrench and self.act.shape[0] == 0 else \
             control_row
+        # the kernel's arguments before and after k: the same arrays every step (filled in
+        # place), so a step builds no views and looks up no attributes
+        self._rows = tuple(self._in)  # x0, x0_dot, x0_ddot, v_hat, drift
+        r = self._rows
+        self._head = (self._x, r[0], r[1], r[2], self.offset, r[3], r[4], self.gains,
+                      self.options, self.mode, self.tc, self.tstate, self.mass, self.wrench)
+        self._tail = (self.dt, self.hold, self.lout, self.bad, self.work, self.flags, self.act)
 
     def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,
              x0_ddot: np.ndarray, v_hat: np.ndarray, drift: np.ndarray) -> bool:
         """The decision at step k; True when a message goes out (any channel fired)."""
         self._x[:] = x
-        i = self._in
-        i[0], i[1], i[2], i[3], i[4] = x0, x0_dot, x0_ddot, v_hat, drift
-        return bool(self._row(self._x, i[0], i[1], i[2], self.offset, i[3], i[4], self.gains,
-                              self.options, self.mode, self.tc, self.tstate, self.mass,
-                              self.wrench, k, self.dt, self.hold, self.lout, self.bad,
-                              self.work, self.flags, self.act))
+        r = self._rows
+        r[0][:], r[1][:], r[2][:], r[3][:], r[4][:] = x0, x0_dot, x0_ddot, v_hat, drift
+        return bool(self._row(*self._head, k, *self._tail))
 
     @property
     def applied(self) -> np.ndarray:

@@ -9,6 +9,8 @@ float64 up to 2^53.
 from __future__ import annotations
 
 import array
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +19,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from msgs_adapters.errors import BadMessageError
 from msgs_adapters.raw import RawReader, RawWriter
-from msgs_adapters.vectors import to_seq
+from msgs_adapters.vectors import floats, to_seq
 
 __all__ = ["ACK_FIELDS", "Ack", "ack_to_bytes", "ack_to_msg", "ack_writer", "msg_to_ack",
            "new_ack_message", "raw_to_ack"]
@@ -56,8 +58,12 @@ class Ack:
 
 
 def mask_of(fired: np.ndarray) -> int:
-    """Bit mask of a (5,) bool array."""
-    return int(np.dot(np.asarray(fired, dtype=np.int64), 1 << np.arange(5)))
+    """Bit mask of a (5,) bool array (bit j = entry j; integers weighted as by a dot product
+    with ``2**j``, floats truncated), without numpy's per-call overhead."""
+    bits = np.asarray(fired).tolist()
+    if len(bits) != 5:
+        raise ValueError(f"a mask of 5 channels, got {len(bits)}")
+    return sum(int(b) << j for j, b in enumerate(bits))
 
 
 def new_ack_message() -> Float64MultiArray:
@@ -84,8 +90,8 @@ def ack_writer() -> RawWriter:
 def ack_to_bytes(ack: Ack, w: RawWriter) -> bytes:
     """The CDR payload :func:`ack_to_msg` would give (``w`` from :func:`ack_writer`)."""
     w.values = [float(ack.step), float(ack.fired_mask), float(ack.wrench_seq),
-                float(ack.flags), *np.concatenate([ack.u_eq, ack.u_bar, ack.e1, ack.e2,
-                                                   ack.v_d, ack.varpi]).tolist()]
+                float(ack.flags), *floats(ack.u_eq), *floats(ack.u_bar), *floats(ack.e1),
+                *floats(ack.e2), *floats(ack.v_d), *floats(ack.varpi)]
     return w.pack()
 
 
@@ -96,7 +102,7 @@ def msg_to_ack(msg: Float64MultiArray) -> Ack:
         raise BadMessageError("ack", f"{len(data)} values, expected {N_FIELDS}")
     d = np.frombuffer(data, dtype=np.float64) if isinstance(data, array.array) else \
         np.asarray(data, dtype=np.float64)
-    return _ack_of(d)
+    return _ack_of(d.tolist())
 
 
 def raw_to_ack(data: bytes, reader: RawReader) -> Ack:
@@ -104,14 +110,19 @@ def raw_to_ack(data: bytes, reader: RawReader) -> Ack:
     got = reader.read(data)
     if got is None:
         return msg_to_ack(deserialize_message(data, Float64MultiArray))
-    return _ack_of(np.array(got[1]))
+    return _ack_of(got[1])
 
 
-def _ack_of(d: np.ndarray) -> Ack:
-    if not np.isfinite(d).all():
+_isfinite = math.isfinite
+
+
+def _ack_of(d: Sequence[float]) -> Ack:
+    """The checked acknowledgement of its :data:`N_FIELDS` values (Python floats)."""
+    if not all(map(_isfinite, d)):
         raise BadMessageError("ack", "not finite")
-    step, mask, seq, flags = (float(x) for x in d[:4])
-    if min(step, mask, seq, flags) < 0 or any(x != int(x) for x in (step, mask, seq, flags)):
+    step, mask, seq, flags = d[0], d[1], d[2], d[3]
+    if (min(step, mask, seq, flags) < 0 or step != int(step) or mask != int(mask)
+            or seq != int(seq) or flags != int(flags)):
         raise BadMessageError("ack", "step, mask, seq and flags must be non-negative integers")
-    v = d[4:].reshape(6, 5).copy()
+    v = np.array(d[4:], dtype=np.float64).reshape(6, 5)
     return Ack(int(step), int(mask), int(seq), int(flags), v[0], v[1], v[2], v[3], v[4], v[5])

@@ -37,6 +37,7 @@ from msgs_adapters.odometry import eta_from
 from msgs_adapters.raw import RawReader, RawWriter
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
 from msgs_adapters.twist import read_vec5, write_vec5
+from msgs_adapters.vectors import floats
 
 __all__ = [
     "attitude_joint",
@@ -96,17 +97,18 @@ def multidof_writer(vehicle: str) -> RawWriter:
 
 
 def _put5(v: list[float], at: int, x: np.ndarray) -> None:
-    v[at], v[at + 1], v[at + 2] = float(x[0]), float(x[1]), float(x[2])
-    v[at + 3], v[at + 4], v[at + 5] = 0.0, float(x[3]), float(x[4])
+    f = floats(x)
+    v[at:at + 6] = f[0], f[1], f[2], 0.0, f[3], f[4]
 
 
 def multidof_to_bytes(step: int, dt_ns: int, pose: np.ndarray, rate: np.ndarray,
                       acc: np.ndarray, w: RawWriter) -> bytes:
     """The CDR payload :func:`reference_to_msg` / :func:`estimate_to_msg` would give."""
     v = w.values  # transforms 0-13, velocities 14-25, accelerations 26-37
-    v[0], v[1], v[2] = float(pose[0]), float(pose[1]), float(pose[2])
-    v[3], v[4], v[5], v[6] = quaternion_of(float(pose[3]), float(pose[4]))
-    v[7], v[8], v[9] = 0.0, float(pose[3]), float(pose[4])
+    p = floats(pose)
+    v[0], v[1], v[2] = p[0], p[1], p[2]
+    v[3], v[4], v[5], v[6] = quaternion_of(p[3], p[4])
+    v[7], v[8], v[9] = 0.0, p[3], p[4]
     _put5(v, 14, rate)
     _put5(v, 26, acc)
     return w.pack(step * dt_ns)
@@ -141,10 +143,13 @@ def _decode(msg: MultiDOFJointTrajectory, dt_ns: int, kind: str, yaw: YawUnwrapp
 
 
 def _vec5(v: tuple[float, ...], at: int, kind: str, what: str, step: int) -> np.ndarray:
-    out = np.array([v[at], v[at + 1], v[at + 2], v[at + 4], v[at + 5]])
-    if not (np.isfinite(out).all() and math.isfinite(v[at + 3])):
+    """The 5-vector of the twist at ``v[at:at + 6]`` (angular.x dropped), every one of the
+    six values checked finite."""
+    fin = math.isfinite
+    if not (fin(v[at]) and fin(v[at + 1]) and fin(v[at + 2]) and fin(v[at + 3])
+            and fin(v[at + 4]) and fin(v[at + 5])):
         raise BadMessageError(kind, f"{what} is not finite", step)
-    return out
+    return np.array([v[at], v[at + 1], v[at + 2], v[at + 4], v[at + 5]])
 
 
 def _decode_raw(data: bytes, dt_ns: int, kind: str, yaw: YawUnwrapper, reader: RawReader,

@@ -51,6 +51,7 @@ from msgs_adapters.frames import (
 )
 from msgs_adapters.raw import RawReader, RawWriter, frame_id_of
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
+from msgs_adapters.vectors import floats
 
 __all__ = ["EXACT_SLOTS", "eta_from", "msg_to_pose", "msg_to_truth", "new_odometry",
            "pose_to_bytes", "pose_to_msg", "pose_writer", "raw_to_pose", "truth_to_bytes",
@@ -79,8 +80,9 @@ def new_odometry(vehicle: str, measured: bool, frames: Frames = "ned") -> Odomet
 
 def _pose_slots(eta: np.ndarray, frames: Frames) -> tuple[float, ...]:
     """(x, y, z, qx, qy, qz, qw) of the pose ``eta`` (m, rad; NED/FRD) in ``frames``."""
-    pos = (float(eta[0]), float(eta[1]), float(eta[2]))
-    q = quaternion_of(float(eta[3]), float(eta[4]))
+    e = floats(eta)
+    pos = (e[0], e[1], e[2])
+    q = quaternion_of(e[3], e[4])
     if frames == "enu":
         pos, q = ned_to_enu_position(pos), ned_frd_to_enu_flu_quaternion(q)
     return (*pos, *q)
@@ -89,8 +91,9 @@ def _pose_slots(eta: np.ndarray, frames: Frames) -> tuple[float, ...]:
 def _twist_slots(sigma: np.ndarray, frames: Frames) -> tuple[float, ...]:
     """(vx, vy, vz, wx, wy, wz) of the body velocity ``sigma`` (m/s, rad/s; FRD) in
     ``frames``."""
-    lin = (float(sigma[0]), float(sigma[1]), float(sigma[2]))
-    ang = (0.0, float(sigma[3]), float(sigma[4]))
+    s = floats(sigma)
+    lin = (s[0], s[1], s[2])
+    ang = (0.0, s[3], s[4])
     if frames == "enu":
         lin, ang = frd_to_flu_vector(lin), frd_to_flu_vector(ang)
     return (*lin, *ang)
@@ -131,7 +134,9 @@ def eta_from(kind: str, step: int, pos: tuple[float, float, float],
     object or raw): finite, a unit quaternion, the stamp admitted, then the attitude: the
     carried exact angles when given and consistent with the quaternion, else the
     quaternion's, yaw unwrapped on ``yaw`` (updated only here, after every check)."""
-    if not all(math.isfinite(v) for v in (*pos, *q)):
+    fin = math.isfinite
+    if not (fin(pos[0]) and fin(pos[1]) and fin(pos[2]) and fin(q[0]) and fin(q[1])
+            and fin(q[2]) and fin(q[3])):
         raise BadMessageError(kind, "pose is not finite", step)
     n = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
     if abs(n - 1.0) > NORM_TOL:

@@ -22,6 +22,8 @@ from msgs_adapters.columns import layout
 __all__ = ["RawReader", "RawWriter", "frame_id_of", "stamp_of"]
 
 _HEAD = 4
+#: the encapsulation bytes of a little-endian CDR payload (the only one read here)
+ENCAPSULATION = b"\x00\x01"
 _STAMP = struct.Struct("<iI")
 #: float64 fields expected per type (this project's shape of each message)
 EXPECTED = {"nav_msgs/msg/Odometry": 85, "trajectory_msgs/msg/MultiDOFJointTrajectory": 38,
@@ -51,8 +53,27 @@ def frame_id_of(data: bytes) -> str:
 
 @dataclass(frozen=True)
 class _Template:
-    fixed: tuple[tuple[int, bytes], ...]
-    blocks: tuple[tuple[int, struct.Struct], ...]
+    """One payload length's layout, as two precompiled ``struct`` layouts over the whole
+    payload (gaps skipped as pad bytes: Fast CDR leaves alignment padding uninitialised):
+    ``fixed`` reads the encapsulation bytes and every structure byte string, which must equal
+    ``expect``; ``values`` reads from ``start`` the stamp (if any) and every float64."""
+
+    fixed: struct.Struct
+    expect: tuple[bytes, ...]
+    start: int
+    values: struct.Struct
+
+
+def _layout_struct(fields: list[tuple[int, int, str]], start: int) -> struct.Struct:
+    """A little-endian ``struct`` reading ``fields`` (payload offset, size in bytes, format)
+    from payload offset ``start``, the bytes between them skipped."""
+    fmt, at = "<", start
+    for off, size, code in sorted(fields):
+        if off < at:
+            raise ValueError("overlapping fields")
+        fmt += (f"{off - at}x" if off > at else "") + code
+        at = off + size
+    return struct.Struct(fmt)
 
 
 class RawReader:
@@ -71,27 +92,33 @@ class RawReader:
             return None
         if w.o != len(data) - _HEAD or sum(n for _, n in w.doubles) != self.expected:
             return None
-        return _Template(tuple((_HEAD + o, bytes(data[_HEAD + o:_HEAD + o + n]))
-                               for o, n in w.fixed),
-                         tuple((_HEAD + o, struct.Struct(f"<{n}d")) for o, n in w.doubles))
+        fixed = [(0, 2, "2s")] + [(_HEAD + o, n, f"{n}s") for o, n in w.fixed]
+        expect = (ENCAPSULATION, *(bytes(data[_HEAD + o:_HEAD + o + n]) for o, n in w.fixed))
+        values = [(_HEAD + o, 8 * n, f"{n}d") for o, n in w.doubles]
+        if self.has_header:
+            values.append((_HEAD, 8, "iI"))
+        start = min(off for off, _, _ in values)
+        return _Template(_layout_struct(fixed, 0), expect, start,
+                         _layout_struct(values, start))
 
     def read(self, data: bytes) -> tuple[int | None, tuple[float, ...]] | None:
-        """``(stamp_ns or None, every float64 in wire order)``, or None: decode it as usual."""
+        """``(stamp_ns or None, every float64 in wire order)``, or None: decode it as usual
+        (another payload length, a big-endian payload, structure bytes that differ from the
+        first payload of this length)."""
         n = len(data)
-        if n not in self._templates and len(self._templates) < MAX_TEMPLATES:
-            self._templates[n] = self._template(data)
         t = self._templates.get(n)
-        if t is None or data[0] != 0 or data[1] != 1:
-            return None
-        for off, b in t.fixed:
-            if data[off:off + len(b)] != b:
+        if t is None:
+            if n in self._templates or len(self._templates) >= MAX_TEMPLATES:
                 return None
-        if len(t.blocks) == 1:
-            off, s = t.blocks[0]
-            vals = s.unpack_from(data, off)
-        else:
-            vals = tuple(v for off, s in t.blocks for v in s.unpack_from(data, off))
-        return (stamp_of(data) if self.has_header else None), vals
+            t = self._templates[n] = self._template(data)
+            if t is None:
+                return None
+        if t.fixed.unpack_from(data) != t.expect:
+            return None
+        vals = t.values.unpack_from(data, t.start)
+        if self.has_header:
+            return vals[0] * 1_000_000_000 + vals[1], vals[2:]
+        return None, vals
 
 
 class RawWriter:
@@ -119,12 +146,19 @@ class RawWriter:
         for off, n in layout(self.type_name, data).doubles:
             self._blocks.append((_HEAD + off, start, start + n, struct.Struct(f"<{n}d")))
             start += n
+        single = len(self._blocks) == 1 and self._blocks[0][2] == len(self.values)
+        self._single = self._blocks[0][3] if single else None
+        self._single_at = self._blocks[0][0] if single else 0
+        self._single_n = len(self.values)
 
     def pack(self, stamp_ns: int | None = None) -> bytes:
         """The payload with ``stamp_ns`` (kept as is when None) and :attr:`values`."""
         buf, vals = self._buf, self.values
         if self.has_header and stamp_ns is not None:
             _STAMP.pack_into(buf, _HEAD, *divmod(stamp_ns, 1_000_000_000))
-        for off, a, b, s in self._blocks:
-            s.pack_into(buf, off, *vals[a:b])
+        if self._single is not None and len(vals) == self._single_n:  # no slice needed
+            self._single.pack_into(buf, self._single_at, *vals)
+        else:
+            for off, a, b, s in self._blocks:
+                s.pack_into(buf, off, *vals[a:b])
         return bytes(buf)

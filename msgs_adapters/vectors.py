@@ -8,7 +8,7 @@ import numpy as np
 
 from msgs_adapters.errors import BadMessageError
 
-__all__ = ["checked", "to_seq"]
+__all__ = ["checked", "floats", "to_seq"]
 
 
 def to_seq(values: np.ndarray) -> array.array:
@@ -16,6 +16,12 @@ def to_seq(values: np.ndarray) -> array.array:
     out = array.array("d")
     out.frombytes(np.ascontiguousarray(values, dtype=np.float64).tobytes())
     return out
+
+
+def floats(values: np.ndarray) -> list[float]:
+    """The values of a float vector as Python floats, each what ``float(values[i])`` gives
+    (one conversion instead of one numpy scalar per element)."""
+    return np.asarray(values, dtype=np.float64).tolist()
 
 
 def checked(seq: object, n: int, kind: str, field: str) -> np.ndarray:

@@ -31,6 +31,7 @@ from msgs_adapters.frames import (
 )
 from msgs_adapters.raw import RawWriter
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
+from msgs_adapters.vectors import floats
 
 __all__ = ["CHANNEL_SLOTS", "body_frame", "channel_to_msg", "msg_to_channel", "msg_to_wrench",
            "wrench_to_bytes", "wrench_to_msg", "wrench_writer"]
@@ -42,8 +43,9 @@ CHANNEL_SLOTS: tuple[tuple[str, str], ...] = (
 
 def _slots(tau: np.ndarray, frames: Frames) -> tuple[float, ...]:
     """(fx, fy, fz, mx, my, mz) of the 5-DOF wrench ``tau`` in the frame of ``frames``."""
-    force = (float(tau[0]), float(tau[1]), float(tau[2]))
-    moment = (0.0, float(tau[3]), float(tau[4]))
+    t = floats(tau)
+    force = (t[0], t[1], t[2])
+    moment = (0.0, t[3], t[4])
     if frames == "enu":
         force, moment = frd_to_flu_wrench(force, moment)
     return (*force, *moment)
@@ -88,9 +90,11 @@ def msg_to_wrench(msg: WrenchStamped, dt_ns: int, frames: Frames = "ned",
     force, moment = (f.x, f.y, f.z), (t.x, t.y, t.z)
     if frames == "enu":
         force, moment = flu_to_frd_wrench(force, moment)
-    tau = np.array([force[0], force[1], force[2], moment[1], moment[2]])
-    if not (np.isfinite(tau).all() and math.isfinite(moment[0])):
+    fin = math.isfinite
+    if not (fin(force[0]) and fin(force[1]) and fin(force[2]) and fin(moment[0])
+            and fin(moment[1]) and fin(moment[2])):
         raise BadMessageError("wrench", "not finite", step)
+    tau = np.array([force[0], force[1], force[2], moment[1], moment[2]])
     if moment[0] != 0.0:
         raise BadMessageError("wrench", "roll moment torque.x must be 0 (roll is not modelled)",
                               step)

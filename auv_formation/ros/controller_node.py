@@ -41,12 +41,11 @@ from auv_formation.ros.topics import (
 from auv_formation.scenario import build_scenario
 from auv_formation.stepper import ControllerStepper
 from msgs_adapters import (
-    Ack,
     BadMessageError,
     YawUnwrapper,
     channel_to_msg,
 )
-from msgs_adapters.ack import FLAG_VIOLATION, ack_to_bytes, ack_writer, mask_of
+from msgs_adapters.ack import FLAG_VIOLATION, Ack, ack_to_bytes, ack_writer, mask_of
 from msgs_adapters.multidof import raw_to_estimate, raw_to_reference
 from msgs_adapters.odometry import raw_to_pose
 from msgs_adapters.raw import RawReader
@@ -170,9 +169,9 @@ class ControllerNode(GraphNode):
                             channel_to_msg(k, self.dt_ns, int(j), c.applied[j])))
                 self.sent += 1
         self.updates += fired
-        violated = c.violated
-        self.violations += int(c.bad.sum())
-        ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if violated else 0,
+        crossed = int(np.count_nonzero(c.bad))  # c.violated is crossed > 0
+        self.violations += crossed
+        ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if crossed else 0,
                   c.applied, c.u_bar, c.e1, c.e2, c.v_d, c.varpi)
         out.append((self.ack_pub, ack_to_bytes(ack, self._ack_w)))
         return out

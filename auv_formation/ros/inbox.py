@@ -47,8 +47,10 @@ class StepInbox(Generic[T]):
         value = self._items.pop(step)
         self.next = step + 1
         self.last = value
-        self.refused = {k: t for k, t in self.refused.items() if k > step}
-        self.refused_reason = {k: r for k, r in self.refused_reason.items() if k > step}
+        if self.refused:  # (almost always empty: nothing to rebuild)
+            self.refused = {k: t for k, t in self.refused.items() if k > step}
+        if self.refused_reason:
+            self.refused_reason = {k: r for k, r in self.refused_reason.items() if k > step}
         return value
 
     def substitute_due(self, step: int, now: float, grace: float) -> bool:
