@@ -102,6 +102,12 @@ class ControllerStepper:
         self._head = (self._x, r[0], r[1], r[2], self.offset, r[3], r[4], self.gains,
                       self.options, self.mode, self.tc, self.tstate, self.mass, self.wrench)
         self._tail = (self.dt, self.hold, self.lout, self.bad, self.work, self.flags, self.act)
+        # the rows the properties below return: views made once (the arrays are never
+        # replaced, only filled)
+        self._views = {"applied": self.work[WK_OBS], "varpi": self.work[WK_VARPI],
+                       "tau": self.hold[H_TAU], "fired": self.flags[0],
+                       "e1": self.lout[L_E1], "e2": self.lout[L_E2], "v_d": self.lout[L_VD],
+                       "u_bar": self.lout[L_UBAR]}
 
     def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,
              x0_ddot: np.ndarray, v_hat: np.ndarray, drift: np.ndarray) -> bool:
@@ -115,15 +121,15 @@ class ControllerStepper:
     def applied(self) -> np.ndarray:
         """The input the observer integrates from t_k (the one after the decision, or with
         the delay model the wrench sent d steps ago at this attitude)."""
-        return self.work[WK_OBS]
+        return self._views["applied"]  # self.work[WK_OBS]
 
     @property
     def varpi(self) -> np.ndarray:
-        return self.work[WK_VARPI]
+        return self._views["varpi"]  # self.work[WK_VARPI]
 
     @property
     def tau(self) -> np.ndarray:
-        return self.hold[H_TAU]
+        return self._views["tau"]  # self.hold[H_TAU]
 
     @property
     def thrust(self) -> np.ndarray | None:
@@ -136,23 +142,23 @@ class ControllerStepper:
 
     @property
     def fired(self) -> np.ndarray:
-        return self.flags[0]
+        return self._views["fired"]  # self.flags[0]
 
     @property
     def e1(self) -> np.ndarray:
-        return self.lout[L_E1]
+        return self._views["e1"]  # self.lout[L_E1]
 
     @property
     def e2(self) -> np.ndarray:
-        return self.lout[L_E2]
+        return self._views["e2"]  # self.lout[L_E2]
 
     @property
     def v_d(self) -> np.ndarray:
-        return self.lout[L_VD]
+        return self._views["v_d"]  # self.lout[L_VD]
 
     @property
     def u_bar(self) -> np.ndarray:
-        return self.lout[L_UBAR]
+        return self._views["u_bar"]  # self.lout[L_UBAR]
 
     @property
     def violated(self) -> bool:

@@ -21,8 +21,8 @@ from msgs_adapters.errors import BadMessageError
 from msgs_adapters.raw import RawReader, RawWriter
 from msgs_adapters.vectors import floats, to_seq
 
-__all__ = ["ACK_FIELDS", "Ack", "ack_to_bytes", "ack_to_msg", "ack_writer", "msg_to_ack",
-           "new_ack_message", "raw_to_ack"]
+__all__ = ["ACK_FIELDS", "Ack", "ack_fields_to_bytes", "ack_to_bytes", "ack_to_msg",
+           "ack_writer", "msg_to_ack", "new_ack_message", "raw_to_ack"]
 
 _VEC = ("u_eq", "u_bar", "e1", "e2", "v_d", "varpi")
 #: Field layout of ``data``: 4 scalars, then six 5-vectors.
@@ -89,9 +89,18 @@ def ack_writer() -> RawWriter:
 
 def ack_to_bytes(ack: Ack, w: RawWriter) -> bytes:
     """The CDR payload :func:`ack_to_msg` would give (``w`` from :func:`ack_writer`)."""
-    w.values = [float(ack.step), float(ack.fired_mask), float(ack.wrench_seq),
-                float(ack.flags), *floats(ack.u_eq), *floats(ack.u_bar), *floats(ack.e1),
-                *floats(ack.e2), *floats(ack.v_d), *floats(ack.varpi)]
+    return ack_fields_to_bytes(ack.step, ack.fired_mask, ack.wrench_seq, ack.flags,
+                               (ack.u_eq, ack.u_bar, ack.e1, ack.e2, ack.v_d, ack.varpi), w)
+
+
+def ack_fields_to_bytes(step: int, fired_mask: int, wrench_seq: int, flags: int,
+                        vectors: tuple[np.ndarray, ...], w: RawWriter) -> bytes:
+    """:func:`ack_to_bytes` of ``Ack(step, fired_mask, wrench_seq, flags, *vectors)``
+    without making the :class:`Ack` (the controller's per-step path)."""
+    u_eq, u_bar, e1, e2, v_d, varpi = vectors
+    w.values = [float(step), float(fired_mask), float(wrench_seq), float(flags),
+                *floats(u_eq), *floats(u_bar), *floats(e1), *floats(e2), *floats(v_d),
+                *floats(varpi)]
     return w.pack()
 
 

@@ -45,7 +45,7 @@ from msgs_adapters import (
     YawUnwrapper,
     channel_to_msg,
 )
-from msgs_adapters.ack import FLAG_VIOLATION, Ack, ack_to_bytes, ack_writer, mask_of
+from msgs_adapters.ack import FLAG_VIOLATION, ack_fields_to_bytes, ack_writer, mask_of
 from msgs_adapters.multidof import raw_to_estimate, raw_to_reference
 from msgs_adapters.odometry import raw_to_pose
 from msgs_adapters.raw import RawReader
@@ -171,9 +171,9 @@ class ControllerNode(GraphNode):
         self.updates += fired
         crossed = int(np.count_nonzero(c.bad))  # c.violated is crossed > 0
         self.violations += crossed
-        ack = Ack(k, mask_of(fired), self.sent, FLAG_VIOLATION if crossed else 0,
-                  c.applied, c.u_bar, c.e1, c.e2, c.v_d, c.varpi)
-        out.append((self.ack_pub, ack_to_bytes(ack, self._ack_w)))
+        out.append((self.ack_pub, ack_fields_to_bytes(
+            k, mask_of(fired), self.sent, FLAG_VIOLATION if crossed else 0,
+            (c.applied, c.u_bar, c.e1, c.e2, c.v_d, c.varpi), self._ack_w)))
         return out
 
     def extra_diagnostics(self) -> dict[str, str]:
