@@ -51,9 +51,11 @@ E_FLOOR = 1e-6
 G_KAPPA1, G_KAPPA2, G_B1, G_C1, G_B2, G_C2 = range(6)
 #: Entries of the option vector: exponents, saturation margin, v_d_dot by backward difference,
 #: the hold T (s) of the implicit evaluation (0: the paper's explicit law), the cross term's
-#: rate cap w_c (1/s, 0: the paper's cross term), 1 when only the sig^alpha term is held.
-O_ALPHA, O_BETA, O_MARGIN, O_BACKWARD, O_HOLD, O_COUPLE, O_HOLD_ALPHA = range(7)
-LAW_SIZE = 7
+#: rate cap w_c (1/s, 0: the paper's cross term), 1 when only the sig^alpha term is held, the
+#: per-step gain of the drift's low-pass (``controller.drift_filter``; read by the control
+#: row before the law, :func:`~auv_formation.triggers.filter.drift_filter_row`).
+O_ALPHA, O_BETA, O_MARGIN, O_BACKWARD, O_HOLD, O_COUPLE, O_HOLD_ALPHA, O_DRIFT = range(8)
+LAW_SIZE = 8
 #: Newton iterations of :func:`implicit_point` and its stopping tolerance on log|y| (-).
 POINT_MAX_ITER = 60
 POINT_TOL = 1e-13

@@ -32,12 +32,13 @@ from auv_formation.controller import (
     L_UBAR,
     L_VD,
     L_VDD,
+    O_DRIFT,
     ControlOutput,
     law_row,
 )
 from auv_formation.governor import governed_reference, no_governor
 from auv_formation.triggers.dispatch import rule_row
-from auv_formation.triggers.filter import filter_row
+from auv_formation.triggers.filter import drift_filter_row, filter_row
 from auv_formation.triggers.layout import TC_GATE, TG_FILT, TRIGGER_STATE
 from auv_formation.triggers.params import TriggerDecision
 from plant_sim.jit import kernel, swapped
@@ -71,9 +72,10 @@ H_TAU, H_UEQ, H_VDPREV, H_HIST = range(4)
 HOLD_ROWS = 3
 #: Rows of the work array (prefix WK_, unlike the model's velocity index W): applied input
 #: before the decision, after it, varpi, the input the observer integrates (all m/s^2,
-#: rad/s^2), the trigger's u_bar and e2 (filtered with ``trigger.filter``, else the law's).
-WK_HELD, WK_NEW, WK_VARPI, WK_OBS, WK_UF, WK_EF = range(6)
-WORK_ROWS = 6
+#: rad/s^2), the trigger's u_bar and e2 (filtered with ``trigger.filter``, else the law's), the
+#: drift law (23) uses (its low-pass with ``controller.drift_filter``, else the observer's).
+WK_HELD, WK_NEW, WK_VARPI, WK_OBS, WK_UF, WK_EF, WK_DRIFT = range(7)
+WORK_ROWS = 7
 
 
 @kernel
@@ -149,8 +151,10 @@ def control_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray
         r0, r1, r2 = ref[0], ref[1], ref[2]
     # one call of each inlined kernel (law_row, rule_row), whichever branch: numba types and
     # lowers an inlined kernel once per call site (docs/performance.md, "Cold start")
-    law_row(x, r0, r1, r2, offset, vh, drift, g, lopts, hold[H_VDPREV], step > 0, dt, lout,
-            bad)
+    # the drift the law uses (controller.drift_filter; a bitwise copy when off)
+    drift_filter_row(lopts[O_DRIFT], tstate, step == 0, drift, work[WK_DRIFT])
+    law_row(x, r0, r1, r2, offset, vh, work[WK_DRIFT], g, lopts, hold[H_VDPREV], step > 0, dt,
+            lout, bad)
     ct, st, cp, sp = attitude(x)
     # with trigger.filter and thrusters the law is filtered first and the low-pass allocated
     # (clipping a noisy u_bar and then filtering it would bias the mean the vehicle gets)

@@ -34,6 +34,9 @@ class BarrierGains:
     #: 1/s: cap w_c on the rate of the cross term e_bar (coupling_weight); 0 = the paper's
     coupling_rate: float = 0.0
     hold_alpha_only: bool = False  # hold only the sig^alpha term (the sig^beta one explicit)
+    #: per-step gain 1 - exp(-h / tau_d) of the drift's low-pass (controller.drift_filter;
+    #: 0 = off): read by the control row, not by the law itself
+    drift_gain: float = 0.0
 
     @cached_property
     def kappa1_sq(self) -> np.ndarray:
@@ -54,7 +57,8 @@ class BarrierGains:
     def options(self, backward: bool = False) -> np.ndarray:
         """The kernel's option vector."""
         return np.array([self.alpha, self.beta, self.margin, 1.0 if backward else 0.0,
-                         self.hold, self.coupling_rate, 1.0 if self.hold_alpha_only else 0.0])
+                         self.hold, self.coupling_rate, 1.0 if self.hold_alpha_only else 0.0,
+                         self.drift_gain])
 
 
 @dataclass(frozen=True)

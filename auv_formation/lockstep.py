@@ -112,7 +112,7 @@ class Rows(NamedTuple):
     vh: np.ndarray  # (N, 5)
     dh: np.ndarray  # (N, 5)
     hold: np.ndarray  # (N, 3 + d, 5) controller memory (d: controller.link_delay_steps)
-    tstate: np.ndarray  # (N, TRIGGER_STATE = 18) trigger memory (triggers/layout.py)
+    tstate: np.ndarray  # (N, TRIGGER_STATE = 23) trigger and filter memory (triggers/layout.py)
     fa: np.ndarray  # accumulators
     ia: np.ndarray
     counts: np.ndarray

@@ -178,6 +178,7 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
         b1=c.b1 * ones, c1=c.c1 * ones, b2=c.b2 * ones, c2=c.c2 * ones,
         alpha=c.alpha, beta=c.beta, margin=c.saturation_margin, hold=c.hold,
         coupling_rate=c.coupling_rate, hold_alpha_only=c.hold_terms == "alpha",
+        drift_gain=filter_gain(c.drift_filter, cfg.simulation.dt),
     )
     extra = {}
     filt = filter_gain(t.filter, cfg.simulation.dt)  # the trigger's low-pass (0: none)

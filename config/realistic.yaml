@@ -3,12 +3,13 @@
 # loss and 50 ms delay on the wrench link, the hover6 thrusters of config/thrusters.yaml.
 # Values that differ from config/thrusters.yaml are marked [realistic]. Judged against its
 # fair baseline: the same file with trigger.mode: time and the paper's law
-# (controller.hold: 0, hold_terms: both, coupling_rate: 0, trigger.filter: 0,
+# (controller.hold: 0, hold_terms: both, coupling_rate: 0, drift_filter: 0, trigger.filter: 0,
 # integral_reference: filtered), on the same draws (thrusters.room applies to both), and
-# against time-triggered control sending this file's own law and low-pass (trigger.mode:
-# time, integral_reference: filtered), a stronger baseline: 200-run Monte Carlo, 91.4 % fewer
-# messages at the median (91.0 % the least), x0.40 of the first's true error but x1.73 of the
-# second's, no run crosses. docs/choices.md and docs/results.md have the studies.
+# against time-triggered control sending this file's own law, drift filter and low-pass
+# (trigger.mode: time, integral_reference: filtered), a stronger baseline: 200-run Monte
+# Carlo, 90.9 % fewer messages at the median (90.3 % the least), x0.25 of the first's true
+# error and x1.20 of the second's at the median (x1.35 at worst), no run crosses.
+# docs/choices.md and docs/results.md have the studies.
 name: realistic
 simulation:
   dt: 0.01            # s   [choice] Table 1's TTM count 30,000 = T/dt
@@ -50,16 +51,23 @@ controller:
   hold_terms: alpha   # [beyond the paper] hold only the term whose gain is unbounded at zero
   coupling_rate: 1.0  # [beyond the paper] 1/s: rho = 1 here (kappa2/kappa1 = 1 1/s): the
                       # paper's cross term
+  drift_filter: 2.0   # [realistic] s: law (23) sees the observer's drift (d_hat and the
+                      # innovation terms of Eq. (11)) through a 2 s low-pass: the innovation
+                      # carries most of the pose noise, the disturbance it feeds forward is slow
+                      # (40-run screen in docs/choices.md)
   link_delay_steps: 5 # [realistic] the observer integrates what the plant holds 50 ms later
 trigger:
   mode: integral      # [beyond the paper] fire when the velocity the held wrench has added since the
                       # last event reaches tol_v (the correction law (19) makes at e1 = tolerance)
-  tolerance: 0.04     # [realistic] m, rad: the rule integrates the raw law's noise, so its
-                      # tolerance sits above the 2 cm noise (40-run screen: 0.035 89.4 %,
-                      # 0.04 91.3 %, 0.045 92.7 % at 1.1x the error of 0.04; docs/choices.md)
+  tolerance: 0.008    # [realistic] m, rad: with the drift filtered the law's noise is small
+                      # enough for a tolerance below the noise; the loop's limit cycle, whose
+                      # amplitude goes with the tolerance, sets the error (40-run screen:
+                      # 0.007 89.4 % at the least, 0.008 90.5 %, 0.01 with a 1 s drift filter
+                      # 91.2 %; docs/choices.md)
   cap: 20.0           # [beyond the paper] also fire when |m_j| reaches 20 tol_u,j: bounds the
                       # mismatch for the barrier argument (on |u_a - y|, y the low-pass)
-  filter: 0.2         # [realistic] s: the low-pass tau_f of u_bar the rule sends
+  filter: 0.1         # [realistic] s: the low-pass tau_f of u_bar the rule sends (its lag
+                      # feeds the limit cycle: 0.2 s with the drift filter errs more)
   integral_reference: raw  # [realistic] decide on the integral of u_a - u_bar (the raw law),
                       # send the low-pass: the noise averages out in the integral
 transport:

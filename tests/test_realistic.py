@@ -114,29 +114,30 @@ def test_bad_integral_reference_on_the_command_line_is_one_line_exit_2(
 
 REALISTIC = ROOT / "config" / "realistic.yaml"
 #: ``config/realistic.yaml``, its first 60 s, as measured on the machine that pinned them (an
-#: AMD EPYC, AVX2, 2026-12-18, with the held law ``controller.hold: 0.3`` at tolerance 0.04).
-#: A change of the preset or of the thruster/filter order moves them (the previous order,
-#: allocate then filter, sent other wrenches at twice the true error; the previous preset, the
-#: paper's law at tolerance 0.045, sent 565 / 601). They are not exact on every CPU: with pose
-#: noise, loss and a trigger, one decision that differs in the last bit changes the rest of
-#: the run. Between two CPUs the previous preset gave messages -1.4 % / +2.7 % apart, tail
-#: errors up to 38 %, min_margin_e2 up to 6.1 % and min_margin_e1 (set early, before any
-#: decision differs) 2e-10: hence REALISTIC_BANDS, about twice those spreads.
+#: AMD EPYC, AVX2, 2026-12-18, with the drift filter ``controller.drift_filter: 2`` at
+#: tolerance 0.008 and ``trigger.filter: 0.1``). A change of the preset or of the
+#: thruster/filter order moves them (the previous preset, the held law at tolerance 0.04
+#: without the drift filter, sent 456 / 565; the one before it, the paper's law at tolerance
+#: 0.045, 565 / 601). They are not exact on every CPU: with pose noise, loss and a trigger, one
+#: decision that differs in the last bit changes the rest of the run. Between two CPUs the
+#: paper's-law preset gave messages -1.4 % / +2.7 % apart, tail errors up to 38 %,
+#: min_margin_e2 up to 6.1 % and min_margin_e1 (set early, before any decision differs) 2e-10:
+#: hence REALISTIC_BANDS, about twice those spreads.
 REALISTIC_PINS = {
-    "auv1": dict(wrench_messages=456,
-                 tail_rms_e1_true=[0.02014849962, 0.01721591268, 0.01924918659, 0.005815168787,
-                                   0.00972353535],
-                 min_margin_e1=[1.376647453, 1.443293161, 1.561782011, 1.89530203,
+    "auv1": dict(wrench_messages=509,
+                 tail_rms_e1_true=[0.01314451137, 0.01262576069, 0.01153141145, 0.002237013484,
+                                   0.00284839081],
+                 min_margin_e1=[1.376647453, 1.443598433, 1.55600502, 1.896313244,
                                 1.847388402],
-                 min_margin_e2=[1.648720224, 1.673824849, 1.662425679, 1.854458251,
-                                1.790758465]),
-    "auv2": dict(wrench_messages=565,
-                 tail_rms_e1_true=[0.01903038759, 0.01667328214, 0.01692284581, 0.004172442267,
-                                   0.00745414334],
-                 min_margin_e1=[0.4640042984, 0.6399686409, 0.6795139809, 0.947110642,
-                                0.9424859462],
-                 min_margin_e2=[0.6644372939, 0.7127960853, 0.7001030942, 0.8560101433,
-                                0.8230125852]),
+                 min_margin_e2=[1.71505986, 1.742349474, 1.721092041, 1.925419743,
+                                1.921080102]),
+    "auv2": dict(wrench_messages=549,
+                 tail_rms_e1_true=[0.01113430045, 0.01279949009, 0.009954857011, 0.001891822082,
+                                   0.002213054998],
+                 min_margin_e1=[0.4777029929, 0.6400398432, 0.6847239074, 0.9470891065,
+                                0.9425570529],
+                 min_margin_e2=[0.7002407686, 0.7389634938, 0.750498592, 0.9307389119,
+                                0.9214163908]),
 }
 
 
@@ -147,8 +148,9 @@ def test_realistic_preset_is_what_its_file_says() -> None:
     assert (c.transport.drop_probability, c.transport.delay_steps,
             c.controller.link_delay_steps) == (0.1, 5, 5)
     assert (c.trigger.mode, c.trigger.filter, c.trigger.integral_reference,
-            c.trigger.tolerance) == ("integral", 0.2, "raw", 0.04)
-    assert (c.controller.hold, c.controller.hold_terms) == (0.3, "alpha")
+            c.trigger.tolerance) == ("integral", 0.1, "raw", 0.008)
+    assert (c.controller.hold, c.controller.hold_terms, c.controller.drift_filter) == (
+        0.3, "alpha", 2.0)
     assert (c.thrusters.budget, c.thrusters.room) == (0.5, 0.25)
 
 
@@ -181,13 +183,18 @@ def test_with_thrusters_the_law_is_filtered_before_it_is_allocated() -> None:
     own u_bar (event_controller.control_row): the recorded u_bar is the unallocated law,
     whose 2 cm noise asks for far more than hover6 gives (the box allows about 1.1 m/s^2 in
     surge, 0.7 in sway), while every wrench sent is within the limits. Allocating the noisy
-    law first (the previous order) would record a u_bar inside the box."""
-    cfg = load_config(REALISTIC, ["simulation.duration=20.0"])
+    law first (the previous order) would record a u_bar inside the box. Measured without the
+    drift filter, which takes most of that noise out of the law (the preset's own law stays
+    below 1.5 m/s^2 after 5 s)."""
+    cfg = load_config(REALISTIC, ["simulation.duration=20.0", "controller.drift_filter=0.0"])
     sc = build_scenario(cfg)
     r = simulate(sc, progress=False, signals=("u_bar", "tau"))
     assert r.steps_done == 2000 and not r.violations
     planar = np.hypot(r.u_bar[..., 0], r.u_bar[..., 1])
     assert float(planar[500:].max()) > 3.0
+    own = simulate(build_scenario(load_config(REALISTIC, ["simulation.duration=20.0"])),
+                   progress=False, signals=("u_bar",))
+    assert float(np.hypot(own.u_bar[500:, :, 0], own.u_bar[500:, :, 1]).max()) < 1.5
     # the wrenches sent: surge and sway within what six 250 N thrusters give (500 N each)
     tau = r.tau[r.sent]
     assert float(np.abs(tau[:, 0]).max()) <= 500.0 + 1e-6

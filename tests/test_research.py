@@ -64,7 +64,8 @@ def test_the_realistic_studies_figures_in_the_docs_are_the_csvs() -> None:
     """docs/results.md's table of the realistic preset's Monte Carlo studies is what
     research/realistic_mc/compare.py computes from the studies' CSVs (issue 21: numbers in the
     docs come from the code's outputs, and a test fails when they drift): the preset, its fair
-    baseline and its time-triggered twin, and the previous preset (``hold0/``) with its twin."""
+    baseline and its time-triggered twin, and the two previous presets (``hold03/``, ``hold0/``)
+    with their twins."""
     cmp = _load("realistic_mc/compare")
     text = (ROOT / "docs" / "results.md").read_text()
     choices = (ROOT / "docs" / "choices.md").read_text()
@@ -74,10 +75,12 @@ def test_the_realistic_studies_figures_in_the_docs_are_the_csvs() -> None:
     assert cells[1] == str(b["completed"]) and cells[2].startswith(f"{b['stopped']} (")
     assert cells[4] == _e(b["true_median"])
     for sub, first, twin, who in (
-            ("", "`config/realistic.yaml`", "time-triggered with the preset's law and 0.2 s "
-             "low-pass", "the preset"),
-            ("hold0", "*before*: the paper's law at tolerance 0.045", "*before*: its "
-             "time-triggered twin", "the previous preset")):
+            ("", "`config/realistic.yaml`", "time-triggered with the preset's law, drift "
+             "filter and 0.1 s low-pass", "the preset"),
+            ("hold03", "*before*: the held law at tolerance 0.04, no drift filter", "*before*: "
+             "its time-triggered twin (0.2 s low-pass)", "the previous preset"),
+            ("hold0", "*before that*: the paper's law at tolerance 0.045", "*before that*: its "
+             "time-triggered twin", "that preset")):
         preset, filt = cmp.load("preset", sub), cmp.load("time_filtered", sub)
         f = cmp.figures(preset)
         r = cmp.ratios(preset, base)
@@ -113,7 +116,7 @@ def test_the_realistic_screen_table_in_the_docs_is_the_csv() -> None:
         assert line == screen.row_text(rows[name]), name
     cmp = _load("realistic_mc/compare")
     preset = cmp.load("preset")
-    mine = {int(r["seed"]): r for r in screen._read() if r["variant"] == "hold0.3_tol0.04"}
+    mine = {int(r["seed"]): r for r in screen._read() if r["variant"] == screen.PRESET}
     assert sorted(mine) == list(range(40))
     for seed, r in mine.items():
         assert r["wrench_max"] == str(max(int(preset[seed]["wrench_auv1"]),

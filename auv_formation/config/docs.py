@@ -66,6 +66,7 @@ UNITS: dict[str, str] = {
     "controller.hold": "s",
     "controller.hold_terms": "",
     "controller.coupling_rate": "1/s",
+    "controller.drift_filter": "s",
     "controller.link_delay_steps": "steps",
     "trigger.mode": "",
     "trigger.delta": "-",

@@ -6,7 +6,8 @@ from __future__ import annotations
 import re
 
 __all__ = [
-    "COLUMN_SUFFIXES", "MAX_DISTURBANCE_SCALE", "MAX_DURATION_S", "MAX_GAIN",
+    "COLUMN_SUFFIXES", "MAX_DISTURBANCE_SCALE", "MAX_DRIFT_FILTER_S", "MAX_DURATION_S",
+    "MAX_GAIN",
     "MAX_MODEL_COEFFICIENT", "MAX_NAME_LENGTH", "MAX_SPEED", "MAX_SUBSTEPS", "MAX_WAIT_S",
     "MIN_DISCOVERY_S", "MIN_INPUT_WATCHDOG_S", "MIN_INPUT_WATCHDOG_STEPS", "MIN_MASS",
     "MIN_STEP_TIMEOUT_S", "POSITION_LIMIT", "RESERVED_NAMES", "RESOLUTION", "ROS_NAME"
@@ -48,6 +49,9 @@ POSITION_LIMIT = 1e7
 #: of 1/s): this implementation's range; with an error of 1 m a gain of 1e6 already commands
 #: 1e6 m/s^2, and the law's powers of errors and of 1/(kappa^2 - e^2) stay far from overflow
 MAX_GAIN = 1e6
+#: longest time constant of the drift's low-pass (s): an hour, far beyond any disturbance a
+#: feed-forward of it could still follow (a longer one is a drift the law never sees)
+MAX_DRIFT_FILTER_S = 3600.0
 #: largest body velocity of an initial state (m/s, rad/s): 10 m per 0.01 s step
 MAX_SPEED = 1e3
 #: largest magnitude of a Table A1 coefficient (kg, kg m^2, and their damping units) and the

@@ -12,6 +12,7 @@ import numpy as np
 from auv_formation.config.limits import (
     COLUMN_SUFFIXES,
     MAX_DISTURBANCE_SCALE,
+    MAX_DRIFT_FILTER_S,
     MAX_DURATION_S,
     MAX_GAIN,
     MAX_MODEL_COEFFICIENT,
@@ -150,6 +151,10 @@ def validate(cfg: ScenarioConfig, kernels: bool = True) -> ScenarioConfig:
     _require(math.isfinite(c.coupling_rate) and c.coupling_rate >= 0,
              "controller.coupling_rate", c.coupling_rate,
              "must be >= 0 (1/s): the cap on the cross term's rate (0 = the paper's)")
+    _require(math.isfinite(c.drift_filter) and 0 <= c.drift_filter <= MAX_DRIFT_FILTER_S,
+             "controller.drift_filter", c.drift_filter,
+             f"must be in [0, {MAX_DRIFT_FILTER_S:g}] (s): the low-pass's time constant "
+             "(0 = off)")
     _require(c.link_delay_steps >= 0, "controller.link_delay_steps", c.link_delay_steps,
              "must be >= 0 (steps)")
     _require(c.link_delay_steps < K, "controller.link_delay_steps", c.link_delay_steps,

@@ -120,6 +120,10 @@ class ControllerConfig:
     #: w = 1/rho + (1 - 1/rho)|e1|/kappa1, rho = max(1, (kappa2/(kappa1 w_c))^2) (docs/choices.md);
     #: 0 = the paper's cross term
     coupling_rate: float = 0.0
+    #: time constant tau_d (s) of a first-order low-pass through which law (23) sees the
+    #: observer's drift (d_hat and the innovation terms of Eq. (11)): under pose noise the
+    #: innovation carries most of the law's noise (docs/choices.md); 0 = off (the paper)
+    drift_filter: float = 0.0
     #: delay (steps) the controller assumes on its wrench link: the observer integrates the
     #: wrench the plant holds after that delay, the trigger compares with the one last sent
     link_delay_steps: int = 0

@@ -14,10 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_formation.triggers.layout import TC_GATE, TG_FILT, TRIGGER_STATE, TS_EF, TS_UF
+from auv_formation.triggers.layout import TC_GATE, TG_FILT, TRIGGER_STATE, TS_DF, TS_EF, TS_UF
 from plant_sim.jit import inline_kernel, kernel
 
-__all__ = ["filter_gain", "filter_inputs", "filter_row"]
+__all__ = ["drift_filter_row", "filter_gain", "filter_inputs", "filter_row"]
 
 
 def filter_gain(tau_f: float, dt: float) -> float:
@@ -47,6 +47,26 @@ def filter_row(tc: np.ndarray, tstate: np.ndarray, first: bool, u_bar: np.ndarra
         else:
             u_f[j] = u_bar[j]
             e2_f[j] = e2[j]
+
+
+@inline_kernel
+def drift_filter_row(g: float, tstate: np.ndarray, first: bool, drift: np.ndarray,
+                     out: np.ndarray) -> None:
+    """The drift law (23) uses, for one follower (``controller.drift_filter = tau_d``,
+    ``g = 1 - exp(-h / tau_d)``; docs/choices.md): the same low-pass as :func:`filter_row`
+    applied to the observer's drift ``d_hat + mu2 sig^a2(x~) + eps2 sig^b2(x~)`` (Eq. (11)),
+    whose innovation terms carry the pose noise, state in
+    :data:`~auv_formation.triggers.layout.TS_DF`. ``g = 0``: ``out = drift`` bit for bit
+    (the paper's law); the observer itself always integrates its own, unfiltered drift."""
+    for j in range(5):
+        if g > 0.0:
+            if first:
+                tstate[TS_DF + j] = drift[j]
+            else:
+                tstate[TS_DF + j] = tstate[TS_DF + j] + g * (drift[j] - tstate[TS_DF + j])
+            out[j] = tstate[TS_DF + j]
+        else:
+            out[j] = drift[j]
 
 
 @kernel

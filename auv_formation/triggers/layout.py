@@ -29,6 +29,7 @@ of ``plant_sim.jit.KERNEL_MODULES``.
     (7 unused)
     TS_UF .. +4     the filter's u_bar (m/s^2, rad/s^2)
     TS_EF .. +4     the filter's e2 (m/s, rad/s)
+    TS_DF .. +4     the drift's low-pass (controller.drift_filter; m/s^2, rad/s^2)
 """
 
 from __future__ import annotations
@@ -38,8 +39,8 @@ import numpy as np
 __all__ = ["TC_CHI", "TC_DELTA", "TC_ELL", "TC_GATE", "TC_OPT", "TC_RULE", "TC_S1", "TC_S2",
            "TC_TOL_U", "TC_TOL_V", "TG_A", "TG_B", "TG_CAP", "TG_DWELL", "TG_FILT",
            "TO_RAW", "TRIGGER_CONSTANTS", "TRIGGER_STATE", "TR_EPS_V", "TR_ETA0", "TR_LAM",
-           "TR_SIGMA", "TR_THETA", "TS_AGE", "TS_EF", "TS_ETA", "TS_INT", "TS_UF", "gate_rows",
-           "option_rows"]
+           "TR_SIGMA", "TR_THETA", "TS_AGE", "TS_DF", "TS_EF", "TS_ETA", "TS_INT", "TS_UF",
+           "gate_rows", "option_rows"]
 
 #: Rows of the constant array.
 TC_DELTA, TC_ELL, TC_S1, TC_S2, TC_CHI, TC_TOL_U, TC_TOL_V, TC_RULE, TC_GATE, TC_OPT = range(10)
@@ -51,8 +52,8 @@ TG_DWELL, TG_A, TG_B, TG_FILT, TG_CAP = range(5)
 #: Entries of row TC_OPT.
 TO_RAW = 0
 #: Slots of the state.
-TS_INT, TS_ETA, TS_AGE, TS_UF, TS_EF = 0, 5, 6, 8, 13
-TRIGGER_STATE = 18
+TS_INT, TS_ETA, TS_AGE, TS_UF, TS_EF, TS_DF = 0, 5, 6, 8, 13, 18
+TRIGGER_STATE = 23
 
 
 def gate_rows(n: int, dwell_steps: float = 0.0, a: float = 0.0, b: float = 0.0,

@@ -1,7 +1,9 @@
 """The 200-run studies of config/realistic.yaml side by side (their CSVs here: ``preset/``,
 its fair baseline ``baseline/`` and time-triggered control with the preset's own law and
-low-pass ``time_filtered/``; ``python compare.py hold0`` for the previous preset, the paper's
-law at tolerance 0.045, and its time-triggered twin, ``hold0/``; ``python compare.py room05``
+low-pass ``time_filtered/``; ``python compare.py hold03`` for the previous preset, the held
+law at tolerance 0.04 without the drift filter, and its twin, ``hold03/``; ``python compare.py
+hold0`` for the one before it, the paper's law at tolerance 0.045, and its time-triggered twin,
+``hold0/``; ``python compare.py room05``
 for the two with the default governor room, ``room05/``): runs completed and stopped, the
 worst follower's saving, the true tail RMS e1, and the per-seed ratio of the preset's true
 tail to each baseline's over the seeds both completed.

@@ -1,5 +1,6 @@
 """A 40-run screen of the realistic preset's design space (issue 21): the law's hold, the
-tolerance, the low-pass, the integral rule's reference and a dwell, each variant a Monte
+tolerance, the low-pass, the integral rule's reference, a dwell and the drift filter
+(``controller.drift_filter``, today's preset: :data:`PRESET`), each variant a Monte
 Carlo study of ``config/realistic.yaml`` with ``--set`` overrides on the same draws as the
 200-run studies (seeds 0-39 of them), and each event-triggered variant judged against
 time-triggered control with **its own law and low-pass** (the variant's ``baseline``) and
@@ -29,9 +30,12 @@ RUNS = 40
 DRAWS = ["--model-error", "0.2", "--disturbance-scale", "0.0,2.0", "--velocity", "0.1,0.02",
          "--margin", "0.05"]
 TIME = ["trigger.mode=time", "trigger.integral_reference=filtered"]
+#: what the variants of the previous preset (the held law at tolerance 0.04, before the drift
+#: filter) undo of today's config/realistic.yaml first, so that they stay what they measured
+PREVIOUS = ["controller.drift_filter=0.0", "trigger.filter=0.2", "trigger.tolerance=0.04"]
 
 #: name -> (overrides of config/realistic.yaml, the time-triggered variant it is judged by)
-VARIANTS: dict[str, tuple[list[str], str | None]] = {
+_BEFORE: dict[str, tuple[list[str], str | None]] = {
     # time-triggered, each law and low-pass sent at every step
     "time_hold0": ([*TIME, "controller.hold=0.0"], None),
     "time_hold0.1": ([*TIME, "controller.hold=0.1"], None),
@@ -94,6 +98,41 @@ VARIANTS: dict[str, tuple[list[str], str | None]] = {
                                               "trigger.tolerance=0.0075"],
                                              "time_hold0.3_filter0.5"),
 }
+
+
+def _drift(tau: str, filt: str, tol: str | None) -> list[str]:
+    """Overrides of today's preset (the drift filter): drift time constant, low-pass and, for
+    an event-triggered variant, the tolerance."""
+    sets = [f"controller.drift_filter={tau}", f"trigger.filter={filt}"]
+    return [*sets, f"trigger.tolerance={tol}"] if tol else [*TIME, *sets]
+
+
+#: the drift filter (config/realistic.yaml today: drift 2 s, low-pass 0.1 s, tolerance 0.008)
+_DRIFT: dict[str, tuple[list[str], str | None]] = {
+    "time_drift0.5_filter0.05": (_drift("0.5", "0.05", None), None),
+    "time_drift0.5_filter0.1": (_drift("0.5", "0.1", None), None),
+    "time_drift1_filter0.1": (_drift("1.0", "0.1", None), None),
+    "time_drift1_filter0.15": (_drift("1.0", "0.15", None), None),
+    "time_drift2_filter0.08": (_drift("2.0", "0.08", None), None),
+    "time_drift2_filter0.1": (_drift("2.0", "0.1", None), None),
+    "time_drift4_filter0.1": (_drift("4.0", "0.1", None), None),
+    "drift0.5_filter0.05_tol0.01": (_drift("0.5", "0.05", "0.01"), "time_drift0.5_filter0.05"),
+    "drift0.5_filter0.1_tol0.01": (_drift("0.5", "0.1", "0.01"), "time_drift0.5_filter0.1"),
+    "drift0.5_filter0.1_tol0.012": (_drift("0.5", "0.1", "0.012"), "time_drift0.5_filter0.1"),
+    "drift1_filter0.1_tol0.01": (_drift("1.0", "0.1", "0.01"), "time_drift1_filter0.1"),
+    "drift1_filter0.1_tol0.008": (_drift("1.0", "0.1", "0.008"), "time_drift1_filter0.1"),
+    "drift1_filter0.15_tol0.008": (_drift("1.0", "0.15", "0.008"), "time_drift1_filter0.15"),
+    "drift2_filter0.08_tol0.008": (_drift("2.0", "0.08", "0.008"), "time_drift2_filter0.08"),
+    "drift2_filter0.1_tol0.007": (_drift("2.0", "0.1", "0.007"), "time_drift2_filter0.1"),
+    "drift2_filter0.1_tol0.0075": (_drift("2.0", "0.1", "0.0075"), "time_drift2_filter0.1"),
+    "drift2_filter0.1_tol0.008": (_drift("2.0", "0.1", "0.008"), "time_drift2_filter0.1"),
+    "drift4_filter0.1_tol0.008": (_drift("4.0", "0.1", "0.008"), "time_drift4_filter0.1"),
+}
+#: every variant: the previous preset's neighbours (PREVIOUS first), then the drift filter's
+VARIANTS: dict[str, tuple[list[str], str | None]] = {
+    **{n: ([*PREVIOUS, *sets], own) for n, (sets, own) in _BEFORE.items()}, **_DRIFT}
+#: the variant that is config/realistic.yaml as it is (the first 40 seeds of its 200-run study)
+PRESET = "drift2_filter0.1_tol0.008"
 FIELDS = ["variant", "seed", "completed", "crossed", "steps_done", "wrench_max",
           "true_tail", "saturated"]
 
