@@ -54,61 +54,80 @@ from auv_formation.config import (
     ScenarioConfig,
     SimulationConfig,
     TransportConfig,
+    TriggerConfig,
 )
 from auv_formation.engine import simulate, simulate_metrics
-from auv_formation.event_controller import control_row, control_row_plain
-from auv_formation.lockstep import run_steps, run_steps_plain
+from auv_formation.event_controller import (
+    KERNEL_KINDS,
+    KIND_CHANNEL,
+    KIND_FULL,
+    KIND_MESSAGE,
+    KIND_MIXED,
+    control_row_for,
+    kernel_kind,
+)
+from auv_formation.lockstep import loop_for
 from auv_formation.observers.dispatch import observer_advance, observer_output, run_open_loop
 from auv_formation.scenario import build_scenario
 from auv_formation.stepper import ControllerStepper, ObserverStepper
-from plant_sim.jit import serial_twin
+from auv_formation.triggers.registry import MESSAGE_MODES, MODE_CODES, TRIGGER_MODES
 from plant_sim.link import Link
 from plant_sim.model import _kinematics_rows, kinematics, kinematics_inverse
 from plant_sim.plant import Plant, advance_rows, advance_rows_wrench, measure_rows, offer_row
 
 __all__ = ["ALL_STAGES", "FLAVOURED", "STAGES", "Stage", "cold_stages", "compile_kernels",
-           "ensure_compiled", "flavoured", "plain", "stage_order"]
+           "ensure_compiled", "flavoured", "kind_of", "plain", "stage_order"]
 
 #: How long a helper process may take to compile one stage (s): ten times the slowest stage
 #: measured on a loaded 2-core machine.
 HELPER_TIMEOUT_S = 1800.0
 
 
-def _tiny_config(channels: bool = False) -> ScenarioConfig:
+#: A trigger mode of each family, for the stages' tiny runs (:func:`_tiny_config`).
+_MODE_OF_FAMILY = {KIND_CHANNEL: TRIGGER_MODES[0], KIND_MESSAGE: MESSAGE_MODES[0]}
+
+
+def _tiny_config(kind: str = KIND_CHANNEL) -> ScenarioConfig:
+    """A one-follower run of three steps whose kernels are of the kind ``kind``
+    (:func:`~auv_formation.event_controller.kernel_kind`; ``mixed`` has no run of one
+    scenario: that of :data:`KIND_CHANNEL`)."""
     f = FollowerConfig(name="f", offset=(0.0, 1.0, 0.0, 0.0, 0.0), kappa1=2.0, kappa2=2.0,
                        initial_error=(0.1, -0.1, 0.1, 0.01, 0.01))
     sim = SimulationConfig(dt=0.01, duration=0.03)
-    if not channels:
-        return ScenarioConfig(followers=(f,), simulation=sim)
+    if kind != KIND_FULL:
+        mode = _MODE_OF_FAMILY.get(kind, TRIGGER_MODES[0])
+        return ScenarioConfig(followers=(f,), simulation=sim, trigger=TriggerConfig(mode=mode))
     return ScenarioConfig(followers=(f,), simulation=sim,
                           transport=TransportConfig(mode="channels", drop_probability=0.5,
                                                     delay_steps=1))
 
 
-def _plant(full: bool = False) -> None:
+def _plant(kind: str = KIND_CHANNEL) -> None:
     """What the plant node calls (``auv_formation/ros/plant_node.py``): the ``wrench``
-    transport without thrusters, or (``full``) the ``channels`` one and the kernels that the
-    thrusters' step calls."""
-    for cfg in ((_tiny_config(channels=True),) if full else (_tiny_config(),)):
-        sc = build_scenario(cfg)
-        tr = cfg.transport
-        plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
-                      cfg.simulation.plant_substeps, sc.transport,
-                      Link(tr.drop_probability, tr.delay_steps, tr.seed),
-                      noise_std=sc.noise_std, noise_seed=sc.noise_seed)
-        for _ in range(2):
-            plant.measured()
-            plant.offer_wrench(0, np.zeros(5))
-            plant.offer_channel(0, 1, 0.1)
-            plant.step()
+    transport without thrusters, or (kind ``full``) the ``channels`` one and the kernels that
+    the thrusters' step calls."""
+    cfg = _tiny_config(kind)
+    sc = build_scenario(cfg)
+    tr = cfg.transport
+    plant = Plant(sc.params, sc.eta0, sc.sigma0, sc.disturbance, sc.dt,
+                  cfg.simulation.plant_substeps, sc.transport,
+                  Link(tr.drop_probability, tr.delay_steps, tr.seed),
+                  noise_std=sc.noise_std, noise_seed=sc.noise_seed)
+    for _ in range(2):
+        plant.measured()
+        plant.offer_wrench(0, np.zeros(5))
+        plant.offer_channel(0, 1, 0.1)
+        plant.step()
 
 
-def _follower(full: bool = False) -> None:
-    """What an observer node and a controller node call, one step after another (``full``:
-    the controller of any run, :func:`~auv_formation.event_controller.control_row`)."""
-    sc = build_scenario(_tiny_config(channels=full))
+def _follower(kind: str = KIND_CHANNEL) -> None:
+    """What an observer node and a controller node call, one step after another: the
+    controller's twin of the kind ``kind`` (:func:`~auv_formation.event_controller.
+    control_row_for`; ``mixed``: the one a batch of both trigger families calls)."""
+    sc = build_scenario(_tiny_config(kind))
     ref = sc.references()
-    o, c = ObserverStepper(sc.rows(0)), ControllerStepper(sc.rows(0))
+    o = ObserverStepper(sc.rows(0))
+    c = ControllerStepper(sc.rows(0), kind=KIND_MIXED if kind == KIND_MIXED else None)
     x = np.array(sc.eta0[0])
     for k in range(2):
         o.output(x)
@@ -129,14 +148,17 @@ def _kinematics() -> None:
     kinematics_inverse(np.zeros((1, 5)), kinematics(np.zeros((1, 5)), np.ones((1, 5))))
 
 
-def _engine(full: bool = False) -> None:
-    # one scenario: the loop's serial twin
-    simulate(_tiny_config(channels=full), progress=False)
+def _engine(kind: str = KIND_CHANNEL) -> None:
+    # one scenario: the loop's serial twin (mixed: a sweep's check of step 0)
+    simulate(_tiny_config(kind), progress=False, kind=kind)
 
 
-def _batch(full: bool = False) -> None:
-    # two scenarios: the parallel loop
-    simulate_metrics([_tiny_config(channels=full), _tiny_config(channels=full)])
+def _batch(kind: str = KIND_CHANNEL) -> None:
+    # two scenarios: the parallel loop (mixed: one of each trigger family)
+    if kind == KIND_MIXED:
+        simulate_metrics([_tiny_config(KIND_CHANNEL), _tiny_config(KIND_MESSAGE)])
+    else:
+        simulate_metrics([_tiny_config(kind), _tiny_config(kind)])
 
 
 @dataclass(frozen=True)
@@ -154,48 +176,90 @@ class Stage:
     cpu_s: float = 1.0
 
 
-STAGES: dict[str, Stage] = {s.name: s for s in (
-    Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows_wrench], cpu_s=8.2),
-    Stage("follower", _follower,
-          lambda: [observer_output, observer_advance, control_row_plain], cpu_s=11.3),
-    Stage("engine", _engine, lambda: [serial_twin(run_steps_plain)], ("plant", "follower"),
-          cpu_s=6.6),
-    Stage("batch", _batch, lambda: [run_steps_plain], ("plant", "follower"), cpu_s=16.9),
-    Stage("replay", _replay, lambda: [run_open_loop], ("follower",), cpu_s=0.3),
-    Stage("kinematics", _kinematics, lambda: [_kinematics_rows], cpu_s=0.3),
-    Stage("plant_full", functools.partial(_plant, True),
-          lambda: [measure_rows, offer_row, advance_rows], cpu_s=19.6),
-    Stage("follower_full", functools.partial(_follower, True),
-          lambda: [observer_output, observer_advance, control_row], cpu_s=13.6),
-    Stage("engine_full", functools.partial(_engine, True), lambda: [serial_twin(run_steps)],
-          ("plant_full", "follower_full"), cpu_s=6.5),
-    Stage("batch_full", functools.partial(_batch, True), lambda: [run_steps],
-          ("plant_full", "follower_full"), cpu_s=16.9),
-)}
-#: The stages with a ``_full`` version (:func:`flavoured`).
+#: The name of each stage of :data:`FLAVOURED` per kind of kernels (:func:`kind_of`): the
+#: paper's kind (``channel``) has the stage's own name.
+_SUFFIX = {KIND_CHANNEL: "", KIND_MESSAGE: "_message", KIND_MIXED: "_mixed", KIND_FULL: "_full"}
+
+
+def _name(stage: str, kind: str) -> str:
+    if stage == "plant":  # the plant has no trigger: one plant without thrusters
+        return "plant_full" if kind == KIND_FULL else "plant"
+    return stage + _SUFFIX[kind]
+
+
+def _stages() -> list[Stage]:
+    out = [Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows_wrench],
+                 cpu_s=7.5),
+           Stage("plant_full", functools.partial(_plant, KIND_FULL),
+                 lambda: [measure_rows, offer_row, advance_rows], cpu_s=19.6)]
+    follower_s = {KIND_CHANNEL: 8.0, KIND_MESSAGE: 8.5, KIND_MIXED: 10.7, KIND_FULL: 13.6}
+    for kind in KERNEL_KINDS:
+        row = control_row_for(kind)
+        out.append(Stage(_name("follower", kind), functools.partial(_follower, kind),
+                         lambda row=row: [observer_output, observer_advance, row],
+                         cpu_s=follower_s[kind]))
+    for kind in KERNEL_KINDS:
+        needs = (_name("plant", kind), _name("follower", kind))
+        out.append(Stage(_name("engine", kind), functools.partial(_engine, kind),
+                         lambda kind=kind: [loop_for(kind, parallel=False)], needs,
+                         cpu_s=6.0))
+        out.append(Stage(_name("batch", kind), functools.partial(_batch, kind),
+                         lambda kind=kind: [loop_for(kind, parallel=True)], needs,
+                         cpu_s=16.9))
+    out += [Stage("replay", _replay, lambda: [run_open_loop], ("follower",), cpu_s=0.3),
+            Stage("kinematics", _kinematics, lambda: [_kinematics_rows], cpu_s=0.3)]
+    return out
+
+
+STAGES: dict[str, Stage] = {s.name: s for s in _stages()}
+#: The stages with a version per kind of kernels (:func:`flavoured`).
 FLAVOURED: tuple[str, ...] = ("plant", "follower", "engine", "batch")
 
 
+def kind_of(*configs: Any) -> str:
+    """The kind of kernels the runs of ``configs`` use together (one configuration: its run;
+    several: one batch of them, or a sweep's runs; :func:`~auv_formation.event_controller.
+    kernel_kind` of their transport, thrusters and trigger modes: what
+    :func:`~auv_formation.lockstep.loop_for`, :class:`~auv_formation.stepper.ControllerStepper`
+    and :class:`~plant_sim.plant.Plant` choose their kernels by)."""
+    return kernel_kind(all(c.transport.mode == "wrench" for c in configs),
+                       any(c.thrusters.enabled for c in configs),
+                       [MODE_CODES[c.trigger.mode] for c in configs])
+
+
 def plain(cfg: Any) -> bool:
-    """Whether a run of ``cfg`` uses the stages without ``_full``: the ``wrench`` transport and
-    no thrusters (what :func:`auv_formation.lockstep.loop_for`, :class:`Plant` and the
-    controller's stepper choose their kernels by)."""
-    return cfg.transport.mode == "wrench" and not cfg.thrusters.enabled
+    """Whether a run of ``cfg`` uses kernels without thrusters (the ``wrench`` transport and
+    no thrusters: every kind but ``full``, :func:`kind_of`)."""
+    return kind_of(cfg) != KIND_FULL
 
 
-def flavoured(names: Iterable[str], configs: Iterable[Any] = (),
-              every: bool = False) -> tuple[str, ...]:
-    """The stages ``names`` as the runs of ``configs`` use them: each of :data:`FLAVOURED` as
-    it is when a configuration is :func:`plain`, its ``_full`` version when one is not (both
-    for a mix, or with ``every``); no configurations: the plain ones."""
-    kinds = {True, False} if every else ({plain(c) for c in configs} or {True})
+def flavoured(names: Iterable[str], configs: Iterable[Any] = (), every: bool = False,
+              together: bool = False) -> tuple[str, ...]:
+    """The stages ``names`` as the runs of ``configs`` use them: each of :data:`FLAVOURED` in
+    the version of each configuration's kind (:func:`kind_of`), or with ``every`` of every
+    kind (a run of one scenario is never ``mixed``); no configurations: the paper's
+    (``channel``). With ``together`` the configurations' runs share the kernels of one kind
+    (:func:`kind_of` of them all: a sweep over trigger modes, whose batches and check of step
+    0 run ``mixed`` when the modes are of both families)."""
+    configs = list(configs)
+    if every:
+        kinds = [k for k in KERNEL_KINDS if k != KIND_MIXED]
+    elif together and configs:
+        kinds = [kind_of(*configs)]
+    else:
+        kinds = list(dict.fromkeys(kind_of(c) for c in configs)) or [KIND_CHANNEL]
     out: list[str] = []
     for n in names:
-        if n in FLAVOURED:
-            out += [m for m, k in ((n, True), (f"{n}_full", False)) if k in kinds]
-        else:
+        if n not in FLAVOURED:
             out.append(n)
+            continue
+        for kind in list(KERNEL_KINDS) if every and n == "batch" else kinds:
+            m = _name(n, kind)
+            if m not in out:
+                out.append(m)
     return tuple(out)
+
+
 #: Every stage, in an order that respects ``needs``.
 ALL_STAGES: tuple[str, ...] = tuple(STAGES)
 

@@ -24,7 +24,13 @@ import numpy as np
 from auv_formation.accumulators import Accumulators, metrics_from_accumulators, settling_e1
 from auv_formation.config import ScenarioConfig
 from auv_formation.crossings import crossing, governed_left
-from auv_formation.event_controller import HOLD_ROWS
+from auv_formation.event_controller import (
+    HOLD_ROWS,
+    KIND_CHANNEL,
+    KIND_MESSAGE,
+    KIND_MIXED,
+    kernel_kind,
+)
 from auv_formation.lockstep import (
     SIG_INDEX,
     STATUS_RUNNING,
@@ -142,13 +148,22 @@ def _no_logs() -> Logs:
                 signals=np.zeros((0, 0, 0, 5)), slot=np.full(len(SIG_INDEX), -1, np.int64))
 
 
-def _run(sc: Scenario, shared: Shared, rows: Rows, logs: Logs, progress: bool | None) -> float:
+def _run(sc: Scenario, shared: Shared, rows: Rows, logs: Logs, progress: bool | None,
+         kind: str | None = None) -> float:
     """Run every step in chunks (a progress bar between them); return the wall time (s).
     One scenario (one group) runs the loop's serial twin: the parallel loop has nothing to
     share out and compiles in three times as long (:func:`plant_sim.jit.serial_twin`). Runs with
-    the ``wrench`` transport and no thrusters run ``run_steps_plain`` (:func:`loop_for`)."""
+    the ``wrench`` transport and no thrusters run a twin without them, of the trigger family
+    (or families) of its rows (:func:`loop_for`, :func:`kernel_kind`), or those of ``kind`` if
+    given (a kind that covers the rows': :data:`~auv_formation.event_controller.KIND_MIXED`
+    for either trigger family)."""
     K = sc.steps
-    loop = loop_for(bool(shared.wrench), rows.act.shape[1] > 0, len(rows.group_start) > 1)
+    own = kernel_kind(bool(shared.wrench), rows.act.shape[1] > 0, rows.modes)
+    if kind is None:
+        kind = own
+    elif not (kind == own or (kind == KIND_MIXED and own in (KIND_CHANNEL, KIND_MESSAGE))):
+        raise ValueError(f"the kernels of kind {kind!r} cannot run a run of kind {own!r}")
+    loop = loop_for(kind, len(rows.group_start) > 1)
     bar = _progress(K, progress, sc.config.name)
     t0 = time.perf_counter()
     try:
@@ -193,11 +208,14 @@ def simulate(
     config: ScenarioConfig | Scenario,
     progress: bool | None = None,
     signals: tuple[str, ...] = SIGNALS,
+    kind: str | None = None,
 ) -> SimResult:
     """Run a scenario in-process and record it.
 
     ``signals`` selects which per-step arrays are kept (all by default); ``progress`` shows a
-    progress bar (default: when stderr is a terminal and the run is long).
+    progress bar (default: when stderr is a terminal and the run is long); ``kind`` the
+    kernels' kind if not the run's own (:func:`_run`: a sweep's check of step 0 runs those of
+    its batches, which it has compiled).
     """
     sc = config if isinstance(config, Scenario) else build_scenario(config)
     K, N = sc.steps, sc.n
@@ -211,7 +229,7 @@ def simulate(
         sent=np.zeros((K, N), dtype=np.bool_), signals=np.full((len(signals), K, N, 5), np.nan),
         slot=slot)
     logs.eta[0], logs.sigma[0] = sc.eta0, sc.sigma0
-    wall = _run(sc, shared, rows, logs, progress)
+    wall = _run(sc, shared, rows, logs, progress, kind)
     result = SimResult(
         names=sc.names, dt=sc.dt, t=sc.time_grid(), eta=logs.eta, sigma=logs.sigma,
         fired=logs.fired, relative=logs.relative, sent=logs.sent,
@@ -294,15 +312,17 @@ def simulate_metrics(
     progress: bool | None = None,
     row_ids: np.ndarray | None = None,
     link_seeds: np.ndarray | None = None,
+    kind: str | None = None,
 ) -> BatchMetrics:
     """Run scenarios as one batch keeping only the accumulated figures of merit (no per-step
-    arrays: memory stays O(rows) whatever the horizon)."""
+    arrays: memory stays O(rows) whatever the horizon); ``kind``: the kernels' kind if not
+    the batch's own (:func:`_run`; a sweep runs all its batches with one kind)."""
     if isinstance(configs, Scenario):
         sc = configs
     else:
         sc, _ = stack_scenarios([build_scenario(c) for c in configs])
     shared, rows = _inputs(sc, row_ids, link_seeds)
-    wall = _run(sc, shared, rows, _no_logs(), progress)
+    wall = _run(sc, shared, rows, _no_logs(), progress, kind)
     acc = Accumulators(0)
     acc.fa, acc.ia, acc.counts = rows.fa, rows.ia, rows.counts
     followers, settle = [], []

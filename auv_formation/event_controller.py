@@ -20,6 +20,7 @@ With d = 0 the observer gets the input after the decision (:data:`WK_OBS` = :dat
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -36,12 +37,14 @@ from auv_formation.controller import (
     law_row,
 )
 from auv_formation.governor import governed_reference, no_governor
-from auv_formation.triggers.dispatch import rule_row
+from auv_formation.triggers.dispatch import rule_row, rule_row_channel, rule_row_message
 from auv_formation.triggers.filter import filter_row
 from auv_formation.triggers.layout import TC_GATE, TG_FILT, TRIGGER_STATE
 from auv_formation.triggers.params import TriggerDecision
+from auv_formation.triggers.registry import WHOLE_MESSAGE_CODES
 from plant_sim.jit import kernel, swapped
 from plant_sim.model import attitude, kinematics, kinematics_inverse, rotate, rotate_inverse
+from plant_sim.plant import plain_plant
 from plant_sim.thrusters import (
     A_FCMD,
     A_GOV_K,
@@ -61,8 +64,11 @@ from plant_sim.thrusters import (
 if TYPE_CHECKING:  # only annotations: the scenario stands above the kernels
     from auv_formation.scenario import Scenario
 
-__all__ = ["HOLD_ROWS", "WORK_ROWS", "ControlStep", "HoldState", "applied_input",
-           "control_row", "control_row_plain", "control_step", "initial_hold", "wrench_from_input"]
+__all__ = ["HOLD_ROWS", "KERNEL_KINDS", "KIND_CHANNEL", "KIND_FULL", "KIND_MESSAGE",
+           "KIND_MIXED", "WORK_ROWS", "ControlStep", "HoldState", "applied_input",
+           "control_row", "control_row_channel", "control_row_for", "control_row_message",
+           "control_row_plain", "control_step", "initial_hold", "kernel_kind",
+           "wrench_from_input"]
 
 #: Rows of the hold array: body wrench last sent (N, N m), earth-frame input last sent
 #: (m/s^2, rad/s^2), previous virtual velocity (m/s, rad/s); from H_HIST on, the wrenches
@@ -223,12 +229,57 @@ def _no_allocated_input(act: np.ndarray, mass: np.ndarray, ct: float, st: float,
     return None
 
 
+_PLAIN = dict(governed_reference=no_governor, allocated_input=_no_allocated_input,
+              achieved=no_achieved, lagged=no_lagged, thrusters_step=no_thrusters_step)
 #: :func:`control_row` for a follower without thrusters (``act`` with no rows, so ``thr`` is
-#: False): the same operations on that path; it compiles neither the allocation nor the
-#: governor (docs/performance.md, "Cold start, part 4").
-control_row_plain = swapped(control_row, "control_row_plain", governed_reference=no_governor,
-                            allocated_input=_no_allocated_input, achieved=no_achieved,
-                            lagged=no_lagged, thrusters_step=no_thrusters_step)
+#: False) and any trigger mode: the same operations on that path; it compiles neither the
+#: allocation nor the governor (docs/performance.md, "Cold start, part 4").
+control_row_plain = swapped(control_row, "control_row_plain", **_PLAIN)
+#: :func:`control_row_plain` for the per-channel trigger modes only (the paper's
+#: ``switching`` among them, :func:`~auv_formation.triggers.dispatch.rule_row_channel`): it
+#: compiles none of the whole-message rules (docs/performance.md, "Cold start, part 5").
+control_row_channel = swapped(control_row, "control_row_channel", **_PLAIN,
+                              rule_row=rule_row_channel)
+#: :func:`control_row_plain` for the whole-message trigger modes only
+#: (:func:`~auv_formation.triggers.dispatch.rule_row_message`).
+control_row_message = swapped(control_row, "control_row_message", **_PLAIN,
+                              rule_row=rule_row_message)
+
+#: The kinds of kernels a run uses (:func:`kernel_kind`): the ``wrench`` transport without
+#: thrusters and per-channel trigger modes only (the paper's), whole-message modes only, or
+#: both (a batch of several modes); every other run (``channels``, thrusters).
+KIND_CHANNEL, KIND_MESSAGE, KIND_MIXED, KIND_FULL = "channel", "message", "mixed", "full"
+KERNEL_KINDS: tuple[str, ...] = (KIND_CHANNEL, KIND_MESSAGE, KIND_MIXED, KIND_FULL)
+
+
+def kernel_kind(wrench: bool, thrusters: bool, modes: Iterable[int]) -> str:
+    """Which twins a run of the ``wrench`` transport (``wrench``), with thrusters or not
+    (``thrusters``) and the trigger mode codes ``modes`` (one per row; none: any) runs: the
+    one choice the loop (:func:`auv_formation.lockstep.loop_for`), the controller's stepper
+    and the compile stages (:func:`auv_formation.compile.kind_of`) all make with it, and
+    :class:`~plant_sim.plant.Plant` its plant-level half
+    (:func:`~plant_sim.plant.plain_plant`). A twin is only ever called with the rows it was
+    chosen for, so its stand-ins are never reached and the numbers are those of
+    :func:`control_row` (:func:`plant_sim.jit.swapped`)."""
+    if not plain_plant(bool(wrench), bool(thrusters)):
+        return KIND_FULL
+    families = {bool(WHOLE_MESSAGE_CODES[int(m)]) for m in modes}
+    if families == {False}:
+        return KIND_CHANNEL
+    if families == {True}:
+        return KIND_MESSAGE
+    return KIND_MIXED
+
+
+#: The control row of each kind (:func:`kernel_kind`).
+_ROW_OF_KIND = {KIND_CHANNEL: control_row_channel, KIND_MESSAGE: control_row_message,
+                KIND_MIXED: control_row_plain, KIND_FULL: control_row}
+
+
+def control_row_for(kind: str) -> Callable[..., bool]:
+    """The control row (a twin of :func:`control_row`) of the kind ``kind``
+    (:func:`kernel_kind`)."""
+    return _ROW_OF_KIND[kind]
 
 
 @dataclass(frozen=True)

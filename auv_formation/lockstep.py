@@ -32,11 +32,17 @@ from auv_formation.accumulators import accumulate_row
 from auv_formation.controller import L_E1, L_E2, L_UBAR, L_VD
 from auv_formation.event_controller import (
     H_TAU,
+    KIND_CHANNEL,
+    KIND_FULL,
+    KIND_MESSAGE,
+    KIND_MIXED,
     WK_NEW,
     WK_OBS,
     WK_VARPI,
     WORK_ROWS,
     control_row,
+    control_row_channel,
+    control_row_message,
     control_row_plain,
 )
 from auv_formation.observers.dispatch import observer_advance, observer_output
@@ -47,7 +53,8 @@ from plant_sim.noise import measure
 from plant_sim.plant import advance_row, advance_row_wrench, offer_row
 
 __all__ = ["SIG_INDEX", "STATUS_RUNNING", "STATUS_SINGULAR", "STATUS_VIOLATION", "Logs",
-           "Rows", "Shared", "loop_for", "run_steps", "run_steps_plain"]
+           "Rows", "Shared", "loop_for", "run_steps", "run_steps_channel", "run_steps_message",
+           "run_steps_plain"]
 
 #: Index of each recordable signal (the order of :data:`auv_formation.result.SIGNALS`).
 SIG_INDEX: dict[str, int] = {n: i for i, n in enumerate(
@@ -298,16 +305,30 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
 
 
 #: :func:`run_steps` for scenarios with the ``wrench`` transport and no thrusters (the
-#: paper's): the same operations, with :func:`~auv_formation.event_controller.control_row_plain`
-#: and :func:`~plant_sim.plant.advance_row_wrench`, which compile neither the thrusters nor the
+#: paper's) and any trigger modes: the same operations, with
+#: :func:`~auv_formation.event_controller.control_row_plain` and
+#: :func:`~plant_sim.plant.advance_row_wrench`, which compile neither the thrusters nor the
 #: earth-frame input's RK4 (docs/performance.md, "Cold start, part 4"). Its serial twin is
 #: ``serial_twin(run_steps_plain)``; :func:`loop_for` chooses.
 run_steps_plain = swapped(run_steps, "run_steps_plain", control_row=control_row_plain,
                           advance_row=advance_row_wrench)
+#: :func:`run_steps_plain` for per-channel trigger modes only (the paper's: the control row
+#: without the whole-message rules, :func:`~auv_formation.event_controller.control_row_channel`;
+#: docs/performance.md, "Cold start, part 5").
+run_steps_channel = swapped(run_steps, "run_steps_channel", control_row=control_row_channel,
+                            advance_row=advance_row_wrench)
+#: :func:`run_steps_plain` for whole-message trigger modes only.
+run_steps_message = swapped(run_steps, "run_steps_message", control_row=control_row_message,
+                            advance_row=advance_row_wrench)
+
+#: The loop of each kind (:func:`~auv_formation.event_controller.kernel_kind`).
+_LOOP_OF_KIND = {KIND_CHANNEL: run_steps_channel, KIND_MESSAGE: run_steps_message,
+                 KIND_MIXED: run_steps_plain, KIND_FULL: run_steps}
 
 
-def loop_for(wrench: bool, thrusters: bool, parallel: bool) -> Callable[..., None]:
-    """The loop a run needs: :func:`run_steps_plain` for the ``wrench`` transport without
-    thrusters, else :func:`run_steps`; its serial twin unless ``parallel``."""
-    loop = run_steps_plain if wrench and not thrusters else run_steps
+def loop_for(kind: str, parallel: bool) -> Callable[..., None]:
+    """The loop of a run whose kernels are of the kind ``kind``
+    (:func:`~auv_formation.event_controller.kernel_kind` of its transport, thrusters and
+    trigger modes); its serial twin unless ``parallel``."""
+    loop = _LOOP_OF_KIND[kind]
     return loop if parallel else serial_twin(loop)

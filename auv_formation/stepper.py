@@ -19,8 +19,8 @@ from auv_formation.event_controller import (
     WK_OBS,
     WK_VARPI,
     WORK_ROWS,
-    control_row,
-    control_row_plain,
+    control_row_for,
+    kernel_kind,
 )
 from auv_formation.observers.dispatch import observer_advance, observer_output
 from auv_formation.observers.kinds import OBS_RSDASO_IMPLICIT, P_STEP
@@ -70,7 +70,7 @@ class ControllerStepper:
     After :meth:`step`: ``applied`` (the input from t_k, what the observer integrates),
     ``tau`` (the body wrench held), ``fired``, and the law's signals."""
 
-    def __init__(self, sc: Scenario) -> None:
+    def __init__(self, sc: Scenario, kind: str | None = None) -> None:
         assert sc.n == 1, "a stepper runs one follower"
         self.sc = sc
         self.offset = np.ascontiguousarray(sc.offsets[0])
@@ -91,10 +91,13 @@ class ControllerStepper:
         self._in = np.zeros((5, 5))  # x0, x0_dot, x0_ddot, v_hat, drift
         #: the packed thruster layout and governor (no rows: unlimited input)
         self.act = np.ascontiguousarray(sc.thruster_rows()[0])
-        # the twin without thrusters for the wrench transport without them (as the loop,
-        # lockstep.loop_for): it compiles neither the allocation nor the governor
-        self._row = control_row_plain if self.wrench and self.act.shape[0] == 0 else \
-            control_row
+        # the twin of this follower's kind, as the loop chooses its own (lockstep.loop_for):
+        # without thrusters it compiles neither the allocation nor the governor, and only the
+        # trigger family of its mode. ``kind`` (a kind that covers this follower's: the
+        # compile stage of a batch of both families) overrides it.
+        self.kind = kernel_kind(self.wrench, self.act.shape[0] > 0, (self.mode,)) \
+            if kind is None else kind
+        self._row = control_row_for(self.kind)
 
     def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,
              x0_ddot: np.ndarray, v_hat: np.ndarray, drift: np.ndarray) -> bool:

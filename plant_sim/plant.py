@@ -21,7 +21,7 @@ from plant_sim.noise import measure
 from plant_sim.thrusters import P_APPLIED, no_thrusters_step, plant_state, thrusters_step
 
 __all__ = ["Plant", "advance_row", "advance_row_wrench", "advance_rows", "advance_rows_thrusters",
-           "advance_rows_wrench", "offer_row"]
+           "advance_rows_wrench", "offer_row", "plain_plant"]
 
 
 @kernel
@@ -125,6 +125,15 @@ advance_row_wrench = swapped(advance_row, "advance_row_wrench",
 #: :func:`advance_rows` with :func:`advance_row_wrench` (``wrench`` True only).
 advance_rows_wrench = swapped(advance_rows, "advance_rows_wrench",
                               advance_row=advance_row_wrench)
+
+
+def plain_plant(wrench: bool, thrusters: bool) -> bool:
+    """Whether a run with the ``wrench`` transport (``wrench``) and thrusters (``thrusters``)
+    runs the twins without thrusters (:func:`advance_row_wrench` and the callers' twins of
+    it): the ``wrench`` transport and no thrusters. The one plant-level half of the choice of
+    kernels; :func:`auv_formation.event_controller.kernel_kind` (the loop, the controller's
+    stepper, the compile stages) adds the trigger's to it, and :class:`Plant` calls this."""
+    return wrench and not thrusters
 
 
 @kernel
@@ -254,14 +263,17 @@ class Plant:
     def step(self) -> None:
         """Integrate from t_k to t_{k+1} with the held inputs (RK4, zero-order hold)."""
         L = self.link
-        if self.act is not None:
+        thr = self.act is not None
+        if thr:  # the thrusters' plant (advance_row with thr True)
             bad = advance_rows_thrusters(
                 L.ideal, L.delay_steps, self.k, self.t, self.freqs, self.models, self.eta,
                 self.sigma, self.held, self.ring_val, self.ring_mask, self._trig, self.d_const,
                 self.d_sin, self.d_cos, self.dt, self.substeps, self._work, self.delivered,
                 self.act, self.thruster_state)
         else:
-            step = advance_rows_wrench if self.transport == "wrench" else advance_rows
+            # the twin without thrusters, as the loop and the controller choose theirs
+            plain = plain_plant(self.transport == "wrench", thr)
+            step = advance_rows_wrench if plain else advance_rows
             bad = step(L.ideal, self.transport == "wrench", L.delay_steps, self.k, self.t,
                        self.freqs, self.models, self.eta, self.sigma, self.held,
                        self.ring_val, self.ring_mask, self._trig, self.d_const, self.d_sin,

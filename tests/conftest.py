@@ -72,9 +72,10 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 #: the kernels a ROS graph's nodes load (auv_formation/ros/launch.py compiles them first), the
 #: engine most ROS tests compare the run with (``simulate`` compiles it silently) and what the
 #: report of a bag adds (auv_formation/cli/report.py: replay, kinematics); both kinds of each
-#: (auv_formation/compile.py: the paper's wrench transport without thrusters, and the rest)
+#: (auv_formation/compile.py: the paper's wrench transport without thrusters, and the rest),
+#: and the whole-message trigger modes' twins (config/efficient.yaml's)
 ROS_STAGES = ("plant", "follower", "engine", "replay", "kinematics", "plant_full",
-              "follower_full", "engine_full")
+              "follower_full", "engine_full", "follower_message", "engine_message")
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:

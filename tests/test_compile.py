@@ -57,6 +57,16 @@ _COMMANDS = {
     "simulate-thrusters": "from auv_formation.cli import main\n"
                           "assert main(['simulate', 'config/thrusters.yaml', '--steps', '2',"
                           " '--no-progress']) == 0",
+    # a whole-message trigger mode (config/efficient.yaml's integral): the twins of that family
+    "simulate-message": "from auv_formation.cli import main\n"
+                        "assert main(['simulate', 'config/efficient.yaml', '--steps', '2',"
+                        " '--no-progress']) == 0",
+    # a sweep over modes of both families: its check of step 0 and its batches run the
+    # kernels of both (mixed), compiled by its ensure_compiled
+    "sweep": "import sys, tempfile\nfrom auv_formation.cli import main\n"
+             "assert main(['sweep', 'config/paper.yaml', '--out', tempfile.mkdtemp(),"
+             " '--steps', '2', '--grid', '1', '--tolerance-grid', '1',"
+             " '--modes', 'switching,vector', '--no-progress']) == 0",
     # the node processes of `launch` after the launcher's ensure_compiled: the plant node's
     # Plant and each follower's steppers, as tests/oracles.py runs them, both transports
     "nodes": "from auv_formation.compile import ensure_compiled\n"

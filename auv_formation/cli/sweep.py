@@ -63,9 +63,11 @@ def _floats(text: str, flag: str = "--grid") -> list[float]:
     return values
 
 
-def _stops_at_step_0(config: str, overrides: list[str], modes: Sequence[str]) -> str | None:
+def _stops_at_step_0(config: str, overrides: list[str], modes: Sequence[str],
+                     kind: str | None = None) -> str | None:
     """The stop reason if the scenario's first step fails in one of ``modes`` (a run with no
-    completed step has no metrics), else None. One step per mode: milliseconds."""
+    completed step has no metrics), else None. One step per mode: milliseconds, with the
+    kernels of the kind ``kind`` (those of the sweep's batches; default: each run's own)."""
     from dataclasses import replace
 
     import numpy as np
@@ -80,7 +82,7 @@ def _stops_at_step_0(config: str, overrides: list[str], modes: Sequence[str]) ->
         one = replace(cfg, simulation=replace(cfg.simulation, duration=cfg.simulation.dt))
         with np.errstate(all="ignore"):
             r = simulate(build_scenario(one, validate_config=False), progress=False,
-                         signals=())
+                         signals=(), kind=kind)
         if r.steps_done == 0:
             return f"trigger {mode}: {r.stop_reason or 'no step completed'}"
     return None
@@ -129,8 +131,10 @@ def _sweep_sets(overrides: Sequence[str]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Trigger modes x threshold factors: CSV and Pareto chart of messages against error."""
+    from dataclasses import replace
+
     from auv_formation.budget import check_memory, engine_bytes
-    from auv_formation.compile import ensure_compiled, flavoured
+    from auv_formation.compile import ensure_compiled, flavoured, kind_of
     from auv_formation.config import load_config, steps_override
     from auv_formation.sweep import (
         DEFAULT_FACTORS,
@@ -160,9 +164,12 @@ def run(args: argparse.Namespace) -> int:
         args.config, list(args.overrides), args.steps)])
     check_memory(cfg, engine_bytes(cfg, signals=2), "each sweep run's record",
                  copies=args.jobs, key="--steps")
-    ensure_compiled(*flavoured(("engine", "batch"), [cfg]))  # the check of step 0, then the batches
+    # the check of step 0, then the batches: the kernels of every swept mode (kind_of)
+    runs = [replace(cfg, trigger=replace(cfg.trigger, mode=m)) for m in modes or DEFAULT_MODES]
+    ensure_compiled(*flavoured(("engine", "batch"), runs, together=True))
     reason = _stops_at_step_0(args.config, [*args.overrides, steps_override(
-        args.config, list(args.overrides), args.steps)], modes or DEFAULT_MODES)
+        args.config, list(args.overrides), args.steps)], modes or DEFAULT_MODES,
+        kind_of(*runs))
     if reason:
         print(f"sweep: runs would stop at step 0, with no step to take metrics of: {reason}",
               file=sys.stderr)

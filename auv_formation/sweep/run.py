@@ -70,6 +70,7 @@ def run_sweep(points: Sequence[SweepPoint], jobs: int = 2,
     batch's wall time shared equally."""
     import numba
 
+    from auv_formation.compile import kind_of
     from auv_formation.engine import simulate_metrics
     from auv_formation.montecarlo.study import unstacked_reason
 
@@ -82,8 +83,11 @@ def run_sweep(points: Sequence[SweepPoint], jobs: int = 2,
     for i, p in enumerate(points):
         groups.setdefault(_batch_key(p.config), []).append(i)
     slots: list[SweepRow | None] = [None] * len(points)
+    # every batch with the kernels of all the points' kind, which the command compiled
+    # (mixed for modes of both trigger families: one loop, not one per family)
+    kind = kind_of(*[p.config for p in points])
     for idx in groups.values():
-        bm = simulate_metrics([points[i].config for i in idx], progress=progress)
+        bm = simulate_metrics([points[i].config for i in idx], progress=progress, kind=kind)
         share = bm.wall_s / len(idx)
         for g, i in enumerate(idx):
             slots[i] = _row(i, points[i], bm.followers[g], bm.steps_done[g],

@@ -38,9 +38,9 @@ from auv_formation.triggers.registry import (
     MODE_VECTOR,
     WHOLE_MESSAGE_CODES,
 )
-from plant_sim.jit import inline_kernel, kernel
+from plant_sim.jit import inline_kernel, kernel, swapped
 
-__all__ = ["message_decide", "message_row", "rule_row"]
+__all__ = ["message_decide", "message_row", "rule_row", "rule_row_channel", "rule_row_message"]
 
 
 @inline_kernel
@@ -96,6 +96,33 @@ def rule_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool, held: n
                     fired, varpi, relative)
     else:
         decide_row(mode, tc, tstate, first, held, u_f, e2_f, new_held, fired, varpi, relative)
+
+
+@inline_kernel
+def _no_message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
+                    held: np.ndarray, lout: np.ndarray, u_bar: np.ndarray, gains: np.ndarray,
+                    lopts: np.ndarray, dt: float, new_held: np.ndarray, fired: np.ndarray,
+                    varpi: np.ndarray, relative: np.ndarray) -> None:
+    """:func:`message_row` where every mode is a per-channel one: never called (a stand-in
+    in the twins of :func:`plant_sim.jit.swapped`)."""
+    return None
+
+
+@inline_kernel
+def _no_decide_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
+                   held: np.ndarray, u_bar: np.ndarray, e2: np.ndarray, new_held: np.ndarray,
+                   fired: np.ndarray, varpi: np.ndarray, relative: np.ndarray) -> None:
+    """:func:`~auv_formation.triggers.channel.decide_row` where every mode is a
+    whole-message one: never called (a stand-in, as :func:`_no_message_row`)."""
+    return None
+
+
+#: :func:`rule_row` for the per-channel modes only (:data:`~auv_formation.triggers.registry.
+#: PER_CHANNEL`, the paper's ``switching`` among them): the same operations for those codes;
+#: it compiles none of the whole-message rules (docs/performance.md, "Cold start, part 5").
+rule_row_channel = swapped(rule_row, "rule_row_channel", message_row=_no_message_row)
+#: :func:`rule_row` for the whole-message modes only: it compiles no per-channel rule.
+rule_row_message = swapped(rule_row, "rule_row_message", decide_row=_no_decide_row)
 
 
 @kernel
