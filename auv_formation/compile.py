@@ -5,7 +5,7 @@ and caches them on disk (:mod:`plant_sim.jit`); later processes load them from t
 kernels are compiled in *stages*, each the calls one part of the project makes:
 
 ========== ======================================================= ====================
-stage      what it compiles                                        used by
+stage      what it compiles (for the kind of the run, below)       used by
 ========== ======================================================= ====================
 plant      the plant's step, link and noise (:class:`Plant`)        plant node, engine
 follower   one follower's observer and controller (the steppers)    observer and
@@ -19,12 +19,30 @@ replay     the observers run open loop on a recording               ``report``
 kinematics earth-frame velocity from the pose and body velocity     metrics, ``report``
 ========== ======================================================= ====================
 
-The first four compile the kernels of a run with the ``wrench`` transport and no thrusters
-(the paper's; the twins of :func:`plant_sim.jit.swapped`: ``advance_row_wrench``,
-``control_row_plain``, ``run_steps_plain``, which compile neither the thrusters nor the
-earth-frame input's RK4); ``plant_full``, ``follower_full``, ``engine_full`` and
-``batch_full`` those of any other run (the ``channels`` transport, thrusters).
-:func:`flavoured` turns a command's stages into those its configurations use.
+The kernels a run calls are twins of one source (:func:`plant_sim.jit.swapped`) of the
+*kind* of the run (:func:`kind_of`, i.e. :func:`auv_formation.event_controller.kernel_kind`,
+the one choice the loop, the controller's stepper and the :class:`Plant` make too):
+
+=========== ========================================================== ==================
+kind        runs                                                       stages
+=========== ========================================================== ==================
+``channel`` ``wrench`` transport, no thrusters, per-channel trigger     plant, follower,
+            modes (the paper's): ``advance_row_wrench``,                engine, batch
+            ``control_row_channel``, ``run_steps_channel``
+``message`` the same with whole-message modes: ``control_row_message``, ``*_message``
+            ``run_steps_message``
+``mixed``   the same with modes of both families (a sweep's batches     ``*_mixed``
+            and its check of step 0): ``control_row_plain``,
+            ``run_steps_plain``
+``full``    any other run (``channels`` transport, thrusters):          ``*_full``
+            ``advance_row``, ``control_row``, ``run_steps``
+=========== ========================================================== ==================
+
+A twin without thrusters compiles neither the thrusters nor the earth-frame input's RK4; a
+twin of one trigger family compiles none of the other family's rules (its stand-ins are
+never reached: the numbers are the same). The plant has no trigger: ``plant`` serves the
+first three kinds. :func:`flavoured` turns a command's stages into those its configurations
+use (``together``: of one kind for all of them, as a sweep runs them).
 
 The loops call the kernels of ``plant`` and ``follower`` and find them in the cache, so these
 two compile first, side by side in two processes (this one and a helper started with

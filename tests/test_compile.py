@@ -123,3 +123,67 @@ def test_cold_stages_reads_the_cache(tmp_path: Path) -> None:
     assert json.loads(first.stdout.strip().splitlines()[-1]) == ["kinematics"]
     second = _run(code, tmp_path)
     assert json.loads(second.stdout.strip().splitlines()[-1]) == []
+
+
+def test_one_predicate_chooses_the_kernels_of_every_caller() -> None:
+    """``kernel_kind`` is the one choice of twins: the compile stages (``kind_of`` of a
+    configuration), the controller's stepper and the Plant (its plant-level half) agree on
+    every kind of run, and the loop and the control row of each kind are its twins."""
+    from auv_formation.compile import flavoured, kind_of
+    from auv_formation.event_controller import (
+        KIND_CHANNEL,
+        KIND_FULL,
+        KIND_MESSAGE,
+        KIND_MIXED,
+        control_row_for,
+        kernel_kind,
+    )
+    from auv_formation.lockstep import loop_for, run_steps_channel
+    from auv_formation.scenario import build_scenario
+    from auv_formation.stepper import ControllerStepper
+    from auv_formation.triggers.registry import MODE_CODES
+    from plant_sim.jit import serial_twin
+    from plant_sim.plant import plain_plant
+    from tests.conftest import paper_config
+
+    s, v = MODE_CODES["switching"], MODE_CODES["vector"]
+    assert kernel_kind(True, False, [s, s]) == KIND_CHANNEL
+    assert kernel_kind(True, False, [v]) == KIND_MESSAGE
+    assert kernel_kind(True, False, [s, v]) == KIND_MIXED
+    assert kernel_kind(False, False, [s]) == kernel_kind(True, True, [v]) == KIND_FULL
+    assert loop_for(KIND_CHANNEL, parallel=True) is run_steps_channel
+    assert loop_for(KIND_CHANNEL, parallel=False) is serial_twin(run_steps_channel)
+    for overrides, kind in [((), KIND_CHANNEL), (("trigger.mode=integral",), KIND_MESSAGE),
+                            (("transport.mode=channels",), KIND_FULL),
+                            (("thrusters.enabled=true", "controller.law=clip"), KIND_FULL)]:
+        cfg = paper_config(*overrides)
+        sc = build_scenario(cfg)
+        assert kind_of(cfg) == kind, overrides
+        stepper = ControllerStepper(sc.rows(0))
+        assert stepper.kind == kind and stepper._row is control_row_for(kind)
+        assert plain_plant(sc.transport == "wrench", sc.act is not None) == (kind != KIND_FULL)
+        assert flavoured(("follower", "engine"), [cfg]) == (
+            ("follower", "engine") if kind == KIND_CHANNEL
+            else (f"follower_{kind}", f"engine_{kind}"))
+    both = [paper_config(), paper_config("trigger.mode=vector")]
+    assert kind_of(*both) == KIND_MIXED
+    assert flavoured(("batch",), both, together=True) == ("batch_mixed",)
+    assert flavoured(("batch",), both) == ("batch", "batch_message")
+
+
+def test_a_kind_that_covers_a_run_gives_its_numbers() -> None:
+    """The stand-ins of a trigger family's twins are never reached: the paper scenario run
+    with the kernels of both families (``mixed``, a sweep's) gives the same numbers as with
+    its own (``channel``), and a kind that does not cover a run is refused."""
+    import numpy as np
+
+    from auv_formation.engine import simulate
+    from tests.conftest import paper_config
+
+    cfg = paper_config("simulation.duration=2.0")
+    own, mixed = simulate(cfg, progress=False), simulate(cfg, progress=False, kind="mixed")
+    assert np.array_equal(own.eta, mixed.eta) and np.array_equal(own.fired, mixed.fired)
+    for name in own.signals:
+        assert np.array_equal(own.signals[name], mixed.signals[name], equal_nan=True), name
+    with pytest.raises(ValueError, match="cannot run"):
+        simulate(cfg, progress=False, kind="message")
