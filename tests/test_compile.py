@@ -130,6 +130,7 @@ def test_one_predicate_chooses_the_kernels_of_every_caller() -> None:
     configuration), the controller's stepper and the Plant (its plant-level half) agree on
     every kind of run, and the loop and the control row of each kind are its twins."""
     from auv_formation.compile import flavoured, kind_of
+    from auv_formation.config import load_config
     from auv_formation.event_controller import (
         KIND_CHANNEL,
         KIND_FULL,
@@ -155,8 +156,9 @@ def test_one_predicate_chooses_the_kernels_of_every_caller() -> None:
     assert loop_for(KIND_CHANNEL, parallel=False) is serial_twin(run_steps_channel)
     for overrides, kind in [((), KIND_CHANNEL), (("trigger.mode=integral",), KIND_MESSAGE),
                             (("transport.mode=channels",), KIND_FULL),
-                            (("thrusters.enabled=true", "controller.law=clip"), KIND_FULL)]:
-        cfg = paper_config(*overrides)
+                            (("config/thrusters.yaml",), KIND_FULL)]:
+        cfg = (load_config(ROOT / overrides[0]) if overrides[:1] == ("config/thrusters.yaml",)
+               else paper_config(*overrides))
         sc = build_scenario(cfg)
         assert kind_of(cfg) == kind, overrides
         stepper = ControllerStepper(sc.rows(0))
