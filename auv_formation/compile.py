@@ -74,8 +74,10 @@ from auv_formation.config import (
     TransportConfig,
     TriggerConfig,
 )
+from auv_formation.engine import _inputs as engine_inputs
 from auv_formation.engine import simulate, simulate_metrics
 from auv_formation.event_controller import (
+    H_TAU,
     KERNEL_KINDS,
     KIND_CHANNEL,
     KIND_FULL,
@@ -89,9 +91,18 @@ from auv_formation.observers.dispatch import observer_advance, observer_output, 
 from auv_formation.scenario import build_scenario
 from auv_formation.stepper import ControllerStepper, ObserverStepper
 from auv_formation.triggers.registry import MESSAGE_MODES, MODE_CODES, TRIGGER_MODES
+from plant_sim.integrate import RK4_WORK, stage_trig
 from plant_sim.link import Link
 from plant_sim.model import _kinematics_rows, kinematics, kinematics_inverse
-from plant_sim.plant import Plant, advance_rows, advance_rows_wrench, measure_rows, offer_row
+from plant_sim.noise import measure
+from plant_sim.plant import (
+    Plant,
+    advance_row_wrench,
+    advance_rows,
+    advance_rows_wrench,
+    measure_rows,
+    offer_row,
+)
 
 __all__ = ["ALL_STAGES", "FLAVOURED", "STAGES", "Stage", "cold_stages", "compile_kernels",
            "ensure_compiled", "flavoured", "kind_of", "plain", "stage_order"]
@@ -136,6 +147,28 @@ def _plant(kind: str = KIND_CHANNEL) -> None:
         plant.offer_wrench(0, np.zeros(5))
         plant.offer_channel(0, 1, 0.1)
         plant.step()
+
+
+def _plant_loop() -> None:
+    """The plant's kernels as the loops without thrusters call them (one follower-step each,
+    with the loop's own argument types: its rows are C-contiguous views, as here), not the
+    plant node's whole-plant kernels: what ``engine`` and ``batch`` need of the plant."""
+    sc = build_scenario(_tiny_config())
+    sh, r = engine_inputs(sc)
+    k0, x = 0, np.empty((1, 5))
+    trig = np.empty((1, sh.substeps, 3, sh.freqs.shape[0], 2))
+    w = np.empty((RK4_WORK, 5))
+    flags = np.ones((1, 2, 5), dtype=np.bool_)
+    ideal = sh.drop_p == 0.0 and sh.delay == 0
+    thr = r.act.shape[1] > 0 and sh.wrench
+    stage_trig(sh.freqs, k0 * sh.dt, sh.dt, sh.substeps, trig[0])
+    measure(r.eta[0], r.noise_std[0], r.noise_seed[0], r.row_id[0], k0, x[0])
+    offer_row(ideal, sh.wrench, sh.drop_p, sh.delay, r.link_seed[0], r.row_id[0], k0,
+              r.hold[0][H_TAU], flags[0][0], r.held[0], r.ring_val[0], r.ring_mask[0],
+              r.link_counts[0])
+    advance_row_wrench(ideal, sh.wrench, sh.delay, k0, r.model[0], r.eta[0], r.sigma[0],
+                       r.held[0], r.ring_val[0], r.ring_mask[0], trig[0], r.d_const[0],
+                       r.d_sin[0], r.d_cos[0], sh.dt, sh.substeps, w, r.act[0], r.pst[0], thr)
 
 
 def _follower(kind: str = KIND_CHANNEL) -> None:
@@ -202,22 +235,26 @@ _SUFFIX = {KIND_CHANNEL: "", KIND_MESSAGE: "_message", KIND_MIXED: "_mixed", KIN
 def _name(stage: str, kind: str) -> str:
     if stage == "plant":  # the plant has no trigger: one plant without thrusters
         return "plant_full" if kind == KIND_FULL else "plant"
+    if stage == "plant_loop":  # what the loops call of it
+        return "plant_full" if kind == KIND_FULL else "plant_loop"
     return stage + _SUFFIX[kind]
 
 
 def _stages() -> list[Stage]:
     out = [Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows_wrench],
                  cpu_s=7.5),
+           Stage("plant_loop", _plant_loop,
+                 lambda: [stage_trig, measure, offer_row, advance_row_wrench], cpu_s=6.8),
            Stage("plant_full", functools.partial(_plant, KIND_FULL),
                  lambda: [measure_rows, offer_row, advance_rows], cpu_s=19.6)]
-    follower_s = {KIND_CHANNEL: 8.0, KIND_MESSAGE: 8.5, KIND_MIXED: 10.7, KIND_FULL: 13.6}
+    follower_s = {KIND_CHANNEL: 7.6, KIND_MESSAGE: 8.5, KIND_MIXED: 10.7, KIND_FULL: 13.6}
     for kind in KERNEL_KINDS:
         row = control_row_for(kind)
         out.append(Stage(_name("follower", kind), functools.partial(_follower, kind),
                          lambda row=row: [observer_output, observer_advance, row],
                          cpu_s=follower_s[kind]))
     for kind in KERNEL_KINDS:
-        needs = (_name("plant", kind), _name("follower", kind))
+        needs = (_name("plant_loop", kind), _name("follower", kind))
         out.append(Stage(_name("engine", kind), functools.partial(_engine, kind),
                          lambda kind=kind: [loop_for(kind, parallel=False)], needs,
                          cpu_s=6.0))
@@ -242,7 +279,8 @@ def kind_of(*configs: Any) -> str:
     and :class:`~plant_sim.plant.Plant` choose their kernels by)."""
     return kernel_kind(all(c.transport.mode == "wrench" for c in configs),
                        any(c.thrusters.enabled for c in configs),
-                       [MODE_CODES[c.trigger.mode] for c in configs])
+                       [MODE_CODES[c.trigger.mode] for c in configs],
+                       any(c.controller.hold > 0.0 for c in configs))
 
 
 def plain(cfg: Any) -> bool:

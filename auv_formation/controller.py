@@ -26,7 +26,7 @@ import numpy as np
 from auv_formation.barrier import inside, pair_sum, pair_terms
 from auv_formation.law_gains import BarrierGains, ControlOutput
 from auv_formation.sig import sgn
-from plant_sim.jit import inline_kernel, kernel
+from plant_sim.jit import inline_kernel, kernel, swapped
 
 __all__ = [
     "BarrierGains",
@@ -40,6 +40,7 @@ __all__ = [
     "held_pair_and_slope",
     "implicit_points",
     "law_row",
+    "law_row_explicit",
     "nominal_control",
     "virtual_control",
 ]
@@ -263,6 +264,24 @@ def law_row(x: np.ndarray, x0: np.ndarray, x0d: np.ndarray, x0dd: np.ndarray,
         out[L_UBAR, j] = u_bar
         bad[0, j] = bad1
         bad[1, j] = bad2
+
+
+@inline_kernel
+def _no_implicit_point(e: float, kappa_sq: float, g0: float, p0: float, g1: float, p1: float,
+                       hold: float) -> float:
+    """:func:`implicit_point` where the hold is 0 (``controller.hold``, the paper's law): never
+    called (a stand-in in the twins of :func:`plant_sim.jit.swapped`)."""
+    return e
+
+
+#: :func:`law_row` for a law without a hold (``opts[O_HOLD] = 0``, the paper's Eqs. (19),
+#: (23)): the same operations on that path; it compiles no :func:`implicit_point` (two Newton
+#: iterations inlined; docs/performance.md, "Cold start, part 5").
+law_row_explicit = swapped(
+    law_row, "law_row_explicit",
+    held_pair=swapped(held_pair, "held_pair_explicit", implicit_point=_no_implicit_point),
+    held_pair_and_slope=swapped(held_pair_and_slope, "held_pair_and_slope_explicit",
+                                implicit_point=_no_implicit_point))
 
 
 # ----------------------------------------------------------------------------- arrays

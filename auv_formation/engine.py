@@ -23,6 +23,7 @@ import numpy as np
 
 from auv_formation.accumulators import Accumulators, metrics_from_accumulators, settling_e1
 from auv_formation.config import ScenarioConfig
+from auv_formation.controller import O_HOLD
 from auv_formation.crossings import crossing, governed_left
 from auv_formation.event_controller import (
     HOLD_ROWS,
@@ -158,7 +159,8 @@ def _run(sc: Scenario, shared: Shared, rows: Rows, logs: Logs, progress: bool | 
     given (a kind that covers the rows': :data:`~auv_formation.event_controller.KIND_MIXED`
     for either trigger family)."""
     K = sc.steps
-    own = kernel_kind(bool(shared.wrench), rows.act.shape[1] > 0, rows.modes)
+    own = kernel_kind(bool(shared.wrench), rows.act.shape[1] > 0, rows.modes,
+                      bool(shared.law_options[O_HOLD] > 0.0))
     if kind is None:
         kind = own
     elif not (kind == own or (kind == KIND_MIXED and own in (KIND_CHANNEL, KIND_MESSAGE))):

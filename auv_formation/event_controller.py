@@ -35,6 +35,7 @@ from auv_formation.controller import (
     L_VDD,
     ControlOutput,
     law_row,
+    law_row_explicit,
 )
 from auv_formation.governor import governed_reference, no_governor
 from auv_formation.triggers.dispatch import rule_row, rule_row_channel, rule_row_message
@@ -235,36 +236,40 @@ _PLAIN = dict(governed_reference=no_governor, allocated_input=_no_allocated_inpu
 #: False) and any trigger mode: the same operations on that path; it compiles neither the
 #: allocation nor the governor (docs/performance.md, "Cold start, part 4").
 control_row_plain = swapped(control_row, "control_row_plain", **_PLAIN)
-#: :func:`control_row_plain` for the per-channel trigger modes only (the paper's
-#: ``switching`` among them, :func:`~auv_formation.triggers.dispatch.rule_row_channel`): it
-#: compiles none of the whole-message rules (docs/performance.md, "Cold start, part 5").
+#: :func:`control_row_plain` for the per-channel trigger modes only and a law without a hold
+#: (the paper's: ``switching``, ``controller.hold = 0``;
+#: :func:`~auv_formation.triggers.dispatch.rule_row_channel`,
+#: :func:`~auv_formation.controller.law_row_explicit`): it compiles none of the whole-message
+#: rules and no implicit point (docs/performance.md, "Cold start, part 5").
 control_row_channel = swapped(control_row, "control_row_channel", **_PLAIN,
-                              rule_row=rule_row_channel)
+                              rule_row=rule_row_channel, law_row=law_row_explicit)
 #: :func:`control_row_plain` for the whole-message trigger modes only
 #: (:func:`~auv_formation.triggers.dispatch.rule_row_message`).
 control_row_message = swapped(control_row, "control_row_message", **_PLAIN,
                               rule_row=rule_row_message)
 
 #: The kinds of kernels a run uses (:func:`kernel_kind`): the ``wrench`` transport without
-#: thrusters and per-channel trigger modes only (the paper's), whole-message modes only, or
-#: both (a batch of several modes); every other run (``channels``, thrusters).
+#: thrusters and per-channel trigger modes only with a law without a hold (the paper's),
+#: whole-message modes only, or any modes and law (a batch of several modes); every other
+#: run (``channels``, thrusters).
 KIND_CHANNEL, KIND_MESSAGE, KIND_MIXED, KIND_FULL = "channel", "message", "mixed", "full"
 KERNEL_KINDS: tuple[str, ...] = (KIND_CHANNEL, KIND_MESSAGE, KIND_MIXED, KIND_FULL)
 
 
-def kernel_kind(wrench: bool, thrusters: bool, modes: Iterable[int]) -> str:
+def kernel_kind(wrench: bool, thrusters: bool, modes: Iterable[int], hold: bool) -> str:
     """Which twins a run of the ``wrench`` transport (``wrench``), with thrusters or not
-    (``thrusters``) and the trigger mode codes ``modes`` (one per row; none: any) runs: the
-    one choice the loop (:func:`auv_formation.lockstep.loop_for`), the controller's stepper
-    and the compile stages (:func:`auv_formation.compile.kind_of`) all make with it, and
-    :class:`~plant_sim.plant.Plant` its plant-level half
-    (:func:`~plant_sim.plant.plain_plant`). A twin is only ever called with the rows it was
-    chosen for, so its stand-ins are never reached and the numbers are those of
-    :func:`control_row` (:func:`plant_sim.jit.swapped`)."""
+    (``thrusters``), the trigger mode codes ``modes`` (one per row; none: any) and a law with
+    a hold or not (``hold``: ``controller.hold > 0``, ``lopts[O_HOLD]``) runs: the one choice
+    the loop (:func:`auv_formation.lockstep.loop_for`), the controller's stepper and the
+    compile stages (:func:`auv_formation.compile.kind_of`) all make with it, and
+    :class:`~plant_sim.plant.Plant` its plant-level half (:func:`~plant_sim.plant.plain_plant`).
+    A twin is only ever called with the rows it was chosen for, so its stand-ins are never
+    reached and the numbers are those of :func:`control_row` (:func:`plant_sim.jit.swapped`).
+    Per-channel modes with a hold run the ``mixed`` twin (it has every rule and the hold)."""
     if not plain_plant(bool(wrench), bool(thrusters)):
         return KIND_FULL
     families = {bool(WHOLE_MESSAGE_CODES[int(m)]) for m in modes}
-    if families == {False}:
+    if families == {False} and not hold:
         return KIND_CHANNEL
     if families == {True}:
         return KIND_MESSAGE

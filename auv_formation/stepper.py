@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from auv_formation.controller import L_E1, L_E2, L_UBAR, L_VD
+from auv_formation.controller import L_E1, L_E2, L_UBAR, L_VD, O_HOLD
 from auv_formation.event_controller import (
     H_TAU,
     HOLD_ROWS,
@@ -95,8 +95,8 @@ class ControllerStepper:
         # without thrusters it compiles neither the allocation nor the governor, and only the
         # trigger family of its mode. ``kind`` (a kind that covers this follower's: the
         # compile stage of a batch of both families) overrides it.
-        self.kind = kernel_kind(self.wrench, self.act.shape[0] > 0, (self.mode,)) \
-            if kind is None else kind
+        self.kind = kernel_kind(self.wrench, self.act.shape[0] > 0, (self.mode,),
+                                bool(self.options[O_HOLD] > 0.0)) if kind is None else kind
         self._row = control_row_for(self.kind)
 
     def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,

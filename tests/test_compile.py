@@ -87,8 +87,8 @@ def _run(code: str, cache: Path) -> subprocess.CompletedProcess:
 
 
 def test_stage_order_puts_needs_first_and_refuses_unknown_names() -> None:
-    assert stage_order(["engine"]) == ["plant", "follower", "engine"]
-    assert stage_order(["replay", "engine"]) == ["follower", "replay", "plant", "engine"]
+    assert stage_order(["engine"]) == ["plant_loop", "follower", "engine"]
+    assert stage_order(["replay", "engine"]) == ["follower", "replay", "plant_loop", "engine"]
     assert stage_order(ALL_STAGES) == list(ALL_STAGES)
     for name in ALL_STAGES:
         order = stage_order([name])
@@ -148,13 +148,17 @@ def test_one_predicate_chooses_the_kernels_of_every_caller() -> None:
     from tests.conftest import paper_config
 
     s, v = MODE_CODES["switching"], MODE_CODES["vector"]
-    assert kernel_kind(True, False, [s, s]) == KIND_CHANNEL
-    assert kernel_kind(True, False, [v]) == KIND_MESSAGE
-    assert kernel_kind(True, False, [s, v]) == KIND_MIXED
-    assert kernel_kind(False, False, [s]) == kernel_kind(True, True, [v]) == KIND_FULL
+    assert kernel_kind(True, False, [s, s], False) == KIND_CHANNEL
+    assert kernel_kind(True, False, [v], False) == kernel_kind(True, False, [v], True) == \
+        KIND_MESSAGE
+    assert kernel_kind(True, False, [s, v], False) == KIND_MIXED
+    assert kernel_kind(True, False, [s], True) == KIND_MIXED  # the channel twin has no hold
+    assert kernel_kind(False, False, [s], False) == kernel_kind(True, True, [v], False) == \
+        KIND_FULL
     assert loop_for(KIND_CHANNEL, parallel=True) is run_steps_channel
     assert loop_for(KIND_CHANNEL, parallel=False) is serial_twin(run_steps_channel)
     for overrides, kind in [((), KIND_CHANNEL), (("trigger.mode=integral",), KIND_MESSAGE),
+                            (("controller.hold=0.1",), KIND_MIXED),
                             (("transport.mode=channels",), KIND_FULL),
                             (("config/thrusters.yaml",), KIND_FULL)]:
         cfg = (load_config(ROOT / overrides[0]) if overrides[:1] == ("config/thrusters.yaml",)
