@@ -7,7 +7,8 @@ kernels are compiled in *stages*, each the calls one part of the project makes:
 ========== ======================================================= ====================
 stage      what it compiles (for the kind of the run, below)       used by
 ========== ======================================================= ====================
-plant      the plant's step, link and noise (:class:`Plant`)        plant node, engine
+plant      the plant's step, link and noise (:class:`Plant`)        plant node
+plant_loop the same kernels as the loops call them                  engine, batch
 follower   one follower's observer and controller (the steppers)    observer and
                                                                     controller nodes,
                                                                     engine
@@ -44,9 +45,13 @@ never reached: the numbers are the same). The plant has no trigger: ``plant`` se
 first three kinds. :func:`flavoured` turns a command's stages into those its configurations
 use (``together``: of one kind for all of them, as a sweep runs them).
 
-The loops call the kernels of ``plant`` and ``follower`` and find them in the cache, so these
-two compile first, side by side in two processes (this one and a helper started with
-``python -m auv_formation.compile STAGE``), and the loop after them. Every entry point calls
+The loops call the kernels of ``plant_loop`` (the plant's kernels as a loop calls them; the
+plant node's ``plant`` adds its whole-plant kernels) and ``follower`` and find them in the
+cache, so these two compile first, side by side in two processes (this one and a helper
+started with ``python -m auv_formation.compile STAGE``), and the loop after them: numba
+compiles a callee in the caller's process when it is not in the cache, so the loop cannot
+start earlier (a process compiling it from an empty cache compiles every callee too: 21.7
+CPU-s against 5.9; docs/performance.md, "Cold start, part 5"). Every entry point calls
 :func:`ensure_compiled` with the stages it needs (``simulate``: engine and kinematics; the
 launcher: plant and follower, before it starts the node processes, which then load them; a
 node started alone: its own stage); a stage already in the cache costs nothing. ``bench``
@@ -244,7 +249,7 @@ def _stages() -> list[Stage]:
     out = [Stage("plant", _plant, lambda: [measure_rows, offer_row, advance_rows_wrench],
                  cpu_s=7.5),
            Stage("plant_loop", _plant_loop,
-                 lambda: [stage_trig, measure, offer_row, advance_row_wrench], cpu_s=6.8),
+                 lambda: [stage_trig, measure, offer_row, advance_row_wrench], cpu_s=5.3),
            Stage("plant_full", functools.partial(_plant, KIND_FULL),
                  lambda: [measure_rows, offer_row, advance_rows], cpu_s=19.6)]
     follower_s = {KIND_CHANNEL: 7.6, KIND_MESSAGE: 8.5, KIND_MIXED: 10.7, KIND_FULL: 13.6}
