@@ -74,13 +74,14 @@ from auv_formation.triggers import registry
 assert registry.__file__.startswith(sys.argv[1]), registry.__file__  # the copy, not the tree
 from auv_formation.config import load_config
 from auv_formation.scenario import build_scenario
+from auv_formation.triggers import TRIGGER_STATE
 from auv_formation.triggers.dispatch import message_decide
 out = {"codes": registry.MODE_CODES, "message": list(registry.MESSAGE_MODES)}
 E = "config/efficient.yaml"
 # the kernel on rows: the same random inputs in every process
 sc = build_scenario(load_config(E, ["trigger.mode=%(mode)s", "trigger.sigma=0.5"]))
 rng = np.random.default_rng(11)
-tstate = np.zeros((sc.n, 18))
+tstate = np.zeros((sc.n, TRIGGER_STATE))
 held = np.zeros((sc.n, 5))
 lout = rng.normal(0.0, 0.01, (sc.n, 6, 5))
 fired = []
