@@ -368,21 +368,29 @@ def bench_studies(quick: bool, log: Callable[[str], None], ros: bool = True) -> 
     out: dict[str, Any] = {}
     try:
         runs, steps = (20, 2000) if quick else (1000, 30000)
-        mc = _cold_command(["montecarlo", str(PAPER), "--runs", str(runs), "--steps",
-                            str(steps), "--jobs", "2", "--no-progress", "--out",
-                            f"{tmp}/mc"], None)
-        out["montecarlo"] = {**mc, "runs": runs, "steps": steps,
-                             "follower_steps_per_s": 2 * runs * steps / mc["wall_s"]}
-        log(f"studies: montecarlo of {runs} paper runs ({steps} steps) {mc['wall_s']:.1f} s "
-            f"wall, {mc['cpu_s']:.1f} CPU-s (load {mc['load']:.1f})")
+        try:
+            mc = _cold_command(["montecarlo", str(PAPER), "--runs", str(runs), "--steps",
+                                str(steps), "--jobs", "2", "--no-progress", "--out",
+                                f"{tmp}/mc"], None)
+            out["montecarlo"] = {**mc, "runs": runs, "steps": steps,
+                                 "follower_steps_per_s": 2 * runs * steps / mc["wall_s"]}
+            log(f"studies: montecarlo of {runs} paper runs ({steps} steps) "
+                f"{mc['wall_s']:.1f} s wall, {mc['cpu_s']:.1f} CPU-s (load {mc['load']:.1f})")
+        except (RuntimeError, OSError) as exc:  # the other figures are still measured
+            out["montecarlo"] = {"failed": [str(exc)], "runs": runs, "steps": steps}
+            log(f"bench: the Monte Carlo study failed: {exc}")
         if ros:
             rec_steps = 500 if quick else 30000
-            _cold_command(["launch", str(PAPER), "--composed", "--steps", str(rec_steps),
-                           "--bag", f"{tmp}/bag", "--no-count"], None)
-            rep = _cold_command(["report", f"{tmp}/bag", "--out", f"{tmp}/report"], None)
-            out["report"] = {**rep, "steps": rec_steps}
-            log(f"studies: report of a {rec_steps}-step paper bag {rep['wall_s']:.1f} s wall, "
-                f"{rep['cpu_s']:.1f} CPU-s (load {rep['load']:.1f})")
+            try:
+                _cold_command(["launch", str(PAPER), "--composed", "--steps", str(rec_steps),
+                               "--bag", f"{tmp}/bag", "--no-count"], None)
+                rep = _cold_command(["report", f"{tmp}/bag", "--out", f"{tmp}/report"], None)
+                out["report"] = {**rep, "steps": rec_steps}
+                log(f"studies: report of a {rec_steps}-step paper bag {rep['wall_s']:.1f} s "
+                    f"wall, {rep['cpu_s']:.1f} CPU-s (load {rep['load']:.1f})")
+            except (RuntimeError, OSError) as exc:
+                out["report"] = {"failed": [str(exc)], "steps": rec_steps}
+                log(f"bench: the report study failed: {exc}")
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return out

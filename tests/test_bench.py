@@ -104,3 +104,18 @@ def test_a_cold_command_is_timed_in_its_own_process_and_a_failure_named(
     with pytest.raises(RuntimeError, match=r"cold start of 'simulate .*missing\.yaml' failed "
                                            r"\(exit 2\)"):
         _cold_command(["simulate", str(tmp_path / "missing.yaml")], str(tmp_path / "cache"))
+
+
+@pytest.mark.timeout(300)
+def test_a_study_that_fails_is_reported_and_the_others_measured(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A failed study command (here: the Monte Carlo study given a config that does not
+    exist) is reported in its cell instead of ending the benchmark."""
+    import auv_formation.bench as bench
+
+    monkeypatch.setattr(bench, "PAPER", Path("/nonexistent/paper.yaml"))
+    logged: list[str] = []
+    out = bench.bench_studies(True, logged.append, ros=False)
+    assert set(out) == {"montecarlo"} and "failed" in out["montecarlo"]
+    assert "exit 2" in out["montecarlo"]["failed"][0]
+    assert any("the Monte Carlo study failed" in m for m in logged)

@@ -49,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
                     for n, v in d.items()} for m, d in doc.get("ros", {}).items()}},
         indent=2))
     lost = [f"{m} N = {n}" for m, d in doc.get("ros", {}).items() for n, v in d.items()
-            if "failed" in v]
+            if "failed" in v] + [f"the {k} study" for k, v in doc.get("studies", {}).items()
+                                 if "failed" in v]
     if lost:
         print(f"bench: not measured (failed twice): {', '.join(lost)}; every other figure is "
               "above" + (f" and in {args.json}" if args.json else ""), file=sys.stderr)
