@@ -73,9 +73,12 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 #: engine most ROS tests compare the run with (``simulate`` compiles it silently) and what the
 #: report of a bag adds (auv_formation/cli/report.py: replay, kinematics); both kinds of each
 #: (auv_formation/compile.py: the paper's wrench transport without thrusters, and the rest),
-#: and the whole-message trigger modes' twins (config/efficient.yaml's)
+#: the whole-message trigger modes' twins (config/efficient.yaml's) and the twins of both
+#: families a sweep runs (its check of step 0 and its batches: a test that counts a sweep's
+#: lines of output must not see the compile notice)
 ROS_STAGES = ("plant", "follower", "engine", "replay", "kinematics", "plant_full",
-              "follower_full", "engine_full", "follower_message", "engine_message")
+              "follower_full", "engine_full", "follower_message", "engine_message",
+              "follower_mixed", "engine_mixed", "batch_mixed")
 
 
 def pytest_collection_finish(session: pytest.Session) -> None:

@@ -57,6 +57,7 @@ FLOORS: dict[str, int] = {
     "auv_formation.engine": ENGINE,
     # the tools
     "auv_formation.compile": TOOLS,
+    "auv_formation.compile_stages": TOOLS,
     "auv_formation.cli": TOOLS,
     "auv_formation.cli_args": TOOLS,
     "auv_formation.one_line_parser": TOOLS,

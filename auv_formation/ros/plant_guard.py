@@ -150,6 +150,14 @@ class PlantGuard:
         has been seen to deliver the first run's stop before its ready message: the first,
         reached by this run's messages, stopped, and this one, which came second, ran on).
         The rule is :meth:`another_run`'s."""
+        node = self.node
+        # always said (the plant's rejection log stops after 20 lines): a twin run that ran
+        # on although another's plant had ended for it left no trace of whether this came in
+        node.get_logger().warning(
+            f"the plant of run {theirs or '(no id)'} ended its run (twin: {doc.get('twin')}, "
+            f"ready at {doc.get('ready_at')}; this plant ready at "
+            f"{f'{node.ready_at:.6f}' if node._ready_sent else '(not yet)'}, known runs "
+            f"{sorted(self.other_runs) or 'none'})")
         if doc.get("twin") is True:
             self._heard_of(theirs, doc.get("ready_at"))
 
