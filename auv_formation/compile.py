@@ -36,11 +36,10 @@ from auv_formation.compile_stages import (
     Stage,
     flavoured,
     kind_of,
-    plain,
 )
 
 __all__ = ["ALL_STAGES", "FLAVOURED", "STAGES", "Stage", "cold_stages", "compile_kernels",
-           "ensure_compiled", "flavoured", "kind_of", "plain", "stage_order"]
+           "ensure_compiled", "flavoured", "kind_of", "stage_order"]
 
 #: How long a helper process may take to compile one stage (s): ten times the slowest stage
 #: measured on a loaded 2-core machine.

@@ -92,7 +92,7 @@ from plant_sim.plant import (
     offer_row,
 )
 
-__all__ = ["ALL_STAGES", "FLAVOURED", "STAGES", "Stage", "flavoured", "kind_of", "plain"]
+__all__ = ["ALL_STAGES", "FLAVOURED", "STAGES", "Stage", "flavoured", "kind_of"]
 
 #: A trigger mode of each family, for the stages' tiny runs (:func:`_tiny_config`).
 _MODE_OF_FAMILY = {KIND_CHANNEL: TRIGGER_MODES[0], KIND_MESSAGE: MESSAGE_MODES[0]}
@@ -263,12 +263,6 @@ def kind_of(*configs: Any) -> str:
                        any(c.thrusters.enabled for c in configs),
                        [MODE_CODES[c.trigger.mode] for c in configs],
                        any(c.controller.hold > 0.0 for c in configs))
-
-
-def plain(cfg: Any) -> bool:
-    """Whether a run of ``cfg`` uses kernels without thrusters (the ``wrench`` transport and
-    no thrusters: every kind but ``full``, :func:`kind_of`)."""
-    return kind_of(cfg) != KIND_FULL
 
 
 def flavoured(names: Iterable[str], configs: Iterable[Any] = (), every: bool = False,

@@ -48,10 +48,11 @@ def test_the_law_sees_the_low_pass_of_the_drift(tau: float) -> None:
     f[0] = drifts[0]
     for k in range(1, len(drifts)):
         f[k] = f[k - 1] + g * (drifts[k] - f[k - 1])
-    for a, b in zip(_run(tau, drifts), _run(0.0, f), strict=True):
+    filtered = _run(tau, drifts)
+    for a, b in zip(filtered, _run(0.0, f), strict=True):
         np.testing.assert_array_equal(a, b)
     # and it is not the unfiltered law: the filter acts
-    assert not np.array_equal(_run(tau, drifts)[5], _run(0.0, drifts)[5])
+    assert not np.array_equal(filtered[5], _run(0.0, drifts)[5])
 
 
 def test_off_is_the_paper_law_bit_for_bit() -> None:
