@@ -198,15 +198,15 @@ def test_the_stress_cell_comparison_bites() -> None:
 
 def test_the_readme_is_a_front_door_and_its_links_resolve() -> None:
     """Issue 20: the README was 622 lines, 230 of them measured results before "What is where".
-    It is now what it is, the two commands, the headline table, what is where, ROS 2 and how to
-    run variants, in at most 200 lines, with the rest in docs/; every relative link in it and in
-    docs/ resolves."""
+    It is now what it is, the two commands, the headline table, the performance table (issue 23),
+    what is where, ROS 2 and how to run variants, in at most 200 lines, with the rest in docs/;
+    every relative link in it and in docs/ resolves."""
     import re
 
     readme = (ROOT / "README.md").read_text()
     assert len(readme.splitlines()) <= 200, "README.md is a front door: move detail to docs/"
     heads = [ln for ln in readme.splitlines() if ln.startswith("## ")]
-    assert heads[:3] == ["## Quick start", "## Results", "## What is where"]
+    assert heads[:4] == ["## Quick start", "## Results", "## Performance", "## What is where"]
     for page in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
         for target in re.findall(r"\]\(([^)#]+)(?:#[^)]*)?\)", page.read_text()):
             if not re.match(r"[a-z]+://", target):

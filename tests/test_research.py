@@ -122,3 +122,15 @@ def test_the_realistic_screen_table_in_the_docs_is_the_csv() -> None:
         assert r["wrench_max"] == str(max(int(preset[seed]["wrench_auv1"]),
                                           int(preset[seed]["wrench_auv2"])))
         assert r["true_tail"] == preset[seed]["tail_rms_true_e1_max"]
+
+
+def test_the_performance_table_in_the_readme_is_the_bench_runs() -> None:
+    """README's performance table is what research/bench/table.py makes of the two recorded
+    ``auv-formation bench --json`` runs (research/bench/*.json), so it cannot drift from them."""
+    table = _load("bench/table")
+    readme = (ROOT / "README.md").read_text()
+    start = readme.index("<!-- performance: generated")
+    block = readme[readme.index("\n", start) + 1:readme.index("<!-- performance: end -->")]
+    assert block.strip() == table.table()
+    for name in ("before.json", "before_extra.json", "after.json"):
+        assert json.loads((ROOT / "research" / "bench" / name).read_text())
