@@ -111,6 +111,10 @@ class ControllerStepper:
                        "tau": self.hold[H_TAU], "fired": self.flags[0],
                        "e1": self.lout[L_E1], "e2": self.lout[L_E2], "v_d": self.lout[L_VD],
                        "u_bar": self.lout[L_UBAR]}
+        v = self._views
+        #: the acknowledgement's six vectors, in its order (msgs_adapters.ack: u_eq, u_bar,
+        #: e1, e2, v_d, varpi): the same views, filled in place every step
+        self.ack_vectors = (v["applied"], v["u_bar"], v["e1"], v["e2"], v["v_d"], v["varpi"])
 
     def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,
              x0_ddot: np.ndarray, v_hat: np.ndarray, drift: np.ndarray) -> bool:

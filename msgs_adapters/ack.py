@@ -12,6 +12,7 @@ import array
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from rclpy.serialization import deserialize_message
@@ -22,7 +23,8 @@ from msgs_adapters.raw import RawReader, RawWriter
 from msgs_adapters.vectors import floats, to_seq
 
 __all__ = ["ACK_FIELDS", "Ack", "ack_fields_to_bytes", "ack_to_bytes", "ack_to_msg",
-           "ack_writer", "msg_to_ack", "new_ack_message", "raw_to_ack"]
+           "ack_writer", "msg_to_ack", "new_ack_message", "raw_to_ack",
+           "raw_to_applied"]
 
 _VEC = ("u_eq", "u_bar", "e1", "e2", "v_d", "varpi")
 #: Field layout of ``data``: 4 scalars, then six 5-vectors.
@@ -57,13 +59,15 @@ class Ack:
         return np.array([(self.fired_mask >> j) & 1 for j in range(5)], dtype=bool)
 
 
-def mask_of(fired: np.ndarray) -> int:
-    """Bit mask of a (5,) bool array (bit j = entry j; integers weighted as by a dot product
-    with ``2**j``, floats truncated), without numpy's per-call overhead."""
-    bits = np.asarray(fired).tolist()
+def mask_of(fired: np.ndarray | list[Any]) -> int:
+    """Bit mask of a (5,) bool array, or of its ``tolist()`` (bit j = entry j; integers
+    weighted as by a dot product with ``2**j``, floats truncated), without numpy's per-call
+    overhead."""
+    bits = fired if type(fired) is list else np.asarray(fired).tolist()
     if len(bits) != 5:
         raise ValueError(f"a mask of 5 channels, got {len(bits)}")
-    return sum(int(b) << j for j, b in enumerate(bits))
+    b0, b1, b2, b3, b4 = bits
+    return int(b0) + (int(b1) << 1) + (int(b2) << 2) + (int(b3) << 3) + (int(b4) << 4)
 
 
 def new_ack_message() -> Float64MultiArray:
@@ -122,16 +126,44 @@ def raw_to_ack(data: bytes, reader: RawReader) -> Ack:
     return _ack_of(got[1])
 
 
+def raw_to_applied(data: bytes, reader: RawReader) -> tuple[int, np.ndarray]:
+    """``(ack.step, ack.u_eq)`` of :func:`raw_to_ack`: the same checks of the whole message
+    (and the same refusals), without building the other five vectors and the :class:`Ack`
+    (the observer's per-step path: it integrates the applied input only)."""
+    got = reader.read(data)
+    if got is None:
+        ack = msg_to_ack(deserialize_message(data, Float64MultiArray))
+        return ack.step, ack.u_eq
+    d = got[1]
+    step = _check(d)
+    return step, np.array(d[4:9], dtype=np.float64)
+
+
 _isfinite = math.isfinite
+_new = object.__new__
 
 
-def _ack_of(d: Sequence[float]) -> Ack:
-    """The checked acknowledgement of its :data:`N_FIELDS` values (Python floats)."""
-    if not all(map(_isfinite, d)):
+def _check(d: Sequence[float]) -> int:
+    """The step of the :data:`N_FIELDS` values ``d`` (Python floats), checked as
+    :func:`msg_to_ack` checks a message: every value finite (a sum of finite floats is
+    finite unless it overflows, when each value is looked at), then the four integers."""
+    if not _isfinite(sum(d)) and not all(map(_isfinite, d)):
         raise BadMessageError("ack", "not finite")
     step, mask, seq, flags = d[0], d[1], d[2], d[3]
     if (min(step, mask, seq, flags) < 0 or step != int(step) or mask != int(mask)
             or seq != int(seq) or flags != int(flags)):
         raise BadMessageError("ack", "step, mask, seq and flags must be non-negative integers")
+    return int(step)
+
+
+def _ack_of(d: Sequence[float]) -> Ack:
+    """The checked acknowledgement of its :data:`N_FIELDS` values (Python floats). Made
+    without the frozen dataclass's ``__init__`` (ten ``object.__setattr__`` calls): the same
+    fields in the instance's ``__dict__``."""
+    step = _check(d)
     v = np.array(d[4:], dtype=np.float64).reshape(6, 5)
-    return Ack(int(step), int(mask), int(seq), int(flags), v[0], v[1], v[2], v[3], v[4], v[5])
+    ack = _new(Ack)
+    ack.__dict__.update(step=step, fired_mask=int(d[1]), wrench_seq=int(d[2]),
+                        flags=int(d[3]), u_eq=v[0], u_bar=v[1], e1=v[2], e2=v[3], v_d=v[4],
+                        varpi=v[5])
+    return ack

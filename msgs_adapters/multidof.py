@@ -105,12 +105,10 @@ def multidof_to_bytes(step: int, dt_ns: int, pose: np.ndarray, rate: np.ndarray,
                       acc: np.ndarray, w: RawWriter) -> bytes:
     """The CDR payload :func:`reference_to_msg` / :func:`estimate_to_msg` would give."""
     v = w.values  # transforms 0-13, velocities 14-25, accelerations 26-37
-    p = floats(pose)
-    v[0], v[1], v[2] = p[0], p[1], p[2]
-    v[3], v[4], v[5], v[6] = quaternion_of(p[3], p[4])
-    v[7], v[8], v[9] = 0.0, p[3], p[4]
-    _put5(v, 14, rate)
-    _put5(v, 26, acc)
+    p, r, a = floats(pose), floats(rate), floats(acc)
+    v[0:10] = (p[0], p[1], p[2], *quaternion_of(p[3], p[4]), 0.0, p[3], p[4])
+    v[14:20] = r[0], r[1], r[2], 0.0, r[3], r[4]
+    v[26:32] = a[0], a[1], a[2], 0.0, a[3], a[4]
     return w.pack(step * dt_ns)
 
 
@@ -146,10 +144,12 @@ def _vec5(v: tuple[float, ...], at: int, kind: str, what: str, step: int) -> np.
     """The 5-vector of the twist at ``v[at:at + 6]`` (angular.x dropped), every one of the
     six values checked finite."""
     fin = math.isfinite
-    if not (fin(v[at]) and fin(v[at + 1]) and fin(v[at + 2]) and fin(v[at + 3])
-            and fin(v[at + 4]) and fin(v[at + 5])):
+    a, b, c, d, e, f = v[at:at + 6]
+    # a sum of finite floats is finite unless it overflows (then each value is looked at)
+    if not fin(a + b + c + d + e + f) and not (fin(a) and fin(b) and fin(c) and fin(d)
+                                               and fin(e) and fin(f)):
         raise BadMessageError(kind, f"{what} is not finite", step)
-    return np.array([v[at], v[at + 1], v[at + 2], v[at + 4], v[at + 5]])
+    return np.array([a, b, c, e, f])
 
 
 def _decode_raw(data: bytes, dt_ns: int, kind: str, yaw: YawUnwrapper, reader: RawReader,

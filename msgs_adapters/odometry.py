@@ -49,13 +49,13 @@ from msgs_adapters.frames import (
     world_frame_of,
     wrong_frame,
 )
-from msgs_adapters.raw import RawReader, RawWriter, frame_id_of
+from msgs_adapters.raw import RawReader, RawWriter
 from msgs_adapters.stamps import ns_to_step, stamp_ns, step_stamp
 from msgs_adapters.vectors import floats
 
-__all__ = ["EXACT_SLOTS", "eta_from", "msg_to_pose", "msg_to_truth", "new_odometry",
-           "pose_to_bytes", "pose_to_msg", "pose_writer", "raw_to_pose", "truth_to_bytes",
-           "truth_to_msg", "truth_writer"]
+__all__ = ["EXACT_SLOTS", "POSE_FIELDS", "eta_from", "msg_to_pose", "msg_to_truth",
+           "new_odometry", "pose_reader", "pose_to_bytes", "pose_to_msg", "pose_writer",
+           "raw_to_pose", "truth_to_bytes", "truth_to_msg", "truth_writer"]
 
 #: indices of ``twist.covariance`` carrying the exact theta, psi in a measured pose
 EXACT_SLOTS = (4, 5)
@@ -78,9 +78,10 @@ def new_odometry(vehicle: str, measured: bool, frames: Frames = "ned") -> Odomet
     return msg
 
 
-def _pose_slots(eta: np.ndarray, frames: Frames) -> tuple[float, ...]:
-    """(x, y, z, qx, qy, qz, qw) of the pose ``eta`` (m, rad; NED/FRD) in ``frames``."""
-    e = floats(eta)
+def _pose_slots(eta: np.ndarray | list[float], frames: Frames) -> tuple[float, ...]:
+    """(x, y, z, qx, qy, qz, qw) of the pose ``eta`` (m, rad; NED/FRD; or its
+    :func:`~msgs_adapters.vectors.floats`) in ``frames``."""
+    e = eta if type(eta) is list else floats(eta)
     pos = (e[0], e[1], e[2])
     q = quaternion_of(e[3], e[4])
     if frames == "enu":
@@ -135,7 +136,9 @@ def eta_from(kind: str, step: int, pos: tuple[float, float, float],
     carried exact angles when given and consistent with the quaternion, else the
     quaternion's, yaw unwrapped on ``yaw`` (updated only here, after every check)."""
     fin = math.isfinite
-    if not (fin(pos[0]) and fin(pos[1]) and fin(pos[2]) and fin(q[0]) and fin(q[1])
+    # a sum of finite floats is finite unless it overflows (then each value is looked at)
+    if not fin(pos[0] + pos[1] + pos[2] + q[0] + q[1] + q[2] + q[3]) and not (
+            fin(pos[0]) and fin(pos[1]) and fin(pos[2]) and fin(q[0]) and fin(q[1])
             and fin(q[2]) and fin(q[3])):
         raise BadMessageError(kind, "pose is not finite", step)
     n = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]
@@ -168,9 +171,9 @@ def pose_to_bytes(step: int, dt_ns: int, eta: np.ndarray, w: RawWriter,
                   frames: Frames = "ned") -> bytes:
     """The CDR payload :func:`pose_to_msg` would give (``w`` from :func:`pose_writer` with
     the same ``frames``)."""
-    v = w.values
-    v[0:7] = _pose_slots(eta, frames)
-    v[53], v[54] = float(eta[3]), float(eta[4])  # twist.covariance[4], [5]: exact angles
+    v, e = w.values, floats(eta)
+    v[0:7] = _pose_slots(e, frames)
+    v[53], v[54] = e[3], e[4]  # twist.covariance[4], [5]: the exact angles, float(eta[i])
     return w.pack(step * dt_ns)
 
 
@@ -210,17 +213,34 @@ def _read_pose(msg: Odometry, dt_ns: int, kind: str, yaw: YawUnwrapper,
     return step, eta_from(kind, step, pos, q, exact, yaw, admit)
 
 
+#: the float64 fields of an ``Odometry`` a pose decoder reads (wire order): position and
+#: quaternion, ``twist.covariance[0]`` (-1: twist unknown) and the exact angles [4], [5]
+POSE_FIELDS = (0, 1, 2, 3, 4, 5, 6, 49, 53, 54)
+
+
+def pose_reader() -> RawReader:
+    """The :class:`~msgs_adapters.raw.RawReader` of a pose subscription: only the fields
+    :func:`raw_to_pose` reads (:data:`POSE_FIELDS`)."""
+    return RawReader("nav_msgs/msg/Odometry", keep=POSE_FIELDS)
+
+
 def raw_to_pose(data: bytes, dt_ns: int, yaw: YawUnwrapper, reader: RawReader,
                 admit: Admit | None = None, frames: Frames = "ned") -> tuple[int, np.ndarray]:
     """:func:`msg_to_pose` of a raw CDR payload (``reader``: this subscription's
-    :class:`~msgs_adapters.raw.RawReader`); the same checks and result."""
+    :class:`~msgs_adapters.raw.RawReader`, best :func:`pose_reader`'s); the same checks
+    and result."""
     got = reader.read(data)
     if got is None:
         return msg_to_pose(deserialize_message(data, Odometry), dt_ns, yaw, admit, frames)
     ns, v = got
+    if reader.keep != POSE_FIELDS:  # a reader of every field
+        v = tuple(v[i] for i in POSE_FIELDS)
     step = ns_to_step(ns, dt_ns, "pose")
-    pos, q = _to_model("pose", step, frame_id_of(data), v[0:3], v[3:7], frames)
-    exact = (v[53], v[54]) if v[49] == -1.0 else None
+    if frames == "ned" and reader.frame_id != WORLD_ENU_FRAME:  # _to_model's own shortcut
+        pos, q = v[0:3], v[3:7]
+    else:
+        pos, q = _to_model("pose", step, reader.frame_id, v[0:3], v[3:7], frames)
+    exact = (v[8], v[9]) if v[7] == -1.0 else None
     return step, eta_from("pose", step, pos, q, exact, yaw, admit)
 
 

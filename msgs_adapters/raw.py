@@ -62,6 +62,8 @@ class _Template:
     expect: tuple[bytes, ...]
     start: int
     values: struct.Struct
+    #: ``header.frame_id`` of every payload that matches (it is among the structure bytes)
+    frame_id: str
 
 
 def _layout_struct(fields: list[tuple[int, int, str]], start: int) -> struct.Struct:
@@ -77,12 +79,21 @@ def _layout_struct(fields: list[tuple[int, int, str]], start: int) -> struct.Str
 
 
 class RawReader:
-    """Fixed-layout reader for one subscription of ``type_name``."""
+    """Fixed-layout reader for one subscription of ``type_name``. ``keep`` (increasing
+    indices into the float64 fields in wire order): read only those, in that order (a pose
+    decoder uses 10 of an ``Odometry``'s 85); the structure bytes are checked as always.
+    After a :meth:`read` that returned values, :attr:`frame_id` is that payload's
+    ``header.frame_id`` (what :func:`frame_id_of` would read from it)."""
 
-    def __init__(self, type_name: str) -> None:
+    def __init__(self, type_name: str, keep: tuple[int, ...] | None = None) -> None:
         self.type_name = type_name
         self.expected = EXPECTED[type_name]
         self.has_header = type_name != "std_msgs/msg/Float64MultiArray"
+        if keep is not None and (list(keep) != sorted(set(keep)) or not keep
+                                 or keep[0] < 0 or keep[-1] >= self.expected):
+            raise ValueError(f"keep must be increasing indices below {self.expected}")
+        self.keep = keep
+        self.frame_id = ""
         self._templates: dict[int, _Template | None] = {}
 
     def _template(self, data: bytes) -> _Template | None:
@@ -94,12 +105,17 @@ class RawReader:
             return None
         fixed = [(0, 2, "2s")] + [(_HEAD + o, n, f"{n}s") for o, n in w.fixed]
         expect = (ENCAPSULATION, *(bytes(data[_HEAD + o:_HEAD + o + n]) for o, n in w.fixed))
-        values = [(_HEAD + o, 8 * n, f"{n}d") for o, n in w.doubles]
+        if self.keep is None:
+            values = [(_HEAD + o, 8 * n, f"{n}d") for o, n in w.doubles]
+        else:  # the payload offset of each float64 in wire order, then the kept ones
+            at = [_HEAD + o + 8 * j for o, n in w.doubles for j in range(n)]
+            values = [(at[i], 8, "d") for i in self.keep]
         if self.has_header:
             values.append((_HEAD, 8, "iI"))
         start = min(off for off, _, _ in values)
         return _Template(_layout_struct(fixed, 0), expect, start,
-                         _layout_struct(values, start))
+                         _layout_struct(values, start),
+                         frame_id_of(data) if self.has_header else "")
 
     def read(self, data: bytes) -> tuple[int | None, tuple[float, ...]] | None:
         """``(stamp_ns or None, every float64 in wire order)``, or None: decode it as usual
@@ -116,6 +132,7 @@ class RawReader:
         if t.fixed.unpack_from(data) != t.expect:
             return None
         vals = t.values.unpack_from(data, t.start)
+        self.frame_id = t.frame_id
         if self.has_header:
             return vals[0] * 1_000_000_000 + vals[1], vals[2:]
         return None, vals

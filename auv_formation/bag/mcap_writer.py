@@ -107,10 +107,12 @@ class McapWriter:
     compression : {"zstd", "lz4", ""}
         Chunk compression.
     level : int, optional
-        zstd level (default 3, zstd's own default).
+        zstd level (default -1, zstd's first fast level: one block per record of a run's
+        varying payloads costs 2.7 us at -1 against 4.6 us at zstd's default 3, for a
+        compression ratio of 5.9 against 6.1; docs/performance.md, "Composed graph, part 2").
     """
 
-    def __init__(self, sink: Any, chunk_size: int, compression: str, level: int = 3) -> None:
+    def __init__(self, sink: Any, chunk_size: int, compression: str, level: int = -1) -> None:
         if compression not in COMPRESSIONS:
             raise ValueError(f"compression must be one of {COMPRESSIONS}, got {compression!r}")
         self._sink = sink

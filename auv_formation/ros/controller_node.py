@@ -47,7 +47,7 @@ from msgs_adapters import (
 )
 from msgs_adapters.ack import FLAG_VIOLATION, ack_fields_to_bytes, ack_writer, mask_of
 from msgs_adapters.multidof import raw_to_estimate, raw_to_reference
-from msgs_adapters.odometry import raw_to_pose
+from msgs_adapters.odometry import pose_reader, raw_to_pose
 from msgs_adapters.raw import RawReader
 from msgs_adapters.wrench import wrench_to_bytes, wrench_writer
 
@@ -78,6 +78,7 @@ class ControllerNode(GraphNode):
         self.ctl = ControllerStepper(self.row)
         self.sent = 0  # wrench (or channel) messages sent
         self.updates = np.zeros(5, dtype=np.int64)  # trigger events per channel
+        self._wrench_mode, self._frames = cfg.transport.mode == "wrench", cfg.ros.frames
         self.violations = 0
         if cfg.transport.mode == "wrench":
             self.wrench_pub = self.lockstep_publisher(WrenchStamped, wrench_topic(follower))
@@ -99,10 +100,8 @@ class ControllerNode(GraphNode):
         #: continuous yaw of each received stream (state of the quaternion decoding)
         self.pose_yaw, self.estimate_yaw, self.ref_yaw = (YawUnwrapper() for _ in range(3))
         # received as CDR bytes and read at fixed offsets (msgs_adapters.raw)
-        self._raw = {k: RawReader(t) for k, t in (
-            ("pose", "nav_msgs/msg/Odometry"),
-            ("estimate", "trajectory_msgs/msg/MultiDOFJointTrajectory"),
-            ("reference", "trajectory_msgs/msg/MultiDOFJointTrajectory"))}
+        self._raw = {"pose": pose_reader(), **{k: RawReader(
+            "trajectory_msgs/msg/MultiDOFJointTrajectory") for k in ("estimate", "reference")}}
         self.lockstep_subscription(Odometry, pose_topic(follower), self.on_pose, raw=True)
         self.lockstep_subscription(MultiDOFJointTrajectory, estimate_topic(follower),
                                    self.on_estimate, raw=True)
@@ -153,12 +152,12 @@ class ControllerNode(GraphNode):
         c = self.ctl
         send = c.step(k, eta, x0, x0_dot, x0_ddot, v_hat, drift)
         fired = c.fired
+        bits = fired.tolist()  # one conversion for the mask and the per-channel counts
         out: list[tuple[Any, Any]] = []
-        if self.cfg.transport.mode == "wrench":
+        if self._wrench_mode:
             if send:
                 out.append((self.wrench_pub, wrench_to_bytes(k, self.dt_ns, c.tau,
-                                                             self._wrench_w,
-                                                             self.cfg.ros.frames)))
+                                                             self._wrench_w, self._frames)))
                 self.sent += 1
                 if self.thrust_pub is not None:
                     out.append((self.thrust_pub, thrust_message(c.thrust,
@@ -168,12 +167,15 @@ class ControllerNode(GraphNode):
                 out.append((self.channel_pubs[j],
                             channel_to_msg(k, self.dt_ns, int(j), c.applied[j])))
                 self.sent += 1
-        self.updates += fired
+        upd = self.updates
+        for j, b in enumerate(bits):
+            if b:
+                upd[j] += 1
         crossed = int(np.count_nonzero(c.bad))  # c.violated is crossed > 0
         self.violations += crossed
         out.append((self.ack_pub, ack_fields_to_bytes(
-            k, mask_of(fired), self.sent, FLAG_VIOLATION if crossed else 0,
-            (c.applied, c.u_bar, c.e1, c.e2, c.v_d, c.varpi), self._ack_w)))
+            k, mask_of(bits), self.sent, FLAG_VIOLATION if crossed else 0, c.ack_vectors,
+            self._ack_w)))
         return out
 
     def extra_diagnostics(self) -> dict[str, str]:

@@ -34,14 +34,14 @@ from auv_formation.ros.topics import (
 from auv_formation.scenario import build_scenario
 from auv_formation.stepper import ObserverStepper
 from msgs_adapters import BadMessageError, YawUnwrapper
-from msgs_adapters.ack import raw_to_ack
+from msgs_adapters.ack import raw_to_applied
 from msgs_adapters.multidof import (
     disturbance_to_bytes,
     disturbance_writer,
     multidof_to_bytes,
     multidof_writer,
 )
-from msgs_adapters.odometry import raw_to_pose
+from msgs_adapters.odometry import pose_reader, raw_to_pose
 from msgs_adapters.raw import RawReader
 
 __all__ = ["FreeObserver", "LockstepObserver", "ObserverNode"]
@@ -66,7 +66,7 @@ class ObserverNode(GraphNode):
         self.pose_yaw = YawUnwrapper()
         # received as CDR bytes and read at fixed offsets (msgs_adapters.raw): no message
         # objects per step; another layout falls back to the ordinary decoder
-        self._pose_raw = RawReader("nav_msgs/msg/Odometry")
+        self._pose_raw = pose_reader()
         self._ack_raw = RawReader("std_msgs/msg/Float64MultiArray")
         self.lockstep_subscription(Odometry, pose_topic(follower), self.on_pose, raw=True)
         self.lockstep_subscription(Float64MultiArray, ack_topic(follower), self.on_ack,
@@ -119,8 +119,8 @@ class LockstepObserver(ObserverNode):
         self._advance()
 
     def on_ack(self, data: bytes) -> None:
-        ack = raw_to_ack(data, self._ack_raw)
-        self.acks.put(ack.step, ack.u_eq)
+        step, u_eq = raw_to_applied(data, self._ack_raw)
+        self.acks.put(step, u_eq)
         self._advance()
 
     def resume(self) -> None:
@@ -159,9 +159,9 @@ class FreeObserver(FreeRunning, ObserverNode):
         self._free_step(k, eta)
 
     def on_ack(self, data: bytes) -> None:
-        ack = raw_to_ack(data, self._ack_raw)
-        if self.latest_ack is None or ack.step > self.latest_ack[0]:
-            self.latest_ack = (ack.step, ack.u_eq)
+        step, u_eq = raw_to_applied(data, self._ack_raw)
+        if self.latest_ack is None or step > self.latest_ack[0]:
+            self.latest_ack = (step, u_eq)
 
     def _admit_newer(self, k: int) -> None:
         if self.last_pose_step is not None and k <= self.last_pose_step:
