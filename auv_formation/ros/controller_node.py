@@ -12,7 +12,7 @@ holding a frozen reference for ever.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
@@ -146,37 +146,35 @@ class ControllerNode(GraphNode):
         self.progressed()
 
     def compute(self, k: int, eta: np.ndarray, v_hat: np.ndarray, drift: np.ndarray,
-                ref: tuple[np.ndarray, ...]) -> list[tuple[Any, Any]]:
-        """Law (23) and the trigger at step k: the messages to publish, in order."""
+                ref: tuple[np.ndarray, ...]) -> Iterable[tuple[Any, Any]]:
+        """Law (23) and the trigger at step k: the messages to publish, in order, each made
+        as it is published (the wrench goes out before the acknowledgement is written)."""
         x0, x0_dot, x0_ddot = ref
         c = self.ctl
         send = c.step(k, eta, x0, x0_dot, x0_ddot, v_hat, drift)
         fired = c.fired
         bits = fired.tolist()  # one conversion for the mask and the per-channel counts
-        out: list[tuple[Any, Any]] = []
         if self._wrench_mode:
             if send:
-                out.append((self.wrench_pub, wrench_to_bytes(k, self.dt_ns, c.tau,
-                                                             self._wrench_w, self._frames)))
                 self.sent += 1
+                yield self.wrench_pub, wrench_to_bytes(k, self.dt_ns, c.tau, self._wrench_w,
+                                                       self._frames)
                 if self.thrust_pub is not None:
-                    out.append((self.thrust_pub, thrust_message(c.thrust,
-                                                                self.thruster_names)))
+                    yield self.thrust_pub, thrust_message(c.thrust, self.thruster_names)
         else:
             for j in np.flatnonzero(fired):
-                out.append((self.channel_pubs[j],
-                            channel_to_msg(k, self.dt_ns, int(j), c.applied[j])))
                 self.sent += 1
+                yield self.channel_pubs[j], channel_to_msg(k, self.dt_ns, int(j),
+                                                           c.applied[j])
         upd = self.updates
         for j, b in enumerate(bits):
             if b:
                 upd[j] += 1
         crossed = int(np.count_nonzero(c.bad))  # c.violated is crossed > 0
         self.violations += crossed
-        out.append((self.ack_pub, ack_fields_to_bytes(
-            k, mask_of(bits), self.sent, FLAG_VIOLATION if crossed else 0, c.ack_vectors,
-            self._ack_w)))
-        return out
+        yield self.ack_pub, ack_fields_to_bytes(k, mask_of(bits), self.sent,
+                                                FLAG_VIOLATION if crossed else 0,
+                                                c.ack_vectors, self._ack_w)
 
     def extra_diagnostics(self) -> dict[str, str]:
         return {"messages_sent": str(self.sent),

@@ -10,6 +10,7 @@ dt.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -91,17 +92,18 @@ class ObserverNode(GraphNode):
         self.progressed()
 
     def compute(self, k: int, eta: np.ndarray, u_eq: np.ndarray | None, h: float
-                ) -> list[tuple[Any, Any]]:
+                ) -> Iterable[tuple[Any, Any]]:
         """One Euler step of length ``h`` (s) with the input applied since the previous pose
         (none before the first), then the estimate of step k: the messages to publish
-        (estimate, disturbance)."""
+        (estimate, disturbance), each made as it is published (the estimate, which the
+        controller waits for, first)."""
         o = self.obs
         if u_eq is not None:
             o.advance(u_eq, h)
         o.output(eta)
-        return [(self.pub, multidof_to_bytes(k, self.dt_ns, o.x_hat, o.v_hat, o.drift,
-                                             self._est_w)),
-                (self.dist_pub, disturbance_to_bytes(k, self.dt_ns, o.d_hat, self._dist_w))]
+        yield self.pub, multidof_to_bytes(k, self.dt_ns, o.x_hat, o.v_hat, o.drift,
+                                          self._est_w)
+        yield self.dist_pub, disturbance_to_bytes(k, self.dt_ns, o.d_hat, self._dist_w)
 
 
 class LockstepObserver(ObserverNode):

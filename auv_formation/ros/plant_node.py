@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
@@ -238,17 +239,17 @@ class PlantNode(GraphNode):
         self.viewer.publish(k, self.plant.eta)
         self.step_started = time.monotonic()
 
-    def state_messages(self, k: int) -> list[tuple[Any, Any]]:
-        """Every vehicle's measured pose (and true state) at step k."""
+    def state_messages(self, k: int) -> Iterable[tuple[Any, Any]]:
+        """Every vehicle's measured pose (and true state) at step k, each made as it is
+        published (the poses go out before the true states are written)."""
         eta, sigma = self.plant.eta, self.plant.sigma
         measured = self.plant.measured()
-        out = [(pub, pose_to_bytes(k, self.dt_ns, measured[i], self._pose_w[i], self.frames))
-               for i, pub in enumerate(self.pose_pubs)]
+        for i, pub in enumerate(self.pose_pubs):
+            yield pub, pose_to_bytes(k, self.dt_ns, measured[i], self._pose_w[i], self.frames)
         if self.truth_pubs is not None:
-            out += [(pub, truth_to_bytes(k, self.dt_ns, eta[i], sigma[i], self._truth_w[i],
-                                         self.frames))
-                    for i, pub in enumerate(self.truth_pubs)]
-        return out
+            for i, pub in enumerate(self.truth_pubs):
+                yield pub, truth_to_bytes(k, self.dt_ns, eta[i], sigma[i], self._truth_w[i],
+                                          self.frames)
 
     def integrate(self) -> None:
         """RK4 from t_k to t_{k+1} with the held inputs."""
