@@ -46,6 +46,7 @@ from auv_formation.event_controller import (
     control_row_plain,
 )
 from auv_formation.observers.dispatch import observer_advance, observer_output
+from auv_formation.triggers.message import resend_after
 from plant_sim.integrate import RK4_WORK, stage_trig
 from plant_sim.jit import parallel_kernel, prange, row, serial_twin, swapped, unowned
 from plant_sim.model import attitude, rotate
@@ -160,6 +161,8 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
     stop_step = r.stop_step
     first_violation = r.first_violation
     delivered = r.delivered
+    tstate_all = r.tstate
+    link_counts = r.link_counts
     log_eta = lg.eta
     log_sigma = lg.sigma
     log_fired = lg.fired
@@ -278,10 +281,14 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                                  row(row(work, q), WK_OBS), sh.dt)
                 if sh.wrench:
                     if send[q]:
+                        lost_before = link_counts[i, 1]
                         delivered[i] += offer_row(  # sh.wrench, not True: one signature
                             ideal, sh.wrench, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,
                             row(row(r.hold, i), H_TAU), row(row(flags, q), 0), row(r.held, i),
-                            row(r.ring_val, i), row(r.ring_mask, i), row(r.link_counts, i))
+                            row(r.ring_val, i), row(r.ring_mask, i), row(link_counts, i))
+                        # transport.resend: the receipt of a lost wrench never comes
+                        resend_after(row(r.tc, i), row(tstate_all, i), True,
+                                     link_counts[i, 1] > lost_before)
                 else:
                     delivered[i] += offer_row(  # sh.wrench, not False: one signature
                         ideal, sh.wrench, sh.drop_p, sh.delay, r.link_seed[i], r.row_id[i], k,

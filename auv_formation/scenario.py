@@ -188,8 +188,10 @@ def build_scenario(cfg: ScenarioConfig, validate_config: bool = True) -> Scenari
             gains.b2, gains.c2, c.alpha, c.beta, t.sigma, t.lam, t.theta, t.eta0,
             t.dwell_steps, cfg.simulation.dt, filt, t.cap)
         extra = {"tol_u": tol_u, "tol_v": tol_v, "rule": rule, "gate": gate}
-        if t.integral_reference == "raw":  # the integral rule decides on the raw u_bar
-            extra["opts"] = option_rows(n, raw=True)
+        resend = cfg.transport.delay_steps + 1 if cfg.transport.resend else 0
+        if t.integral_reference == "raw" or resend:  # the integral rule decides on the raw
+            extra["opts"] = option_rows(n, raw=t.integral_reference == "raw",  # u_bar
+                                        resend_age=resend)
     elif filt > 0.0:
         extra = {"gate": gate_rows(n, filt=filt)}
     trig = TriggerParams(

@@ -26,6 +26,9 @@ from auv_formation.observers.dispatch import observer_advance, observer_output
 from auv_formation.observers.kinds import OBS_RSDASO_IMPLICIT, P_STEP
 from auv_formation.scenario import Scenario
 from auv_formation.triggers import TRIGGER_STATE
+from auv_formation.triggers.layout import TC_OPT, TO_RESEND
+from auv_formation.triggers.message import resend_after
+from plant_sim.link import wrench_lost
 
 __all__ = ["ControllerStepper", "ObserverStepper"]
 
@@ -115,6 +118,11 @@ class ControllerStepper:
         #: the acknowledgement's six vectors, in its order (msgs_adapters.ack: u_eq, u_bar,
         #: e1, e2, v_d, varpi): the same views, filled in place every step
         self.ack_vectors = (v["applied"], v["u_bar"], v["e1"], v["e2"], v["v_d"], v["varpi"])
+        #: transport.resend: the link's loss draw of this row (drop probability, seed, row),
+        #: read as the plant's receipt that never comes; None when off
+        tr = sc.config.transport
+        self._lost = ((float(tr.drop_probability), int(sc.link_seeds[0]), int(sc.row_ids[0]))
+                      if self.wrench and self.tc[TC_OPT, TO_RESEND] > 0.0 else None)
 
     def step(self, k: int, x: np.ndarray, x0: np.ndarray, x0_dot: np.ndarray,
              x0_ddot: np.ndarray, v_hat: np.ndarray, drift: np.ndarray) -> bool:
@@ -122,7 +130,11 @@ class ControllerStepper:
         self._x[:] = x
         r = self._rows
         r[0][:], r[1][:], r[2][:], r[3][:], r[4][:] = x0, x0_dot, x0_ddot, v_hat, drift
-        return bool(self._row(*self._head, k, *self._tail))
+        send = bool(self._row(*self._head, k, *self._tail))
+        if send and self._lost is not None:  # as the engine's loop does after the link
+            drop_p, seed, row_id = self._lost
+            resend_after(self.tc, self.tstate, True, bool(wrench_lost(drop_p, seed, row_id, k)))
+        return send
 
     @property
     def applied(self) -> np.ndarray:

@@ -7,8 +7,9 @@
 # integral_reference: filtered), on the same draws (thrusters.room applies to both), and
 # against time-triggered control sending this file's own law, drift filter and low-pass
 # (trigger.mode: time, integral_reference: filtered), a stronger baseline: 200-run Monte
-# Carlo, 90.9 % fewer messages at the median (90.3 % the least), x0.25 of the first's true
-# error and x1.20 of the second's at the median (x1.35 at worst), no run crosses.
+# Carlo, 91.3 % fewer messages at the median (90.6 % the least, resends counted), x0.23 of
+# the first's true error and x1.12 of the second's at the median (x1.19 at worst), no run
+# crosses.
 # docs/choices.md and docs/results.md have the studies.
 name: realistic
 simulation:
@@ -59,11 +60,11 @@ controller:
 trigger:
   mode: integral      # [beyond the paper] fire when the velocity the held wrench has added since the
                       # last event reaches tol_v (the correction law (19) makes at e1 = tolerance)
-  tolerance: 0.008    # [realistic] m, rad: with the drift filtered the law's noise is small
+  tolerance: 0.009    # [realistic] m, rad: with the drift filtered the law's noise is small
                       # enough for a tolerance below the noise; the loop's limit cycle, whose
-                      # amplitude goes with the tolerance, sets the error (40-run screen:
-                      # 0.007 89.4 % at the least, 0.008 90.5 %, 0.01 with a 1 s drift filter
-                      # 91.2 %; docs/choices.md)
+                      # amplitude goes with the tolerance, sets the error; with the resend
+                      # (transport.resend) 0.009 keeps >= 90 % in every run (40-run screen:
+                      # 0.008 90.0 % at the least, 0.0085 90.5 %, 0.009 90.8 %; docs/choices.md)
   cap: 20.0           # [beyond the paper] also fire when |m_j| reaches 20 tol_u,j: bounds the
                       # mismatch for the barrier argument (on |u_a - y|, y the low-pass)
   filter: 0.1         # [realistic] s: the low-pass tau_f of u_bar the rule sends (its lag
@@ -72,9 +73,14 @@ trigger:
                       # send the low-pass: the noise averages out in the integral
 transport:
   mode: wrench        # [choice] one WrenchStamped per event with all five channels
-  drop_probability: 0.1  # [realistic] 10 % of the wrench messages lost (no resend)
+  drop_probability: 0.1  # [realistic] 10 % of the wrench messages lost
   delay_steps: 5      # [realistic] 50 ms delivery delay
   seed: 1             # [realistic] seed of the loss
+  resend: true        # [beyond the paper] a lost wrench is followed by a fresh event 60 ms
+                      # later, when the plant's next pose would carry its missing receipt
+                      # (counted as a message): time-triggered control loses nothing by a lost
+                      # message, the next one comes a step later; an event-triggered one holds
+                      # the stale wrench until its next event (docs/choices.md)
 followers:
   - name: auv1
     offset: [0.0, 3.0, 0.0, 0.0, 0.0]            # m, rad [choice]

@@ -18,7 +18,7 @@ import numpy as np
 from plant_sim.counter_rng import STREAM_LINK, uniform
 from plant_sim.jit import kernel
 
-__all__ = ["WRENCH_SLOT", "Link", "link_deliver", "link_offer"]
+__all__ = ["WRENCH_SLOT", "Link", "link_deliver", "link_offer", "wrench_lost"]
 
 #: The channel coordinate of a whole-wrench message in the drop draw.
 WRENCH_SLOT = 5
@@ -39,6 +39,13 @@ class Link:
 
 
 @kernel
+def wrench_lost(drop_p: float, seed: int, row_id: int, k: int) -> bool:
+    """Whether the link drops the whole wrench sent at step k by row ``row_id``: the draw
+    :func:`link_offer` makes (the controller's resend reads it as the missing receipt)."""
+    return drop_p > 0.0 and uniform(seed, STREAM_LINK, k, row_id, WRENCH_SLOT) < drop_p
+
+
+@kernel
 def link_offer(drop_p: float, delay: int, seed: int, row_id: int, k: int, values: np.ndarray,
                mask: np.ndarray, whole: bool, ring_val: np.ndarray, ring_mask: np.ndarray,
                counters: np.ndarray) -> None:
@@ -47,7 +54,7 @@ def link_offer(drop_p: float, delay: int, seed: int, row_id: int, k: int, values
     slot = (k + delay) % (delay + 1)
     if whole:
         counters[0] += 1
-        if drop_p > 0.0 and uniform(seed, STREAM_LINK, k, row_id, WRENCH_SLOT) < drop_p:
+        if wrench_lost(drop_p, seed, row_id, k):
             counters[1] += 1
             return
         for j in range(5):

@@ -114,30 +114,30 @@ def test_bad_integral_reference_on_the_command_line_is_one_line_exit_2(
 
 REALISTIC = ROOT / "config" / "realistic.yaml"
 #: ``config/realistic.yaml``, its first 60 s, as measured on the machine that pinned them (an
-#: AMD EPYC, AVX2, 2026-12-18, with the drift filter ``controller.drift_filter: 2`` at
-#: tolerance 0.008 and ``trigger.filter: 0.1``). A change of the preset or of the
-#: thruster/filter order moves them (the previous preset, the held law at tolerance 0.04
-#: without the drift filter, sent 456 / 565; the one before it, the paper's law at tolerance
-#: 0.045, 565 / 601). They are not exact on every CPU: with pose noise, loss and a trigger, one
-#: decision that differs in the last bit changes the rest of the run. Between two CPUs the
-#: paper's-law preset gave messages -1.4 % / +2.7 % apart, tail errors up to 38 %,
-#: min_margin_e2 up to 6.1 % and min_margin_e1 (set early, before any decision differs) 2e-10:
-#: hence REALISTIC_BANDS, about twice those spreads.
+#: AMD EPYC, AVX2, 2026-12-18, with the resend ``transport.resend: true`` at tolerance 0.009,
+#: the drift filter ``controller.drift_filter: 2`` and ``trigger.filter: 0.1``). A change of the
+#: preset or of the thruster/filter order moves them (the previous preset, without the resend
+#: at tolerance 0.008, sent 509 / 549; the held law at tolerance 0.04 without the drift filter
+#: 456 / 565; the paper's law at tolerance 0.045, 565 / 601). They are not exact on every CPU:
+#: with pose noise, loss and a trigger, one decision that differs in the last bit changes the
+#: rest of the run. Between two CPUs the paper's-law preset gave messages -1.4 % / +2.7 %
+#: apart, tail errors up to 38 %, min_margin_e2 up to 6.1 % and min_margin_e1 (set early,
+#: before any decision differs) 2e-10: hence REALISTIC_BANDS, about twice those spreads.
 REALISTIC_PINS = {
-    "auv1": dict(wrench_messages=509,
-                 tail_rms_e1_true=[0.01314451137, 0.01262576069, 0.01153141145, 0.002237013484,
-                                   0.00284839081],
-                 min_margin_e1=[1.376647453, 1.443598433, 1.55600502, 1.896313244,
+    "auv1": dict(wrench_messages=496,
+                 tail_rms_e1_true=[0.009726886747, 0.01051572056, 0.01126162585, 0.002201762559,
+                                   0.002048131261],
+                 min_margin_e1=[1.376647453, 1.443451238, 1.555928473, 1.896313244,
                                 1.847388402],
-                 min_margin_e2=[1.71505986, 1.742349474, 1.721092041, 1.925419743,
-                                1.921080102]),
-    "auv2": dict(wrench_messages=549,
-                 tail_rms_e1_true=[0.01113430045, 0.01279949009, 0.009954857011, 0.001891822082,
-                                   0.002213054998],
-                 min_margin_e1=[0.4777029929, 0.6400398432, 0.6847239074, 0.9470891065,
+                 min_margin_e2=[1.725271735, 1.73430308, 1.713418794, 1.924855092,
+                                1.915388549]),
+    "auv2": dict(wrench_messages=526,
+                 tail_rms_e1_true=[0.01018982122, 0.01315356557, 0.01009898448, 0.001955260487,
+                                   0.002222489675],
+                 min_margin_e1=[0.473010328, 0.6400398432, 0.6861676548, 0.9470891065,
                                 0.9425570529],
-                 min_margin_e2=[0.7002407686, 0.7389634938, 0.750498592, 0.9307389119,
-                                0.9214163908]),
+                 min_margin_e2=[0.7274799725, 0.7505623353, 0.7530648849, 0.9332632818,
+                                0.9171212616]),
 }
 
 
@@ -146,9 +146,9 @@ def test_realistic_preset_is_what_its_file_says() -> None:
     assert c.thrusters.enabled and c.thrusters.layout == "hover6"
     assert c.sensors.pose_noise_std == (0.02, 0.02, 0.02, math.radians(0.1), math.radians(0.1))
     assert (c.transport.drop_probability, c.transport.delay_steps,
-            c.controller.link_delay_steps) == (0.1, 5, 5)
+            c.controller.link_delay_steps, c.transport.resend) == (0.1, 5, 5, True)
     assert (c.trigger.mode, c.trigger.filter, c.trigger.integral_reference,
-            c.trigger.tolerance) == ("integral", 0.1, "raw", 0.008)
+            c.trigger.tolerance) == ("integral", 0.1, "raw", 0.009)
     assert (c.controller.hold, c.controller.hold_terms, c.controller.drift_filter) == (
         0.3, "alpha", 2.0)
     assert (c.thrusters.budget, c.thrusters.room) == (0.5, 0.25)

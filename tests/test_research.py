@@ -64,8 +64,8 @@ def test_the_realistic_studies_figures_in_the_docs_are_the_csvs() -> None:
     """docs/results.md's table of the realistic preset's Monte Carlo studies is what
     research/realistic_mc/compare.py computes from the studies' CSVs (issue 21: numbers in the
     docs come from the code's outputs, and a test fails when they drift): the preset, its fair
-    baseline and its time-triggered twin, and the two previous presets (``hold03/``, ``hold0/``)
-    with their twins."""
+    baseline and its time-triggered twin, and the three previous presets (``drift2/``,
+    ``hold03/``, ``hold0/``) with their twins."""
     cmp = _load("realistic_mc/compare")
     text = (ROOT / "docs" / "results.md").read_text()
     choices = (ROOT / "docs" / "choices.md").read_text()
@@ -77,10 +77,12 @@ def test_the_realistic_studies_figures_in_the_docs_are_the_csvs() -> None:
     for sub, first, twin, who in (
             ("", "`config/realistic.yaml`", "time-triggered with the preset's law, drift "
              "filter and 0.1 s low-pass", "the preset"),
-            ("hold03", "*before*: the held law at tolerance 0.04, no drift filter", "*before*: "
-             "its time-triggered twin (0.2 s low-pass)", "the previous preset"),
-            ("hold0", "*before that*: the paper's law at tolerance 0.045", "*before that*: its "
-             "time-triggered twin", "that preset")):
+            ("drift2", "*before*: the drift filter at tolerance 0.008, no resend", "*before*: "
+             "its time-triggered twin, the same", "the previous preset"),
+            ("hold03", "*before that*: the held law at tolerance 0.04, no drift filter",
+             "*before that*: its time-triggered twin (0.2 s low-pass)", "that preset"),
+            ("hold0", "*earlier*: the paper's law at tolerance 0.045", "*earlier*: its "
+             "time-triggered twin", "the first preset")):
         preset, filt = cmp.load("preset", sub), cmp.load("time_filtered", sub)
         f = cmp.figures(preset)
         r = cmp.ratios(preset, base)

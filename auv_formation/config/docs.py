@@ -82,6 +82,7 @@ UNITS: dict[str, str] = {
     "transport.drop_probability": "-",
     "transport.delay_steps": "steps",
     "transport.seed": "",
+    "transport.resend": "",
     "followers[].name": "",
     "followers[].offset": "m, rad",
     "followers[].kappa1": "m, rad",

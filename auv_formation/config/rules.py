@@ -197,6 +197,12 @@ def validate(cfg: ScenarioConfig, kernels: bool = True) -> ScenarioConfig:
     _require(tr.seed >= 0, "transport.seed", tr.seed,
              "must be a non-negative integer (the seed of the link's random loss)")
     _require(tr.seed < 2**63, "transport.seed", tr.seed, "must be < 2**63")
+    _require(not tr.resend or (tr.mode == "wrench" and (t.mode in MESSAGE_MODES
+                                                        or t.mode == "time")),
+             "transport.resend", tr.resend, "true needs transport.mode: wrench and a "
+             f"whole-message trigger.mode ({', '.join(MESSAGE_MODES)}; time-triggered "
+             "control, which sends every step, has nothing to resend): a resend is a fresh "
+             "event of the whole wrench")
 
     sn = cfg.sensors
     _check_each("sensors.pose_noise_std", sn.pose_noise_std, lambda v: 0 <= v <= 10.0,

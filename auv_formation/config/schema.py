@@ -174,13 +174,18 @@ class TransportConfig:
     mode: ``wrench`` (one WrenchStamped with all five channels per event, plant holds the
     body wrench) or ``channels`` (one message per fired channel, plant holds u_eq).
     drop_probability: seeded loss on the controller->plant link (-); delay_steps: delivery
-    delay (steps); seed: RNG seed of the loss.
+    delay (steps); seed: RNG seed of the loss. resend: with a whole-message trigger, an event
+    whose wrench the link lost is followed by a fresh event ``delay_steps + 1`` steps later,
+    when the plant's next pose would carry the missing receipt (counted as a message;
+    docs/choices.md, "Pose noise, loss and delay together"); time-triggered control, which
+    sends every step, has nothing to resend.
     """
 
     mode: Literal["wrench", "channels"] = "wrench"
     drop_probability: float = 0.0
     delay_steps: int = 0
     seed: int = 0
+    resend: bool = False
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from auv_formation.triggers.message import (
     message_finish,
     message_start,
     mismatch_norm,
+    resend_due,
     vector_rule,
 )
 from auv_formation.triggers.params import TriggerDecision
@@ -57,7 +58,11 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
     while the event still sends ``u_bar`` (the low-pass). Every rule also fires at the cap
     (:func:`~auv_formation.triggers.message.cap_rule`, on the mismatch with ``u_bar``).
     On an event all five channels take ``u_bar``; ``first`` forces one and resets the
-    state (I = 0, eta = eta0); an unknown code never fires after the first step."""
+    state (I = 0, eta = eta0); an unknown code never fires after the first step. With
+    ``transport.resend`` an event is also due once a lost wrench's receipt is overdue
+    (:func:`~auv_formation.triggers.message.resend_due`; the caller, which offers the
+    message to the link, schedules it with :func:`~auv_formation.triggers.message.
+    resend_after`)."""
     allow = message_start(tc, tstate, first)
     norm = mismatch_norm(tc, held, u_bar)
     if mode == MODE_VECTOR:
@@ -71,7 +76,7 @@ def message_row(mode: int, tc: np.ndarray, tstate: np.ndarray, first: bool,
         rule = lyapunov_rule(tc, held, u_bar, lout, gains, lopts)
     else:
         rule = False
-    fire = ((rule or cap_rule(tc, norm)) and allow) or first
+    fire = ((rule or cap_rule(tc, norm) or resend_due(tstate)) and allow) or first
     if mode == MODE_INTEGRAL:
         integral_after(tstate, fire)
     elif mode == MODE_DYNAMIC:

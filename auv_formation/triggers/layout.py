@@ -19,14 +19,17 @@ of ``plant_sim.jit.KERNEL_MODULES``.
                                              also fires at ||m||_S >= TG_CAP (0: off)
     TC_OPT                                   TO_RAW (-): 1 = the integral rule integrates the
                                              mismatch against the law's raw u_bar, not its
-                                             low-pass (trigger.integral_reference: raw)
+                                             low-pass (trigger.integral_reference: raw);
+                                             TO_RESEND (steps): transport.resend, the age of
+                                             an event whose wrench was lost at which a fresh
+                                             one is due (delay_steps + 1; 0: off)
 
 ``tstate``, the memory, (:data:`TRIGGER_STATE`,) per follower::
 
     TS_INT .. +4    the integral rule's I (m/s, rad/s)
     TS_ETA          the dynamic rule's eta (-)
     TS_AGE          steps since the last event (whole-message rules)
-    (7 unused)
+    TS_RESEND       the age at which a resend is due (0: none; transport.resend)
     TS_UF .. +4     the filter's u_bar (m/s^2, rad/s^2)
     TS_EF .. +4     the filter's e2 (m/s, rad/s)
     TS_DF .. +4     the drift's low-pass (controller.drift_filter; m/s^2, rad/s^2)
@@ -38,9 +41,9 @@ import numpy as np
 
 __all__ = ["TC_CHI", "TC_DELTA", "TC_ELL", "TC_GATE", "TC_OPT", "TC_RULE", "TC_S1", "TC_S2",
            "TC_TOL_U", "TC_TOL_V", "TG_A", "TG_B", "TG_CAP", "TG_DWELL", "TG_FILT",
-           "TO_RAW", "TRIGGER_CONSTANTS", "TRIGGER_STATE", "TR_EPS_V", "TR_ETA0", "TR_LAM",
-           "TR_SIGMA", "TR_THETA", "TS_AGE", "TS_DF", "TS_EF", "TS_ETA", "TS_INT", "TS_UF",
-           "gate_rows", "option_rows"]
+           "TO_RAW", "TO_RESEND", "TRIGGER_CONSTANTS", "TRIGGER_STATE", "TR_EPS_V",
+           "TR_ETA0", "TR_LAM", "TR_SIGMA", "TR_THETA", "TS_AGE", "TS_DF", "TS_EF", "TS_ETA",
+           "TS_INT", "TS_RESEND", "TS_UF", "gate_rows", "option_rows"]
 
 #: Rows of the constant array.
 TC_DELTA, TC_ELL, TC_S1, TC_S2, TC_CHI, TC_TOL_U, TC_TOL_V, TC_RULE, TC_GATE, TC_OPT = range(10)
@@ -50,9 +53,9 @@ TR_SIGMA, TR_LAM, TR_THETA, TR_ETA0, TR_EPS_V = range(5)
 #: Entries of row TC_GATE.
 TG_DWELL, TG_A, TG_B, TG_FILT, TG_CAP = range(5)
 #: Entries of row TC_OPT.
-TO_RAW = 0
+TO_RAW, TO_RESEND = 0, 1
 #: Slots of the state.
-TS_INT, TS_ETA, TS_AGE, TS_UF, TS_EF, TS_DF = 0, 5, 6, 8, 13, 18
+TS_INT, TS_ETA, TS_AGE, TS_RESEND, TS_UF, TS_EF, TS_DF = 0, 5, 6, 7, 8, 13, 18
 TRIGGER_STATE = 23
 
 
@@ -67,10 +70,12 @@ def gate_rows(n: int, dwell_steps: float = 0.0, a: float = 0.0, b: float = 0.0,
     return gate
 
 
-def option_rows(n: int, raw: bool = False) -> np.ndarray:
+def option_rows(n: int, raw: bool = False, resend_age: int = 0) -> np.ndarray:
     """(n, 5) row :data:`TC_OPT` of every follower: ``TO_RAW`` = 1 when the integral rule
     integrates the mismatch against the law's raw ``u_bar`` (``trigger.integral_reference:
-    raw``), 0 (the default) against the input it sends."""
+    raw``), 0 (the default) against the input it sends; ``TO_RESEND`` the age (steps) at
+    which an event whose wrench was lost is followed by a fresh one (0: never)."""
     opts = np.zeros((n, 5))
     opts[:, TO_RAW] = 1.0 if raw else 0.0
+    opts[:, TO_RESEND] = float(resend_age)
     return opts

@@ -63,6 +63,7 @@ from auv_formation.controller import (
 )
 from auv_formation.triggers.layout import (
     TC_GATE,
+    TC_OPT,
     TC_RULE,
     TC_TOL_U,
     TC_TOL_V,
@@ -70,6 +71,7 @@ from auv_formation.triggers.layout import (
     TG_B,
     TG_CAP,
     TG_DWELL,
+    TO_RESEND,
     TR_EPS_V,
     TR_ETA0,
     TR_LAM,
@@ -78,13 +80,15 @@ from auv_formation.triggers.layout import (
     TS_AGE,
     TS_ETA,
     TS_INT,
+    TS_RESEND,
     gate_rows,
 )
 from plant_sim.jit import inline_kernel
 
 __all__ = ["cap_rule", "dynamic_after", "dynamic_rule", "integral_after", "integral_rule",
            "law_tolerances", "lyapunov_floor", "lyapunov_rule", "message_constants",
-           "message_finish", "message_start", "mismatch_norm", "vector_rule"]
+           "message_finish", "message_start", "mismatch_norm", "resend_after", "resend_due",
+           "vector_rule"]
 
 
 # ----------------------------------------------------------------------------- shared
@@ -99,6 +103,7 @@ def message_start(tc: np.ndarray, tstate: np.ndarray, first: bool) -> bool:
             tstate[TS_INT + j] = 0.0
         tstate[TS_ETA] = tc[TC_RULE, TR_ETA0]
         tstate[TS_AGE] = 0.0
+        tstate[TS_RESEND] = 0.0
     return first or tstate[TS_AGE] > tc[TC_GATE, TG_DWELL]
 
 
@@ -123,6 +128,22 @@ def message_finish(tstate: np.ndarray, fire: bool, held: np.ndarray, u_bar: np.n
         new_held[j] = u_bar[j] if fire else held[j]
         fired[j] = fire
         relative[j] = False
+
+
+@inline_kernel
+def resend_due(tstate: np.ndarray) -> bool:
+    """``transport.resend``: an event is due when the last event's wrench was lost and its
+    age has reached ``TS_RESEND`` (``delay_steps + 1``: the step whose pose would have
+    carried the plant's receipt)."""
+    return tstate[TS_RESEND] > 0.0 and tstate[TS_AGE] >= tstate[TS_RESEND]
+
+
+@inline_kernel
+def resend_after(tc: np.ndarray, tstate: np.ndarray, fired: bool, lost: bool) -> None:
+    """After the link took (or lost) this step's message: an event clears a pending resend,
+    an event whose wrench was ``lost`` schedules one at age ``tc[TC_OPT, TO_RESEND]``."""
+    if fired:
+        tstate[TS_RESEND] = tc[TC_OPT, TO_RESEND] if lost else 0.0
 
 
 # ----------------------------------------------------------------------------- rules

@@ -1,6 +1,8 @@
 """The 200-run studies of config/realistic.yaml side by side (their CSVs here: ``preset/``,
 its fair baseline ``baseline/`` and time-triggered control with the preset's own law and
-low-pass ``time_filtered/``; ``python compare.py hold03`` for the previous preset, the held
+low-pass ``time_filtered/``; ``python compare.py drift2`` for the previous preset, the drift
+filter at tolerance 0.008 without the resend, against the same twin; ``python compare.py
+hold03`` for the one before it, the held
 law at tolerance 0.04 without the drift filter, and its twin, ``hold03/``; ``python compare.py
 hold0`` for the one before it, the paper's law at tolerance 0.045, and its time-triggered twin,
 ``hold0/``; ``python compare.py room05``

@@ -1,6 +1,7 @@
 """A 40-run screen of the realistic preset's design space (issue 21): the law's hold, the
-tolerance, the low-pass, the integral rule's reference, a dwell and the drift filter
-(``controller.drift_filter``, today's preset: :data:`PRESET`), each variant a Monte
+tolerance, the low-pass, the integral rule's reference, a dwell, the drift filter
+(``controller.drift_filter``) and the resend of a lost wrench (``transport.resend``, today's
+preset: :data:`PRESET`), each variant a Monte
 Carlo study of ``config/realistic.yaml`` with ``--set`` overrides on the same draws as the
 200-run studies (seeds 0-39 of them), and each event-triggered variant judged against
 time-triggered control with **its own law and low-pass** (the variant's ``baseline``) and
@@ -32,7 +33,8 @@ DRAWS = ["--model-error", "0.2", "--disturbance-scale", "0.0,2.0", "--velocity",
 TIME = ["trigger.mode=time", "trigger.integral_reference=filtered"]
 #: what the variants of the previous preset (the held law at tolerance 0.04, before the drift
 #: filter) undo of today's config/realistic.yaml first, so that they stay what they measured
-PREVIOUS = ["controller.drift_filter=0.0", "trigger.filter=0.2", "trigger.tolerance=0.04"]
+PREVIOUS = ["controller.drift_filter=0.0", "trigger.filter=0.2", "trigger.tolerance=0.04",
+            "transport.resend=false"]
 
 #: name -> (overrides of config/realistic.yaml, the time-triggered variant it is judged by)
 _BEFORE: dict[str, tuple[list[str], str | None]] = {
@@ -101,13 +103,13 @@ _BEFORE: dict[str, tuple[list[str], str | None]] = {
 
 
 def _drift(tau: str, filt: str, tol: str | None) -> list[str]:
-    """Overrides of today's preset (the drift filter): drift time constant, low-pass and, for
-    an event-triggered variant, the tolerance."""
-    sets = [f"controller.drift_filter={tau}", f"trigger.filter={filt}"]
+    """Overrides of the preset before the resend (the drift filter): drift time constant,
+    low-pass and, for an event-triggered variant, the tolerance; no resend."""
+    sets = [f"controller.drift_filter={tau}", f"trigger.filter={filt}", "transport.resend=false"]
     return [*sets, f"trigger.tolerance={tol}"] if tol else [*TIME, *sets]
 
 
-#: the drift filter (config/realistic.yaml today: drift 2 s, low-pass 0.1 s, tolerance 0.008)
+#: the drift filter (the preset before the resend: drift 2 s, low-pass 0.1 s, tolerance 0.008)
 _DRIFT: dict[str, tuple[list[str], str | None]] = {
     "time_drift0.5_filter0.05": (_drift("0.5", "0.05", None), None),
     "time_drift0.5_filter0.1": (_drift("0.5", "0.1", None), None),
@@ -128,11 +130,20 @@ _DRIFT: dict[str, tuple[list[str], str | None]] = {
     "drift2_filter0.1_tol0.008": (_drift("2.0", "0.1", "0.008"), "time_drift2_filter0.1"),
     "drift4_filter0.1_tol0.008": (_drift("4.0", "0.1", "0.008"), "time_drift4_filter0.1"),
 }
-#: every variant: the previous preset's neighbours (PREVIOUS first), then the drift filter's
+#: the resend (config/realistic.yaml today: ``transport.resend: true``, drift 2 s, low-pass
+#: 0.1 s, tolerance 0.009), along the tolerance; time-triggered control has nothing to resend,
+#: so its twin is the drift filter's
+_RESEND: dict[str, tuple[list[str], str | None]] = {
+    f"resend_tol{tol}": (["controller.drift_filter=2.0", "trigger.filter=0.1",
+                          f"trigger.tolerance={tol}"], "time_drift2_filter0.1")
+    for tol in ("0.008", "0.0085", "0.009")}
+#: every variant: the earlier presets' neighbours (PREVIOUS first), the drift filter's, the
+#: resend's
 VARIANTS: dict[str, tuple[list[str], str | None]] = {
-    **{n: ([*PREVIOUS, *sets], own) for n, (sets, own) in _BEFORE.items()}, **_DRIFT}
+    **{n: ([*PREVIOUS, *sets], own) for n, (sets, own) in _BEFORE.items()}, **_DRIFT,
+    **_RESEND}
 #: the variant that is config/realistic.yaml as it is (the first 40 seeds of its 200-run study)
-PRESET = "drift2_filter0.1_tol0.008"
+PRESET = "resend_tol0.009"
 FIELDS = ["variant", "seed", "completed", "crossed", "steps_done", "wrench_max",
           "true_tail", "saturated"]
 

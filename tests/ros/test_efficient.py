@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from auv_formation.config import load_config
@@ -83,3 +84,17 @@ def test_delay_model_over_a_lossy_delayed_link_equals_the_engine(tmp_path: Path)
                     "transport.drop_probability=0.2", "transport.seed=4",
                     "trigger.mode=lyapunov")
     _assert_same_as_engine(bag, cfg)
+
+
+def test_resend_over_a_lossy_delayed_link_equals_the_engine(tmp_path: Path) -> None:
+    """``transport.resend``: the controller node schedules the fresh event of a lost wrench
+    as the engine's loop does (both read the link's loss draw of that wrench), so the ROS run
+    sends on the engine's steps, resends included; and the resend acts on these draws (the
+    engine's events differ without it; tests/test_resend.py checks what they are)."""
+    lossy = ("transport.delay_steps=5", "controller.link_delay_steps=5",
+             "transport.drop_probability=0.2", "transport.seed=4")
+    bag, cfg = _run(tmp_path, True, *lossy, "transport.resend=true")
+    _assert_same_as_engine(bag, cfg)
+    without = load_config(ROOT / "config" / "efficient.yaml", [*SHORT, *lossy])
+    assert not np.array_equal(simulate(cfg, progress=False).sent,
+                              simulate(without, progress=False).sent)
