@@ -90,8 +90,13 @@ def test_a_killed_leader_is_named(tmp_path: Path, clock: str) -> None:
     acknowledging with the last reference for ever; now a reference that lags the poses by
     ros.step_timeout stops them, naming the leader, and that ends the run. Lockstep, the
     plant's step timeout names it."""
+    # lockstep, the plant names the leader from the controllers' stall reports, which they
+    # send after half the step timeout: 4 s leaves them 2 s to arrive on a loaded machine
+    # (with 2 s, one CI run had the plant end before they came, naming only the silent
+    # controllers)
+    timeout = 4 if clock == "sim" else 2
     cfg = paper_config(f"ros.clock={clock}", "ros.discovery_timeout=30",
-                       "simulation.duration=60.0", "ros.step_timeout=2")
+                       "simulation.duration=60.0", f"ros.step_timeout={timeout}")
     bag = tmp_path / "bag"
     with isolated_ros_env():
         res = _launch_and(cfg, bag, 100,
