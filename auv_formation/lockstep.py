@@ -287,7 +287,7 @@ def run_steps(k0: int, k1: int, sh: Shared, r: Rows, lg: Logs) -> None:
                             row(row(r.hold, i), H_TAU), row(row(flags, q), 0), row(r.held, i),
                             row(r.ring_val, i), row(r.ring_mask, i), row(link_counts, i))
                         # transport.resend: the receipt of a lost wrench never comes
-                        resend_after(row(r.tc, i), row(tstate_all, i), True,
+                        resend_after(row(r.tc, i), row(tstate_all, i),
                                      link_counts[i, 1] > lost_before)
                 else:
                     delivered[i] += offer_row(  # sh.wrench, not False: one signature

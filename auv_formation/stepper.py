@@ -133,7 +133,7 @@ class ControllerStepper:
         send = bool(self._row(*self._head, k, *self._tail))
         if send and self._lost is not None:  # as the engine's loop does after the link
             drop_p, seed, row_id = self._lost
-            resend_after(self.tc, self.tstate, True, bool(wrench_lost(drop_p, seed, row_id, k)))
+            resend_after(self.tc, self.tstate, bool(wrench_lost(drop_p, seed, row_id, k)))
         return send
 
     @property

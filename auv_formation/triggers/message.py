@@ -139,11 +139,10 @@ def resend_due(tstate: np.ndarray) -> bool:
 
 
 @inline_kernel
-def resend_after(tc: np.ndarray, tstate: np.ndarray, fired: bool, lost: bool) -> None:
-    """After the link took (or lost) this step's message: an event clears a pending resend,
-    an event whose wrench was ``lost`` schedules one at age ``tc[TC_OPT, TO_RESEND]``."""
-    if fired:
-        tstate[TS_RESEND] = tc[TC_OPT, TO_RESEND] if lost else 0.0
+def resend_after(tc: np.ndarray, tstate: np.ndarray, lost: bool) -> None:
+    """After the link took (or lost) the wrench of an event: a delivered one clears a pending
+    resend, a ``lost`` one schedules one at age ``tc[TC_OPT, TO_RESEND]``."""
+    tstate[TS_RESEND] = tc[TC_OPT, TO_RESEND] if lost else 0.0
 
 
 # ----------------------------------------------------------------------------- rules
