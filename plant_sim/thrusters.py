@@ -1,9 +1,9 @@
 """Thrusters: the layout, the allocation of a body wrench to thruster commands, and what the
 thrusters give the plant (docs/choices.md, "Thrusters").
 
-One file: the allocation kernels (``allocate``, ``_solve_spd``, ``_polish``, ``achieved``,
-``thrusters_step``) call one another and are compiled as one kernel module; the numba-free
-layout lives in :mod:`plant_sim.thruster_layout`.
+One file: the allocation kernels (``allocate``, ``_solve_spd``, ``_polish``,
+``_face_optimum``, ``achieved``, ``thrusters_step``) call one another and are compiled as one
+kernel module; the numba-free layout lives in :mod:`plant_sim.thruster_layout`.
 
 A layout is a list of thrusters, each with a position ``r`` (m) and a unit direction ``d`` in
 the body frame, a thrust limit ``f_max`` (N, symmetric: ``-f_max <= f <= f_max``) and a
@@ -27,8 +27,8 @@ so no command ever exceeds a limit. ``W`` sets the priority when the demand is i
 the weight of each DOF is its priority divided by the largest wrench the layout gives in that
 DOF alone, so heave and pitch (priority 1000), then yaw (100), then sway (10), then surge (1)
 are kept in that order (:data:`PRIORITY`, docs/choices.md). ``eps`` (1e-9 of the mean
-diagonal) makes the programme strictly convex; its bias on the achieved wrench is below 1e-6
-of the demand.
+diagonal) makes the programme strictly convex; a second pass without it (:func:`_polish`)
+removes its bias, so a feasible demand is given exactly.
 
 The kernels read one follower's layout from a packed ``(A_ROWS, C)`` array (:func:`pack`,
 ``C`` = max(thrusters, 5)); an array with no rows means no thrusters (unlimited input).
@@ -376,30 +376,15 @@ def allocate(act: np.ndarray, tau: np.ndarray, f: np.ndarray) -> int:
 
 
 @kernel
-def _objective(act: np.ndarray, tau: np.ndarray, f: np.ndarray, n: int) -> float:
-    """|| W (B f - tau) ||^2."""
-    s = 0.0
-    for j in range(5):
-        r = -tau[j]
-        for i in range(n):
-            r += act[A_B + j, i] * f[i]
-        s += (act[A_W, j] * r) ** 2
-    return s
-
-
-@kernel
-def _polish(act: np.ndarray, tau: np.ndarray, f: np.ndarray, state: np.ndarray,
-            n: int) -> None:
-    """Remove the regularisation's bias on the final face: with the thrusters at their bounds
-    held, the free ones solve the weighted least-squares problem without ``eps`` (at most 5
-    free: normal equations; more: the minimum-norm exact solution). Kept only when it stays
-    inside the limits and does not raise the objective, so a feasible demand is given
-    exactly."""
-    free = np.zeros(n, dtype=np.bool_)
+def _face_optimum(act: np.ndarray, tau: np.ndarray, f: np.ndarray, free: np.ndarray,
+                  n: int, g: np.ndarray) -> None:
+    """``g``: ``f`` with the free thrusters at the weighted least-squares optimum without
+    ``eps``, the others held where they are (at most 5 free: the normal equations; more:
+    the minimum-norm exact solution)."""
     m = 0
     for i in range(n):
-        if state[i] == 0 and act[A_HI, i] > act[A_LO, i]:
-            free[i] = True
+        g[i] = f[i]
+        if free[i]:
             m += 1
     if m == 0:
         return
@@ -410,7 +395,6 @@ def _polish(act: np.ndarray, tau: np.ndarray, f: np.ndarray, state: np.ndarray,
             if not free[i]:
                 s -= act[A_B + j, i] * f[i]
         r[j] = s
-    g = f.copy()
     if m <= 5:
         H = np.zeros((n, n))
         rhs = np.zeros(n)
@@ -453,12 +437,86 @@ def _polish(act: np.ndarray, tau: np.ndarray, f: np.ndarray, state: np.ndarray,
                 for j in range(5):
                     s += act[A_B + j, i] * y[j]
                 g[i] = s
+
+
+@kernel
+def _polish(act: np.ndarray, tau: np.ndarray, f: np.ndarray, state: np.ndarray,
+            n: int) -> None:
+    """Remove the regularisation's bias: a second active-set pass, on the problem without
+    ``eps``, warm-started from the regularised optimum and its bounds held.
+
+    ``eps`` is relative to the mean weighted diagonal, so in a weakly weighted DOF (surge,
+    priority 1) its bias can reach 1e-4 of the demand and hold a thruster at a bound the
+    exact answer does not need; the first pass's face can then be wrong. Each step moves
+    toward the face's optimum :func:`_face_optimum` and stops at the first bound it meets
+    (so the objective never rises and no command leaves its limits); on the face's optimum
+    a held bound whose multiplier, from the gradient without ``eps``, has the wrong sign is
+    released. A feasible demand is therefore given exactly."""
+    free = np.zeros(n, dtype=np.bool_)
     for i in range(n):
-        if not (act[A_LO, i] <= g[i] <= act[A_HI, i]):
+        free[i] = state[i] == 0 and act[A_HI, i] > act[A_LO, i]
+    gs = np.zeros(n)  # B' W^2 tau, the multipliers' scale
+    for a in range(n):
+        s = 0.0
+        for j in range(5):
+            w = act[A_W, j]
+            s += act[A_B + j, a] * w * w * tau[j]
+        gs[a] = s
+    scale = 0.0
+    for i in range(n):
+        scale = max(scale, act[A_HI, i])
+    tol = 1e-12 * max(scale, 1.0)
+    g = np.empty(n)
+    res = np.empty(5)
+    for _ in range(_MAX_ITER):
+        _face_optimum(act, tau, f, free, n, g)
+        for a in range(n):
+            if not math.isfinite(g[a]):
+                return  # a singular face: keep what the first pass gave
+        alpha, block, to_hi = 1.0, -1, False
+        for a in range(n):
+            if not free[a]:
+                continue
+            p = g[a] - f[a]
+            if p > 0.0 and g[a] > act[A_HI, a]:
+                t = (act[A_HI, a] - f[a]) / p
+                if t < alpha:
+                    alpha, block, to_hi = t, a, True
+            elif p < 0.0 and g[a] < act[A_LO, a]:
+                t = (act[A_LO, a] - f[a]) / p
+                if t < alpha:
+                    alpha, block, to_hi = t, a, False
+        if block < 0:
+            for a in range(n):
+                f[a] = g[a]
+        else:  # the blocking thruster stays at the bound it reached
+            for a in range(n):
+                if free[a]:
+                    f[a] = f[a] + alpha * (g[a] - f[a])
+            f[block] = act[A_HI, block] if to_hi else act[A_LO, block]
+            state[block] = 1 if to_hi else -1
+            free[block] = False
+            continue
+        for j in range(5):  # on the face's optimum: the multipliers of the bounds held
+            s = -tau[j]
+            for i in range(n):
+                s += act[A_B + j, i] * f[i]
+            res[j] = s
+        worst, drop = -tol, -1
+        for a in range(n):
+            if state[a] == 0 or act[A_HI, a] <= act[A_LO, a]:
+                continue
+            gr = 0.0
+            for j in range(5):
+                w = act[A_W, j]
+                gr += act[A_B + j, a] * w * w * res[j]
+            lam = gr if state[a] < 0 else -gr
+            if lam < worst * max(abs(gs[a]), 1.0):
+                worst, drop = lam / max(abs(gs[a]), 1.0), a
+        if drop < 0:
             return
-    if _objective(act, tau, g, n) <= _objective(act, tau, f, n):
-        for i in range(n):
-            f[i] = g[i]
+        state[drop] = 0
+        free[drop] = True
 
 
 @kernel

@@ -8,7 +8,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from plant_sim.thrusters import (
@@ -83,6 +83,9 @@ def test_exact_inside_the_inscribed_box(name: str, s: list[float]) -> None:
 @settings(max_examples=200, deadline=None)
 @given(name=st.sampled_from(BUILTIN_LAYOUTS),
        s=st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6))
+# a thruster 1e-5 inside its limit beside one at it: the regularised pass held the first at
+# its limit too (eps's bias in surge), and the polish of that face alone missed by 3e-5
+@example(name="hover6_stern_failed", s=[1.0, 0.0, 0.0, 0.0, 0.99999, 0.0])
 def test_exact_whenever_feasible(name: str, s: list[float]) -> None:
     """Any wrench the thrusters can give (B f for f inside the limits, also outside the
     inscribed box, where B+ tau leaves the limits) is given, up to the regularisation."""
@@ -204,13 +207,14 @@ def _least_norm_exact(B: np.ndarray, tau: np.ndarray, lim: np.ndarray) -> np.nda
 def test_more_than_five_free_thrusters_give_the_least_norm_exact_answer() -> None:
     """With eight thrusters a feasible demand whose B+ tau leaves the limits ends the active
     set with six or seven thrusters strictly inside their limits (free), the polish's branch
-    for more than five: it gives the demand exactly (the regularisation alone leaves up to
-    3e-4 of it) and the commands are the least-norm exact ones within the limits, checked
-    against an independent solution. By hand: 600 N of surge puts B+ tau at 150 N on each
-    stern thruster, over the inner pair's 100; the least-norm answer holds the inner pair at
-    100 N and gives 200 N to each outer one (kills the sampled mutant ``_polish`` 104 of
-    docs/mutation.md, sample 4: ``G = B_F B_F^T`` with ``/`` for ``*``, whose non-finite
-    candidate is refused and leaves the regularised answer)."""
+    for more than five (``_face_optimum``): it gives the demand exactly (the regularisation
+    alone leaves up to 3e-4 of it) and the commands are the least-norm exact ones within the
+    limits, checked against an independent solution. By hand: 600 N of surge puts B+ tau at
+    150 N on each stern thruster, over the inner pair's 100; the least-norm answer holds the
+    inner pair at 100 N and gives 200 N to each outer one (kills the sampled mutant
+    ``_polish`` 104 of docs/mutation.md, sample 4, now in ``_face_optimum``:
+    ``G = B_F B_F^T`` with ``/`` for ``*``, whose non-finite candidate is refused and leaves
+    the regularised answer)."""
     lay = _stern4()
     act, B, lim = pack(lay), lay.matrix(), lay.limit
     f = np.zeros(act.shape[1])
