@@ -161,6 +161,30 @@ def test_flips_in_every_field_of_a_chunk_and_of_the_records_around_it(compressio
         _check(f, pos, 1)
 
 
+@pytest.mark.parametrize("compression", ["zstd", "none"])
+def test_a_channel_record_flipped_into_a_message_is_damage(compression: str) -> None:
+    """Bit 0 of a channel record's opcode (0x04) makes it a message record (0x05) that
+    parses, holding the channel's bytes as its payload (hypothesis found it: seed 12, byte
+    2387). A writer that chunks puts every message in a chunk, so the scanner names such a
+    record as damage instead of salvaging it; the channel is known from the summary."""
+    f = _finished(compression)
+    tops, pos = [], 8
+    while pos < f.chunks[0][0]:
+        opcode, length = f.data[pos], int.from_bytes(f.data[pos + 1:pos + 9], "little")
+        if opcode == 0x04:
+            tops.append(pos)
+        pos += 9 + length
+    assert len(tops) == 2  # /x and /idle, declared before the first chunk
+    for top in tops:
+        _check(f, top, 0)
+        with tempfile.TemporaryDirectory() as tmp:
+            rep, kept = _salvage(_flipped(f, top, 0), Path(tmp))
+        assert len(kept) == N and not rep.already_complete
+        [d] = rep.damage
+        assert d.offset == top and "message record at byte" in d.text()
+        assert "outside a chunk, in a file whose writer chunks" in d.text()
+
+
 def test_the_damaged_chunk_is_named_and_every_other_chunk_kept(tmp_path: Path) -> None:
     f = _finished("zstd")
     ci = len(f.chunks) // 2

@@ -213,7 +213,7 @@ def _problem(opcode: int, length: int, pos: int, end: int, size: int, mm: mmap.m
 
 def _walk(mm: mmap.mmap, size: int, state: ScanState, parse: bool) -> Iterator[Record]:
     name = state.name
-    summary, summary_problem = summary_records(mm, size)
+    summary, summary_problem, chunked = summary_records(mm, size)
     yield from summary
     finished = mm[size - 8:size] == MAGIC  # such a file was not cut: an overrun is damage
     # records outside chunks prove nothing: after one with a damaged length field, the
@@ -282,6 +282,11 @@ def _walk(mm: mmap.mmap, size: int, state: ScanState, parse: bool) -> Iterator[R
                     state.damage.append(Damage(name, pos, end, _what(opcode), problem))
                     pos = end
                     continue
+        if not problem and isinstance(rec, Message) and (chunked or state.chunks):
+            state.damage.append(Damage(name, pos, end, "message record", "outside a chunk, "
+                                       "in a file whose writer chunks (summary_records)"))
+            pos = end
+            continue
         if not problem:
             if rec is not None and pos not in seen:
                 seen.add(pos)

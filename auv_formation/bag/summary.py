@@ -53,27 +53,34 @@ def summary_problem(fh: IO[bytes] | mmap.mmap) -> str:
         fh.seek(0)
 
 
-def summary_records(mm: mmap.mmap, size: int) -> tuple[list[Schema | Channel], str]:
+def summary_records(mm: mmap.mmap, size: int) -> tuple[list[Schema | Channel], str, bool]:
     """(schemas and channels of a finished file's summary, "" or why the summary is
-    damaged); nothing for an unfinished file."""
+    damaged, whether the summary indexes chunks); nothing for an unfinished file.
+
+    A summary that indexes chunks was written by a writer that chunks, and such a writer
+    (this project's, the ``mcap`` libraries', rosbag2's with chunking on) puts every message
+    in a chunk: :func:`auv_formation.bag.scan.scan` then takes a message record outside a
+    chunk for damage (a flipped bit turns a channel record, opcode 0x04, into one, 0x05)."""
     problem = summary_problem(mm)
     foot = size - 8 - FOOTER
     if problem or foot < 8 or mm[size - 8:] != MAGIC or mm[foot] != Opcode.FOOTER:
-        return [], problem
+        return [], problem, False
     (start,) = _U64.unpack_from(mm, foot + 9)
     out: list[Schema | Channel] = []
+    chunked = False
     pos = start
     while 0 < pos < foot:
         opcode, length = HEAD.unpack_from(mm, pos)
         end = pos + 9 + length
         if end > foot:
-            return out, "the summary section is misframed"
+            return out, "the summary section is misframed", False
+        chunked = chunked or opcode == Opcode.CHUNK_INDEX
         if opcode in (Opcode.SCHEMA, Opcode.CHANNEL):
             stream = ReadDataStream(io.BytesIO(mm[pos + 9:end]))
             try:
                 out.append(Schema.read(stream) if opcode == Opcode.SCHEMA
                            else Channel.read(stream))
             except Exception:  # a summary without a CRC can be damaged unseen
-                return out, "the summary section does not parse"
+                return out, "the summary section does not parse", False
         pos = end
-    return out, ""
+    return out, "", chunked
