@@ -369,7 +369,7 @@ def allocate(act: np.ndarray, tau: np.ndarray, f: np.ndarray) -> int:
             f[block] = act[A_HI, block] if to_hi else act[A_LO, block]
             state[block] = 1 if to_hi else -1
             free[block] = False
-    _polish(act, tau, f, state, n)
+    _polish(act, tau, f, state, n, g, tol)
     for i in range(n):  # round-off never leaves the box
         f[i] = min(max(f[i], act[A_LO, i]), act[A_HI, i])
     return it
@@ -441,7 +441,7 @@ def _face_optimum(act: np.ndarray, tau: np.ndarray, f: np.ndarray, free: np.ndar
 
 @kernel
 def _polish(act: np.ndarray, tau: np.ndarray, f: np.ndarray, state: np.ndarray,
-            n: int) -> None:
+            n: int, gs: np.ndarray, tol: float) -> None:
     """Remove the regularisation's bias: a second active-set pass, on the problem without
     ``eps``, warm-started from the regularised optimum and its bounds held.
 
@@ -451,21 +451,11 @@ def _polish(act: np.ndarray, tau: np.ndarray, f: np.ndarray, state: np.ndarray,
     toward the face's optimum :func:`_face_optimum` and stops at the first bound it meets
     (so the objective never rises and no command leaves its limits); on the face's optimum
     a held bound whose multiplier, from the gradient without ``eps``, has the wrong sign is
-    released. A feasible demand is therefore given exactly."""
+    released. A feasible demand is therefore given exactly. ``gs`` (``B' W^2 tau``, the
+    multipliers' scale) and ``tol`` are :func:`allocate`'s."""
     free = np.zeros(n, dtype=np.bool_)
     for i in range(n):
         free[i] = state[i] == 0 and act[A_HI, i] > act[A_LO, i]
-    gs = np.zeros(n)  # B' W^2 tau, the multipliers' scale
-    for a in range(n):
-        s = 0.0
-        for j in range(5):
-            w = act[A_W, j]
-            s += act[A_B + j, a] * w * w * tau[j]
-        gs[a] = s
-    scale = 0.0
-    for i in range(n):
-        scale = max(scale, act[A_HI, i])
-    tol = 1e-12 * max(scale, 1.0)
     g = np.empty(n)
     res = np.empty(5)
     for _ in range(_MAX_ITER):
